@@ -1,0 +1,127 @@
+//! Typed errors of the crate. Search outcomes (infeasible, limits) are not
+//! errors: they are a [`crate::Status`] on the solution.
+
+use thiserror::Error;
+
+/// An instance that cannot be built: each variant names the offending item.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// The instance has no nodes.
+    #[error("the instance has no nodes")]
+    NoNodes,
+    /// More nodes than [`crate::model::MAX_NODES`].
+    #[error("the instance has {count} nodes, more than the supported {limit}")]
+    TooManyNodes {
+        /// Number of nodes asked for.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// A number that is NaN, infinite or out of its range.
+    #[error("{field} = {value} is invalid: expected {expected}")]
+    InvalidNumber {
+        /// The field, e.g. `nodes[3].cost`.
+        field: String,
+        /// The value found.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A node index out of range.
+    #[error("{field} refers to node {node}, but there are only {count} nodes (0..{count})")]
+    NodeOutOfRange {
+        /// The field holding the index.
+        field: String,
+        /// The index.
+        node: usize,
+        /// Number of nodes.
+        count: usize,
+    },
+    /// A node listed twice in one target's cover.
+    #[error("targets[{target}].cover lists node {node} twice")]
+    DuplicateCover {
+        /// The target.
+        target: usize,
+        /// The repeated node.
+        node: usize,
+    },
+    /// An exactly-one target with an empty cover.
+    #[error("targets[{target}] is exactly-one but its cover is empty")]
+    EmptyExactlyOne {
+        /// The target.
+        target: usize,
+    },
+    /// A matrix of the wrong size.
+    #[error("distance matrix {}has {found} entries, expected {expected}", match row { Some(r) => format!("row {r} "), None => String::new() })]
+    MatrixShape {
+        /// The row, or `None` for the number of rows.
+        row: Option<usize>,
+        /// Entries found.
+        found: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+    /// An explicit matrix that is not symmetric.
+    #[error("distance matrix is not symmetric: [{row}][{column}] = {forward} but [{column}][{row}] = {backward}")]
+    Asymmetric {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        column: usize,
+        /// `matrix[row][column]`.
+        forward: f64,
+        /// `matrix[column][row]`.
+        backward: f64,
+    },
+    /// A coordinate distance rule with a node that has no position.
+    #[error("nodes[{node}] has no x/y position, which the distance rule needs")]
+    MissingPosition {
+        /// The node.
+        node: usize,
+    },
+    /// A target whose demand is not met even with every node selected.
+    #[error("targets[{target}] demands probability {delta} but selecting every node reaches only {best}")]
+    UncoverableTarget {
+        /// The target.
+        target: usize,
+        /// Its delta.
+        delta: f64,
+        /// The probability with every node selected.
+        best: f64,
+    },
+}
+
+/// A file that cannot be read as an instance.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ReadError {
+    /// The file could not be opened or read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A syntax or content error at a known place.
+    #[error("{file}:{line}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// 1-based line number (0 when unknown).
+        line: usize,
+        /// What is wrong, naming the field and the value.
+        message: String,
+    },
+    /// The file parsed but describes an invalid instance.
+    #[error("{file}: {source}")]
+    Model {
+        /// The file.
+        file: String,
+        /// The validation error.
+        #[source]
+        source: ModelError,
+    },
+}

@@ -1,0 +1,63 @@
+//! # covertour
+//!
+//! An exact branch-and-cut engine for *probabilistic set cover with an
+//! embedded symmetric TSP*.
+//!
+//! ## The model
+//! Given candidate nodes `j` with fixed costs `c_j >= 0`, symmetric travel
+//! costs `d_jk >= 0`, a travel weight `gamma > 0` and targets `i` with
+//! coverage probabilities `P_ij` in `[0, 1]` and a required probability
+//! `delta_i` in `(0, 1]`, choose nodes (`phi_j` in {0, 1}) and a route through
+//! exactly the chosen nodes (`xi_jk` in {0, 1}) to
+//!
+//! ```text
+//! min  sum_j c_j phi_j + gamma * sum_{j<k} d_jk xi_jk
+//! s.t. 1 - prod_j (1 - phi_j P_ij) >= delta_i      for every target i
+//!      a route (path start..end, depot tour, or free tour) through the chosen nodes
+//! ```
+//!
+//! At integer points the coverage row is linear after the log transform
+//! `sum_j a_ij phi_j >= b_i` with `a_ij = -ln(1 - P_ij)` and
+//! `b_i = -ln(1 - delta_i)`; the solver caps `a_ij` at `b_i`, which is exact
+//! at integer points and tightens the relaxation. A target may instead demand
+//! exactly one node of its cover set (a generalized TSP cluster). The plain
+//! TSP (every node mandatory) and the generalized TSP are special cases.
+//!
+//! Connectivity is enforced by generalized subtour elimination constraints
+//! `x(delta(S)) >= 2 phi_k` (`k` in `S`, `S` not containing the depot),
+//! separated lazily.
+//!
+//! ## Example
+//! ```
+//! use covertour::model::{Demand, Distances, Instance, Node, RouteKind, Target};
+//! use covertour::{solve, Settings, Status};
+//!
+//! let nodes = vec![
+//!     Node { position: Some((0.0, 0.0)), ..Node::with_cost(0.0) },
+//!     Node { position: Some((1.0, 1.0)), ..Node::with_cost(1.0) },
+//!     Node { position: Some((2.0, 0.0)), ..Node::with_cost(0.0) },
+//! ];
+//! let targets = vec![Target { demand: Demand::Probability(0.7), cover: vec![(1, 0.8)] }];
+//! let instance = Instance::new(
+//!     "tiny", RouteKind::Path { start: 0, end: 2 }, nodes, Distances::Euclidean, 1.0, targets,
+//! ).unwrap();
+//! let solution = solve(&instance, &Settings::default()).unwrap();
+//! assert_eq!(solution.status, Status::Optimal);
+//! assert_eq!(solution.route, vec![0, 1, 2]);
+//! ```
+//!
+//! # References
+//! - M. Fischetti, J. J. Salazar-Gonzalez, P. Toth, "A branch-and-cut
+//!   algorithm for the symmetric generalized traveling salesman problem",
+//!   Operations Research 45(3), 1997.
+//! - Y. Xie, K. Goldberg, D. Song, "Energy-efficient planning for repetitive
+//!   heterogeneous tasks" (the application this crate was written for).
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod model;
+pub mod solution;
+
+pub use error::{ModelError, ReadError};
+pub use model::Instance;
+pub use solution::{Solution, Stats, Status};

@@ -1,0 +1,702 @@
+//! The problem model: nodes, travel costs, targets and the route kind, built
+//! only through a validating constructor ([`Instance::new`]).
+//!
+//! Everything the solver, the reference solver and the heuristics need to
+//! agree on lives here: how a route is costed ([`Instance::route_travel`],
+//! [`Instance::objective_of`]), when a target counts as covered
+//! ([`Instance::coverage_satisfied`]) and the log-transformed, capped
+//! coverage rows ([`Instance::coverage_rows`]).
+
+use crate::error::ModelError;
+
+/// Relative slack allowed when a selected set is checked against a coverage
+/// demand in log space: a target with requirement `b` is covered when the
+/// summed log-coefficients reach `b - COVERAGE_TOLERANCE * max(1, b)`.
+///
+/// The same constant is used by the validation of an instance, by the
+/// branch-and-cut, by the heuristics and by the reference solver, so they all
+/// agree on what "covered" means.
+pub const COVERAGE_TOLERANCE: f64 = 1e-9;
+
+/// Largest number of nodes an instance may have. Refused before any matrix of
+/// that size is allocated.
+pub const MAX_NODES: usize = 20_000;
+
+/// How the route starts and ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum RouteKind {
+    /// An open path from `start` to `end` (distinct nodes). Both ends are
+    /// always visited; their costs and covers count. A path with no stop in
+    /// between is legal and travels the edge `start`–`end` once.
+    Path {
+        /// First node of the path.
+        start: usize,
+        /// Last node of the path.
+        end: usize,
+    },
+    /// A closed tour that starts and ends at `depot`. A tour through the depot
+    /// alone travels nothing; a tour through one other node goes there and
+    /// back, travelling that edge twice.
+    DepotTour {
+        /// The node where the tour starts and ends.
+        depot: usize,
+    },
+    /// A closed tour with no fixed node (the generalized TSP case). A tour
+    /// through one node travels nothing; through two, it goes there and back.
+    FreeTour,
+}
+
+/// A candidate node: a place the route may visit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// Fixed cost paid when the node is visited (`>= 0`).
+    pub cost: f64,
+    /// Optional coordinates, used by the Euclidean and TSPLIB distance rules.
+    pub position: Option<(f64, f64)>,
+    /// Optional human-readable label.
+    pub label: Option<String>,
+    /// Whether every route must visit this node.
+    pub mandatory: bool,
+}
+
+impl Node {
+    /// A non-mandatory node with this cost, no position and no label.
+    pub fn with_cost(cost: f64) -> Self {
+        Node {
+            cost,
+            position: None,
+            label: None,
+            mandatory: false,
+        }
+    }
+}
+
+/// What a target demands of the selected nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Demand {
+    /// `1 - prod_j (1 - P_ij phi_j) >= delta`, with `delta` in `(0, 1]`.
+    Probability(f64),
+    /// Exactly one node of the cover set is selected (a GTSP cluster); the
+    /// probabilities of the cover are ignored.
+    ExactlyOne,
+}
+
+/// A target: a demand over a set of covering nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    /// The demand.
+    pub demand: Demand,
+    /// `(node, probability)` pairs, node indices distinct, probabilities in
+    /// `[0, 1]`.
+    pub cover: Vec<(usize, f64)>,
+}
+
+/// One target's coverage demand after the log transform and capping,
+/// normalised so that the right-hand side is 1:
+/// `sum_j coefficient_j phi_j >= 1`, each coefficient in `(0, 1]`.
+///
+/// With `a_ij = -ln(1 - P_ij)` and `b_i = -ln(1 - delta_i)`, the coefficient
+/// is `min(a_ij, b_i) / b_i` (a node that alone satisfies the target gets 1).
+/// For `delta_i = 1` only nodes with `P_ij = 1` count, each with coefficient 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoverageRow {
+    /// Index of the target.
+    pub target: usize,
+    /// `(node, coefficient)` pairs with positive coefficients.
+    pub terms: Vec<(usize, f64)>,
+}
+
+/// A validated instance.
+///
+/// Built only by [`Instance::new`], which checks every number and index, so
+/// that every other part of the crate may assume a well-formed problem.
+#[derive(Debug, Clone)]
+pub struct Instance {
+    name: String,
+    route: RouteKind,
+    nodes: Vec<Node>,
+    travel_weight: f64,
+    /// Row-major `n x n` symmetric travel costs.
+    distances: Vec<f64>,
+    targets: Vec<Target>,
+    /// Per target: the log-space requirement `b_i` (infinite for delta 1).
+    requirements: Vec<f64>,
+    /// Per target: `(node, min(a_ij, b_i))`, zero entries dropped.
+    log_cover: Vec<Vec<(usize, f64)>>,
+    /// The distance rule the instance was written with, kept so that a file
+    /// round-trips losslessly.
+    distance_spec: DistanceSpec,
+}
+
+/// How the travel costs of an instance were specified.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DistanceSpec {
+    /// An explicit matrix, as given.
+    Matrix,
+    /// Plain Euclidean distance between node positions (no rounding).
+    Euclidean,
+    /// A TSPLIB rule over node positions.
+    Tsplib(TsplibRule),
+}
+
+/// The TSPLIB distance functions supported for coordinate instances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TsplibRule {
+    /// `nint(sqrt(dx^2 + dy^2))`.
+    Euc2d,
+    /// `ceil(sqrt(dx^2 + dy^2))`.
+    Ceil2d,
+    /// Pseudo-Euclidean distance of the `att` instances.
+    Att,
+    /// Geographical distance, coordinates given as `DDD.MM`.
+    Geo,
+}
+
+impl TsplibRule {
+    /// The TSPLIB keyword of the rule (`EUC_2D`, `CEIL_2D`, `ATT`, `GEO`).
+    pub fn keyword(self) -> &'static str {
+        match self {
+            TsplibRule::Euc2d => "EUC_2D",
+            TsplibRule::Ceil2d => "CEIL_2D",
+            TsplibRule::Att => "ATT",
+            TsplibRule::Geo => "GEO",
+        }
+    }
+
+    /// The rule named by a TSPLIB keyword, if supported.
+    pub fn from_keyword(keyword: &str) -> Option<Self> {
+        match keyword {
+            "EUC_2D" => Some(TsplibRule::Euc2d),
+            "CEIL_2D" => Some(TsplibRule::Ceil2d),
+            "ATT" => Some(TsplibRule::Att),
+            "GEO" => Some(TsplibRule::Geo),
+            _ => None,
+        }
+    }
+
+    /// The distance between two coordinate pairs under this rule, with the
+    /// exact TSPLIB95 conventions (`nint(x) = (int)(x + 0.5)`, GEO with degree
+    /// truncation and `PI = 3.141592`).
+    pub fn distance(self, first: (f64, f64), second: (f64, f64)) -> f64 {
+        let dx = first.0 - second.0;
+        let dy = first.1 - second.1;
+        match self {
+            TsplibRule::Euc2d => ((dx * dx + dy * dy).sqrt() + 0.5).floor(),
+            TsplibRule::Ceil2d => (dx * dx + dy * dy).sqrt().ceil(),
+            TsplibRule::Att => {
+                let pseudo = ((dx * dx + dy * dy) / 10.0).sqrt();
+                let rounded = (pseudo + 0.5).floor();
+                if rounded < pseudo {
+                    rounded + 1.0
+                } else {
+                    rounded
+                }
+            }
+            TsplibRule::Geo => {
+                const PI: f64 = 3.141592;
+                const EARTH_RADIUS: f64 = 6378.388;
+                let radians = |value: f64| {
+                    let degrees = value.trunc();
+                    let minutes = value - degrees;
+                    PI * (degrees + 5.0 * minutes / 3.0) / 180.0
+                };
+                let (lat_a, lon_a) = (radians(first.0), radians(first.1));
+                let (lat_b, lon_b) = (radians(second.0), radians(second.1));
+                let q1 = (lon_a - lon_b).cos();
+                let q2 = (lat_a - lat_b).cos();
+                let q3 = (lat_a + lat_b).cos();
+                let inner = 0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3);
+                (EARTH_RADIUS * inner.clamp(-1.0, 1.0).acos() + 1.0).trunc()
+            }
+        }
+    }
+}
+
+/// The travel costs handed to [`Instance::new`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distances {
+    /// An explicit full `n x n` matrix (must be symmetric, zero diagonal not
+    /// required but ignored).
+    Matrix(Vec<Vec<f64>>),
+    /// Euclidean distance between node positions (every node needs one).
+    Euclidean,
+    /// A TSPLIB rule over node positions (every node needs one).
+    Tsplib(TsplibRule),
+}
+
+/// Relative tolerance used to decide whether an explicit matrix is symmetric.
+pub const SYMMETRY_TOLERANCE: f64 = 1e-9;
+
+fn check_finite_nonnegative(value: f64, field: impl Fn() -> String) -> Result<(), ModelError> {
+    if !value.is_finite() || value < 0.0 {
+        return Err(ModelError::InvalidNumber {
+            field: field(),
+            value,
+            expected: "a finite number >= 0",
+        });
+    }
+    Ok(())
+}
+
+impl Instance {
+    /// Builds and validates an instance.
+    ///
+    /// # Errors
+    /// A [`ModelError`] naming the offending item for: no nodes, too many
+    /// nodes, NaN/infinite/negative costs or distances, a non-positive or
+    /// non-finite travel weight, probabilities outside `[0, 1]`, a delta
+    /// outside `(0, 1]`, an asymmetric or wrongly sized matrix, a missing
+    /// position under a coordinate rule, out-of-range or repeated node
+    /// indices, route ends out of range, and a coverage demand that is not met
+    /// even with every node selected.
+    pub fn new(
+        name: impl Into<String>,
+        route: RouteKind,
+        nodes: Vec<Node>,
+        distances: Distances,
+        travel_weight: f64,
+        targets: Vec<Target>,
+    ) -> Result<Self, ModelError> {
+        let name = name.into();
+        let count = nodes.len();
+        if count == 0 {
+            return Err(ModelError::NoNodes);
+        }
+        if count > MAX_NODES {
+            return Err(ModelError::TooManyNodes {
+                count,
+                limit: MAX_NODES,
+            });
+        }
+        if !travel_weight.is_finite() || travel_weight <= 0.0 {
+            return Err(ModelError::InvalidNumber {
+                field: "travel_weight".into(),
+                value: travel_weight,
+                expected: "a finite number > 0",
+            });
+        }
+        for (index, node) in nodes.iter().enumerate() {
+            check_finite_nonnegative(node.cost, || format!("nodes[{index}].cost"))?;
+            if let Some((x, y)) = node.position {
+                for (axis, value) in [("x", x), ("y", y)] {
+                    if !value.is_finite() {
+                        return Err(ModelError::InvalidNumber {
+                            field: format!("nodes[{index}].{axis}"),
+                            value,
+                            expected: "a finite coordinate",
+                        });
+                    }
+                }
+            }
+        }
+        let check_node = |node: usize, field: &str| -> Result<(), ModelError> {
+            if node >= count {
+                Err(ModelError::NodeOutOfRange {
+                    field: field.to_string(),
+                    node,
+                    count,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        let route = match route {
+            RouteKind::Path { start, end } => {
+                check_node(start, "start")?;
+                check_node(end, "end")?;
+                if start == end {
+                    RouteKind::DepotTour { depot: start }
+                } else {
+                    route
+                }
+            }
+            RouteKind::DepotTour { depot } => {
+                check_node(depot, "start")?;
+                route
+            }
+            RouteKind::FreeTour => route,
+        };
+
+        let (matrix, distance_spec) = match distances {
+            Distances::Matrix(rows) => {
+                if rows.len() != count {
+                    return Err(ModelError::MatrixShape {
+                        row: None,
+                        found: rows.len(),
+                        expected: count,
+                    });
+                }
+                let mut matrix = vec![0.0; count * count];
+                for (row_index, row) in rows.iter().enumerate() {
+                    if row.len() != count {
+                        return Err(ModelError::MatrixShape {
+                            row: Some(row_index),
+                            found: row.len(),
+                            expected: count,
+                        });
+                    }
+                    for (column, &value) in row.iter().enumerate() {
+                        check_finite_nonnegative(value, || {
+                            format!("distance.matrix[{row_index}][{column}]")
+                        })?;
+                        matrix[row_index * count + column] = value;
+                    }
+                }
+                for row in 0..count {
+                    matrix[row * count + row] = 0.0;
+                    for column in row + 1..count {
+                        let forward = matrix[row * count + column];
+                        let backward = matrix[column * count + row];
+                        let scale = forward.abs().max(backward.abs()).max(1.0);
+                        if (forward - backward).abs() > SYMMETRY_TOLERANCE * scale {
+                            return Err(ModelError::Asymmetric {
+                                row,
+                                column,
+                                forward,
+                                backward,
+                            });
+                        }
+                        let mean = 0.5 * (forward + backward);
+                        matrix[row * count + column] = mean;
+                        matrix[column * count + row] = mean;
+                    }
+                }
+                (matrix, DistanceSpec::Matrix)
+            }
+            Distances::Euclidean | Distances::Tsplib(_) => {
+                let mut positions = Vec::with_capacity(count);
+                for (index, node) in nodes.iter().enumerate() {
+                    match node.position {
+                        Some(position) => positions.push(position),
+                        None => return Err(ModelError::MissingPosition { node: index }),
+                    }
+                }
+                let (rule, spec) = match distances {
+                    Distances::Tsplib(rule) => (Some(rule), DistanceSpec::Tsplib(rule)),
+                    _ => (None, DistanceSpec::Euclidean),
+                };
+                let mut matrix = vec![0.0; count * count];
+                for row in 0..count {
+                    for column in row + 1..count {
+                        let value = match rule {
+                            Some(rule) => rule.distance(positions[row], positions[column]),
+                            None => {
+                                let dx = positions[row].0 - positions[column].0;
+                                let dy = positions[row].1 - positions[column].1;
+                                (dx * dx + dy * dy).sqrt()
+                            }
+                        };
+                        check_finite_nonnegative(value, || {
+                            format!("distance between nodes {row} and {column}")
+                        })?;
+                        matrix[row * count + column] = value;
+                        matrix[column * count + row] = value;
+                    }
+                }
+                (matrix, spec)
+            }
+        };
+
+        let mut requirements = Vec::with_capacity(targets.len());
+        let mut log_cover = Vec::with_capacity(targets.len());
+        for (index, target) in targets.iter().enumerate() {
+            let mut seen = vec![false; count];
+            for (position, &(node, probability)) in target.cover.iter().enumerate() {
+                check_node(node, &format!("targets[{index}].cover[{position}]"))?;
+                if seen[node] {
+                    return Err(ModelError::DuplicateCover {
+                        target: index,
+                        node,
+                    });
+                }
+                seen[node] = true;
+                if !(0.0..=1.0).contains(&probability) {
+                    return Err(ModelError::InvalidNumber {
+                        field: format!("targets[{index}].cover[{position}] probability"),
+                        value: probability,
+                        expected: "a probability in [0, 1]",
+                    });
+                }
+            }
+            match target.demand {
+                Demand::Probability(delta) => {
+                    if !(delta > 0.0 && delta <= 1.0) {
+                        return Err(ModelError::InvalidNumber {
+                            field: format!("targets[{index}].delta"),
+                            value: delta,
+                            expected: "a probability in (0, 1]",
+                        });
+                    }
+                    let requirement = -(-delta).ln_1p();
+                    let entries: Vec<(usize, f64)> = target
+                        .cover
+                        .iter()
+                        .filter(|&&(_, probability)| probability > 0.0)
+                        .map(|&(node, probability)| {
+                            let log = -(-probability).ln_1p();
+                            (node, log.min(requirement))
+                        })
+                        .collect();
+                    let total: f64 = entries.iter().map(|entry| entry.1).sum();
+                    let reachable = if requirement.is_infinite() {
+                        entries.iter().any(|entry| entry.1.is_infinite())
+                    } else {
+                        total >= requirement - COVERAGE_TOLERANCE * requirement.max(1.0)
+                    };
+                    if !reachable {
+                        let best = 1.0
+                            - target
+                                .cover
+                                .iter()
+                                .map(|&(_, probability)| 1.0 - probability)
+                                .product::<f64>();
+                        return Err(ModelError::UncoverableTarget {
+                            target: index,
+                            delta,
+                            best,
+                        });
+                    }
+                    requirements.push(requirement);
+                    log_cover.push(entries);
+                }
+                Demand::ExactlyOne => {
+                    if target.cover.is_empty() {
+                        return Err(ModelError::EmptyExactlyOne { target: index });
+                    }
+                    requirements.push(1.0);
+                    log_cover.push(target.cover.iter().map(|&(node, _)| (node, 1.0)).collect());
+                }
+            }
+        }
+
+        Ok(Instance {
+            name,
+            route,
+            nodes,
+            travel_weight,
+            distances: matrix,
+            targets,
+            requirements,
+            log_cover,
+            distance_spec,
+        })
+    }
+
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The route kind (a path whose start equals its end is stored as a depot
+    /// tour).
+    pub fn route(&self) -> RouteKind {
+        self.route
+    }
+
+    /// Number of candidate nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The nodes.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// The targets.
+    pub fn targets(&self) -> &[Target] {
+        &self.targets
+    }
+
+    /// The travel weight `gamma`.
+    pub fn travel_weight(&self) -> f64 {
+        self.travel_weight
+    }
+
+    /// How the distances were specified.
+    pub fn distance_spec(&self) -> &DistanceSpec {
+        &self.distance_spec
+    }
+
+    /// Travel cost between two nodes (unweighted).
+    #[inline]
+    pub fn distance(&self, from: usize, to: usize) -> f64 {
+        self.distances[from * self.nodes.len() + to]
+    }
+
+    /// Whether a node must be on every route: mandatory, or an end of a path,
+    /// or the depot.
+    pub fn is_required(&self, node: usize) -> bool {
+        self.nodes[node].mandatory
+            || match self.route {
+                RouteKind::Path { start, end } => node == start || node == end,
+                RouteKind::DepotTour { depot } => node == depot,
+                RouteKind::FreeTour => false,
+            }
+    }
+
+    /// The log-space requirement `b_i = -ln(1 - delta_i)` of a probability
+    /// target (infinite for delta 1), or 1 for an exactly-one target.
+    pub fn requirement(&self, target: usize) -> f64 {
+        self.requirements[target]
+    }
+
+    /// The capped log-coefficients `min(a_ij, b_i)` of a target, positive
+    /// entries only (1 for every member of an exactly-one target).
+    pub fn log_cover(&self, target: usize) -> &[(usize, f64)] {
+        &self.log_cover[target]
+    }
+
+    /// Whether the nodes marked in `selected` meet target `target`'s demand.
+    /// For an exactly-one target this checks that exactly one member is
+    /// selected.
+    pub fn coverage_satisfied(&self, target: usize, selected: &[bool]) -> bool {
+        match self.targets[target].demand {
+            Demand::ExactlyOne => {
+                self.log_cover[target]
+                    .iter()
+                    .filter(|&&(node, _)| selected[node])
+                    .count()
+                    == 1
+            }
+            Demand::Probability(_) => {
+                let requirement = self.requirements[target];
+                let entries = self.log_cover[target]
+                    .iter()
+                    .filter(|&&(node, _)| selected[node]);
+                if requirement.is_infinite() {
+                    return entries.clone().any(|entry| entry.1.is_infinite());
+                }
+                let total: f64 = entries.map(|entry| entry.1).sum();
+                total >= requirement - COVERAGE_TOLERANCE * requirement.max(1.0)
+            }
+        }
+    }
+
+    /// Whether a selected set meets every demand and contains every required
+    /// node.
+    pub fn selection_feasible(&self, selected: &[bool]) -> bool {
+        (0..self.nodes.len()).all(|node| !self.is_required(node) || selected[node])
+            && (0..self.targets.len()).all(|target| self.coverage_satisfied(target, selected))
+    }
+
+    /// The probability `1 - prod_j (1 - P_ij)` that the selected nodes give
+    /// target `target` (for an exactly-one target: the number of selected
+    /// members, as a float).
+    pub fn coverage_probability(&self, target: usize, selected: &[bool]) -> f64 {
+        let cover = &self.targets[target].cover;
+        match self.targets[target].demand {
+            Demand::ExactlyOne => cover.iter().filter(|entry| selected[entry.0]).count() as f64,
+            Demand::Probability(_) => {
+                1.0 - cover
+                    .iter()
+                    .filter(|entry| selected[entry.0])
+                    .map(|entry| 1.0 - entry.1)
+                    .product::<f64>()
+            }
+        }
+    }
+
+    /// The normalised coverage rows of the probability targets (see
+    /// [`CoverageRow`]). Exactly-one targets are not included.
+    pub fn coverage_rows(&self) -> Vec<CoverageRow> {
+        let mut rows = Vec::new();
+        for (target, entries) in self.log_cover.iter().enumerate() {
+            if self.targets[target].demand == Demand::ExactlyOne {
+                continue;
+            }
+            let requirement = self.requirements[target];
+            let terms = entries
+                .iter()
+                .filter_map(|&(node, log)| {
+                    let coefficient = if requirement.is_infinite() {
+                        if log.is_infinite() {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        (log / requirement).min(1.0)
+                    };
+                    (coefficient > 0.0).then_some((node, coefficient))
+                })
+                .collect();
+            rows.push(CoverageRow { target, terms });
+        }
+        rows
+    }
+
+    /// Travel length (unweighted) of a route given as a node sequence.
+    ///
+    /// For a path the sequence runs from start to end; for a tour it is the
+    /// cyclic order, the closing edge implied. A tour through one node travels
+    /// nothing, through two nodes it travels their edge twice.
+    pub fn route_travel(&self, sequence: &[usize]) -> f64 {
+        let open: f64 = sequence
+            .windows(2)
+            .map(|pair| self.distance(pair[0], pair[1]))
+            .sum();
+        match self.route {
+            RouteKind::Path { .. } => open,
+            RouteKind::DepotTour { .. } | RouteKind::FreeTour => {
+                if sequence.len() >= 2 {
+                    open + self.distance(sequence[sequence.len() - 1], sequence[0])
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// The objective of a route: the cost of its distinct nodes plus the
+    /// travel weight times its travel length.
+    pub fn objective_of(&self, sequence: &[usize]) -> f64 {
+        let stops: f64 = sequence.iter().map(|&node| self.nodes[node].cost).sum();
+        stops + self.travel_weight * self.route_travel(sequence)
+    }
+
+    /// Checks that a node sequence is a legal route for this instance: every
+    /// node in range and visited once, the right ends, every required node on
+    /// it, every demand met. Returns a description of the first problem found.
+    pub fn check_route(&self, sequence: &[usize]) -> Result<(), String> {
+        let count = self.nodes.len();
+        let mut selected = vec![false; count];
+        for &node in sequence {
+            if node >= count {
+                return Err(format!("node {node} out of range"));
+            }
+            if selected[node] {
+                return Err(format!("node {node} visited twice"));
+            }
+            selected[node] = true;
+        }
+        match self.route {
+            RouteKind::Path { start, end } => {
+                if sequence.first() != Some(&start) || sequence.last() != Some(&end) {
+                    return Err(format!("the path must run from {start} to {end}"));
+                }
+            }
+            RouteKind::DepotTour { depot } => {
+                if sequence.first() != Some(&depot) {
+                    return Err(format!("the tour must start at depot {depot}"));
+                }
+            }
+            RouteKind::FreeTour => {
+                if sequence.is_empty() {
+                    return Err("the tour is empty".into());
+                }
+            }
+        }
+        for node in 0..count {
+            if self.is_required(node) && !selected[node] {
+                return Err(format!("required node {node} is not visited"));
+            }
+        }
+        for target in 0..self.targets.len() {
+            if !self.coverage_satisfied(target, &selected) {
+                return Err(format!("target {target} is not covered"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,104 @@
+//! What a solve returns: a [`Status`], the best route found, bounds and
+//! statistics. Outcomes are statuses, never errors.
+
+use crate::model::Instance;
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Status {
+    /// The route is proven optimal (within the absolute and relative gap
+    /// tolerances of the settings, which default to exact up to round-off).
+    Optimal,
+    /// No route satisfies the demands.
+    Infeasible,
+    /// The time limit was hit; the best route so far (if any) is returned.
+    TimeLimit,
+    /// The node limit was hit; the best route so far (if any) is returned.
+    NodeLimit,
+    /// The requested gap was reached.
+    GapLimit,
+}
+
+/// Search statistics.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Stats {
+    /// Branch-and-bound nodes processed.
+    pub nodes: u64,
+    /// Relaxation solves (cold and warm).
+    pub lp_solves: u64,
+    /// Generalized subtour cuts from integer points (connected components).
+    pub cuts_subtour_integer: u64,
+    /// Generalized subtour cuts from fractional points (minimum cuts).
+    pub cuts_subtour_fractional: u64,
+    /// Coverage cover cuts (a selection that misses a demand).
+    pub cuts_coverage: u64,
+    /// Lower bound at the end of the root node.
+    pub root_bound: f64,
+    /// Wall time in seconds.
+    pub time_seconds: f64,
+    /// Time at which the first incumbent was found, if any.
+    pub time_to_first: Option<f64>,
+    /// Time at which the final incumbent was found, if any.
+    pub time_to_best: Option<f64>,
+    /// Primal integral: the integral over time of the relative primal gap
+    /// (1 before any incumbent), in seconds.
+    pub primal_integral: f64,
+    /// Nodes fixed by reduced-cost fixing.
+    pub reduced_cost_fixings: u64,
+}
+
+/// The result of a solve.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Solution {
+    /// How the solve ended.
+    pub status: Status,
+    /// Objective of the route, recomputed from the route itself (`None` when
+    /// no route was found).
+    pub objective: Option<f64>,
+    /// A proven lower bound on the optimum (`+inf` when infeasible).
+    pub bound: f64,
+    /// Relative gap `(objective - bound) / max(|objective|, 1e-9)`, if an
+    /// objective exists.
+    pub gap: Option<f64>,
+    /// The route as a node sequence: for a path from start to end, for a tour
+    /// the cyclic order starting at the depot (or at any node).
+    pub route: Vec<usize>,
+    /// The selected nodes, sorted.
+    pub selected: Vec<usize>,
+    /// Search statistics.
+    pub stats: Stats,
+}
+
+impl Solution {
+    /// Builds a solution from a status, an optional route and a bound,
+    /// recomputing the objective and the gap from the route.
+    pub fn from_route(
+        instance: &Instance,
+        status: Status,
+        route: Option<Vec<usize>>,
+        bound: f64,
+        stats: Stats,
+    ) -> Self {
+        let objective = route.as_ref().map(|route| instance.objective_of(route));
+        let mut selected: Vec<usize> = route.clone().unwrap_or_default();
+        selected.sort_unstable();
+        let gap = objective.map(|value| relative_gap(value, bound));
+        Solution {
+            status,
+            objective,
+            bound,
+            gap,
+            route: route.unwrap_or_default(),
+            selected,
+            stats,
+        }
+    }
+}
+
+/// `(upper - lower) / max(|upper|, 1e-9)`, clamped at 0.
+pub fn relative_gap(upper: f64, lower: f64) -> f64 {
+    if upper.is_infinite() || lower.is_infinite() && lower < 0.0 {
+        return f64::INFINITY;
+    }
+    ((upper - lower) / upper.abs().max(1e-9)).max(0.0)
+}
