@@ -54,10 +54,20 @@
 //!   heterogeneous tasks" (the application this crate was written for).
 #![deny(missing_docs)]
 
+pub mod branch;
+pub mod cuts;
 pub mod error;
+pub mod formulation;
+pub mod heur;
 pub mod model;
+pub mod nodesel;
+pub mod relax;
+pub mod search;
+pub mod settings;
 pub mod solution;
 
 pub use error::{ModelError, ReadError};
 pub use model::Instance;
+pub use search::solve;
+pub use settings::Settings;
 pub use solution::{Solution, Stats, Status};

@@ -1,0 +1,294 @@
+//! Separation of generalized subtour elimination cuts: exactly on integer
+//! points (connected components of the support graph) and on fractional
+//! points (minimum cuts from the root), plus the two-node cuts
+//! `xi_jk <= phi_k`.
+
+pub mod maxflow;
+
+use crate::formulation::{Formulation, Root};
+use crate::relax::{LpRow, RowSense};
+use maxflow::FlowNetwork;
+
+/// A cut is added only when the point violates it by more than this.
+pub const CUT_VIOLATION_TOLERANCE: f64 = 1e-6;
+
+/// Edge values at or below this are left out of the support graph.
+pub const SUPPORT_EPSILON: f64 = 1e-9;
+
+/// A separated generalized subtour elimination cut.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct SubtourCut {
+    /// The node set `S`, sorted.
+    pub set: Vec<usize>,
+    /// The node `k` in `S` whose visit forces the crossing.
+    pub anchor: usize,
+    /// For a free tour, the node `l` outside `S`.
+    pub partner: Option<usize>,
+}
+
+/// How a cut was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CutOrigin {
+    /// A connected component of the support graph.
+    Component,
+    /// A minimum cut.
+    MinimumCut,
+}
+
+/// Union-find over node indices.
+struct Components {
+    parent: Vec<usize>,
+}
+
+impl Components {
+    fn new(count: usize) -> Self {
+        Components {
+            parent: (0..count).collect(),
+        }
+    }
+    fn find(&mut self, node: usize) -> usize {
+        let mut current = node;
+        while self.parent[current] != current {
+            self.parent[current] = self.parent[self.parent[current]];
+            current = self.parent[current];
+        }
+        current
+    }
+    fn join(&mut self, first: usize, second: usize) {
+        let (a, b) = (self.find(first), self.find(second));
+        if a != b {
+            self.parent[a] = b;
+        }
+    }
+}
+
+/// The node of `set` with the largest `phi`, ties to the lowest index.
+fn strongest(set: &[usize], values: &[f64]) -> Option<usize> {
+    set.iter()
+        .copied()
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]).then(b.cmp(&a)))
+}
+
+/// Separates subtour cuts at `values`.
+///
+/// Always checks the connected components of the support graph (which finds
+/// a violated cut at every integer point that is not one route); when
+/// `fractional` is true and the components give nothing, also runs minimum
+/// cuts, which find a violated cut whenever one exists for the chosen root.
+/// Every returned cut is violated by more than [`CUT_VIOLATION_TOLERANCE`].
+pub fn separate_subtours(
+    formulation: &Formulation,
+    values: &[f64],
+    fractional: bool,
+    limit: usize,
+) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
+    let mut found = component_cuts(formulation, values, limit);
+    if found.is_empty() && fractional {
+        found = minimum_cuts(formulation, values, limit);
+    }
+    found
+}
+
+fn is_root_node(formulation: &Formulation, node: usize) -> bool {
+    match &formulation.root {
+        Root::Set(members) => members.contains(&node),
+        _ => false,
+    }
+}
+
+fn accept(
+    formulation: &Formulation,
+    values: &[f64],
+    cut: SubtourCut,
+    origin: CutOrigin,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+) {
+    let row = formulation.subtour_row(&cut.set, cut.anchor, cut.partner);
+    if row.violation(values) > CUT_VIOLATION_TOLERANCE && !found.iter().any(|entry| entry.0 == cut)
+    {
+        found.push((cut, row, origin));
+    }
+}
+
+fn component_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    limit: usize,
+) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
+    let count = formulation.node_count;
+    let mut components = Components::new(count);
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        if values[formulation.edge_column(edge)] > SUPPORT_EPSILON {
+            components.join(first, second);
+        }
+    }
+    match formulation.root {
+        Root::Virtual { start, end } => components.join(start, end),
+        Root::Set(ref members) => {
+            for pair in members.windows(2) {
+                components.join(pair[0], pair[1]);
+            }
+        }
+        Root::Free => {}
+    }
+    let mut groups: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for node in 0..count {
+        let leader = components.find(node);
+        groups[leader].push(node);
+    }
+    let groups: Vec<Vec<usize>> = groups
+        .into_iter()
+        .filter(|group| group.iter().any(|&node| values[node] > SUPPORT_EPSILON))
+        .collect();
+    let mut found = Vec::new();
+    if groups.len() < 2 {
+        return found;
+    }
+    for group in &groups {
+        if found.len() >= limit {
+            break;
+        }
+        let Some(anchor) = strongest(group, values) else {
+            continue;
+        };
+        let cut = match formulation.root {
+            Root::Virtual { start, .. } => {
+                if group.contains(&start) {
+                    continue;
+                }
+                SubtourCut {
+                    set: group.clone(),
+                    anchor,
+                    partner: None,
+                }
+            }
+            Root::Set(_) => {
+                if group.iter().any(|&node| is_root_node(formulation, node)) {
+                    continue;
+                }
+                SubtourCut {
+                    set: group.clone(),
+                    anchor,
+                    partner: None,
+                }
+            }
+            Root::Free => {
+                let outside: Vec<usize> = (0..count).filter(|node| !group.contains(node)).collect();
+                let Some(partner) = strongest(&outside, values) else {
+                    continue;
+                };
+                SubtourCut {
+                    set: group.clone(),
+                    anchor,
+                    partner: Some(partner),
+                }
+            }
+        };
+        accept(formulation, values, cut, CutOrigin::Component, &mut found);
+    }
+    found
+}
+
+fn minimum_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    limit: usize,
+) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
+    let count = formulation.node_count;
+    // Vertex `count` is a super source for the virtual and set roots.
+    let mut network = FlowNetwork::new(count + 1);
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let value = values[formulation.edge_column(edge)];
+        if value > SUPPORT_EPSILON {
+            network.add_edge(first, second, value);
+        }
+    }
+    let (source, free_partner) = match &formulation.root {
+        Root::Virtual { start, end } => {
+            network.add_edge(count, *start, 1.0);
+            network.add_edge(count, *end, 1.0);
+            (count, None)
+        }
+        Root::Set(members) => {
+            for &member in members {
+                network.add_edge(count, member, f64::INFINITY);
+            }
+            (count, None)
+        }
+        Root::Free => {
+            let all: Vec<usize> = (0..count).collect();
+            match strongest(&all, values) {
+                Some(node) => (node, Some(node)),
+                None => return Vec::new(),
+            }
+        }
+    };
+    let mut order: Vec<usize> = (0..count)
+        .filter(|&node| node != source && values[node] > SUPPORT_EPSILON)
+        .filter(|&node| !is_root_node(formulation, node))
+        .collect();
+    order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+    let mut covered = vec![false; count];
+    let mut found = Vec::new();
+    for sink in order {
+        if found.len() >= limit {
+            break;
+        }
+        if covered[sink] {
+            continue;
+        }
+        let threshold = match free_partner {
+            Some(partner) => 2.0 * (values[sink] + values[partner] - 1.0),
+            None => 2.0 * values[sink],
+        };
+        if threshold <= CUT_VIOLATION_TOLERANCE {
+            continue;
+        }
+        network.reset();
+        let flow = network.max_flow(source, sink, threshold);
+        if flow >= threshold - CUT_VIOLATION_TOLERANCE {
+            continue;
+        }
+        let source_side = network.source_side(source);
+        let set: Vec<usize> = (0..count).filter(|&node| !source_side[node]).collect();
+        for &node in &set {
+            covered[node] = true;
+        }
+        let anchor = strongest(&set, values).unwrap_or(sink);
+        let cut = SubtourCut {
+            set,
+            anchor,
+            partner: free_partner,
+        };
+        accept(formulation, values, cut, CutOrigin::MinimumCut, &mut found);
+    }
+    found
+}
+
+/// The two-node cuts `xi_jk <= phi_k` (the subtour cuts of the pairs) that
+/// `values` violates, at most `limit` of them.
+pub fn separate_edge_node(formulation: &Formulation, values: &[f64], limit: usize) -> Vec<LpRow> {
+    let mut rows = Vec::new();
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let column = formulation.edge_column(edge);
+        let value = values[column];
+        if value <= SUPPORT_EPSILON {
+            continue;
+        }
+        for node in [first, second] {
+            if value > values[node] + CUT_VIOLATION_TOLERANCE
+                && formulation.model.lower[node] < 1.0
+            {
+                rows.push(LpRow {
+                    terms: vec![(column, 1.0), (node, -1.0)],
+                    sense: RowSense::LessEqual,
+                    rhs: 0.0,
+                });
+                if rows.len() >= limit {
+                    return rows;
+                }
+            }
+        }
+    }
+    rows
+}

@@ -1,0 +1,255 @@
+//! The integer program the branch-and-cut works on: one column per node
+//! (`phi_j`, the node is visited) and one per edge (`xi_e`, the edge is
+//! travelled), degree rows, capped coverage rows and exactly-one rows.
+//!
+//! Every route kind is cast as a tour: a path from `s` to `t` is a tour
+//! through a virtual root joined to `s` and `t` by edges fixed at 1 (the
+//! virtual edges are not columns: they appear as constants in the rows). With
+//! `xi_e <= 1` the integer points of the degree rows are unions of cycles
+//! through at least three nodes, so tours through one or two nodes are
+//! enumerated apart ([`crate::search`]).
+
+use crate::model::{Demand, Instance, RouteKind};
+use crate::relax::{LpModel, LpRow, RowSense};
+
+/// What the subtour cuts are anchored to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Root {
+    /// A path: a virtual root joined to both ends by fixed edges.
+    Virtual {
+        /// Start of the path.
+        start: usize,
+        /// End of the path.
+        end: usize,
+    },
+    /// A set of nodes of which every route visits exactly one: a depot (or a
+    /// mandatory node), or an exactly-one cluster. A set `S` disjoint from it
+    /// must be entered and left: `x(delta(S)) >= 2 phi_k` for `k` in `S`.
+    Set(Vec<usize>),
+    /// No anchor: the two-node form `x(delta(S)) >= 2 (phi_k + phi_l - 1)`.
+    Free,
+}
+
+/// The columns and root rows of the branch-and-cut.
+#[derive(Debug, Clone)]
+pub struct Formulation {
+    /// Number of nodes (node `j` is column `j`).
+    pub node_count: usize,
+    /// The edges with a column (edge `e` is column `node_count + e`).
+    pub edges: Vec<(usize, usize)>,
+    /// The cut anchor.
+    pub root: Root,
+    /// The root model: bounds, objective, degree, coverage and exactly-one
+    /// rows.
+    pub model: LpModel,
+    /// Whether every objective coefficient is an integer, so that every
+    /// route's objective is one (bounds may then be rounded up).
+    pub integral_objective: bool,
+}
+
+/// Objective coefficients within this of an integer count as integers.
+pub const INTEGRALITY_OF_DATA: f64 = 1e-9;
+
+impl Formulation {
+    /// Builds the formulation of an instance over all its edges.
+    pub fn new(instance: &Instance) -> Self {
+        let node_count = instance.node_count();
+        let root = choose_root(instance);
+        let mut model = LpModel::default();
+        let mut integral = true;
+        let mut note = |value: f64| {
+            if (value - value.round()).abs() > INTEGRALITY_OF_DATA {
+                integral = false;
+            }
+        };
+        for node in 0..node_count {
+            let cost = instance.nodes()[node].cost;
+            note(cost);
+            let lower = if instance.is_required(node) { 1.0 } else { 0.0 };
+            model.add_column(cost, lower, 1.0);
+        }
+        let mut edges = Vec::with_capacity(node_count * node_count.saturating_sub(1) / 2);
+        for first in 0..node_count {
+            for second in first + 1..node_count {
+                let cost = instance.travel_weight() * instance.distance(first, second);
+                note(cost);
+                edges.push((first, second));
+                model.add_column(cost, 0.0, 1.0);
+            }
+        }
+        let mut formulation = Formulation {
+            node_count,
+            edges,
+            root,
+            model,
+            integral_objective: integral,
+        };
+        formulation.add_root_rows(instance);
+        formulation
+    }
+
+    /// The column of edge `edge`.
+    #[inline]
+    pub fn edge_column(&self, edge: usize) -> usize {
+        self.node_count + edge
+    }
+
+    /// The edge between two distinct nodes.
+    pub fn edge_between(&self, first: usize, second: usize) -> usize {
+        let (low, high) = if first < second {
+            (first, second)
+        } else {
+            (second, first)
+        };
+        // Row `low` starts after the edges of rows 0..low.
+        let count = self.node_count;
+        low * count - low * (low + 1) / 2 + (high - low - 1)
+    }
+
+    /// The number of virtual root edges at a node (1 at each end of a path).
+    pub fn virtual_degree(&self, node: usize) -> f64 {
+        match self.root {
+            Root::Virtual { start, end } if node == start || node == end => 1.0,
+            _ => 0.0,
+        }
+    }
+
+    fn add_root_rows(&mut self, instance: &Instance) {
+        let count = self.node_count;
+        let mut incident: Vec<Vec<(usize, f64)>> = vec![Vec::new(); count];
+        for (edge, &(first, second)) in self.edges.iter().enumerate() {
+            let column = self.edge_column(edge);
+            incident[first].push((column, 1.0));
+            incident[second].push((column, 1.0));
+        }
+        for (node, mut terms) in incident.into_iter().enumerate() {
+            // x(delta(j)) + virtual = 2 phi_j.
+            terms.push((node, -2.0));
+            self.model.rows.push(LpRow {
+                terms,
+                sense: RowSense::Equal,
+                rhs: -self.virtual_degree(node),
+            });
+        }
+        for row in instance.coverage_rows() {
+            self.model.rows.push(LpRow {
+                terms: row.terms,
+                sense: RowSense::GreaterEqual,
+                rhs: 1.0,
+            });
+        }
+        for target in instance.targets() {
+            if target.demand == Demand::ExactlyOne {
+                self.model.rows.push(LpRow {
+                    terms: target.cover.iter().map(|&(node, _)| (node, 1.0)).collect(),
+                    sense: RowSense::Equal,
+                    rhs: 1.0,
+                });
+            }
+        }
+        if !matches!(self.root, Root::Virtual { .. }) {
+            // Only tours through at least three nodes are integer points here.
+            self.model.rows.push(LpRow {
+                terms: (0..count).map(|node| (node, 1.0)).collect(),
+                sense: RowSense::GreaterEqual,
+                rhs: 3.0,
+            });
+        }
+    }
+
+    /// The row of the subtour cut for set `set` (sorted node indices, not
+    /// meeting a [`Root::Set`]), anchored at `anchor` in the set and, for a
+    /// [`Root::Free`] formulation, `partner` outside it.
+    pub fn subtour_row(&self, set: &[usize], anchor: usize, partner: Option<usize>) -> LpRow {
+        let mut inside = vec![false; self.node_count];
+        for &node in set {
+            inside[node] = true;
+        }
+        let mut terms: Vec<(usize, f64)> = Vec::new();
+        for (edge, &(first, second)) in self.edges.iter().enumerate() {
+            if inside[first] != inside[second] {
+                terms.push((self.edge_column(edge), 1.0));
+            }
+        }
+        let mut rhs = -set
+            .iter()
+            .map(|&node| self.virtual_degree(node))
+            .sum::<f64>();
+        terms.push((anchor, -2.0));
+        if let Some(partner) = partner {
+            terms.push((partner, -2.0));
+            rhs -= 2.0;
+        }
+        LpRow {
+            terms,
+            sense: RowSense::GreaterEqual,
+            rhs,
+        }
+    }
+}
+
+/// The anchor of the subtour cuts: the virtual root of a path, the depot, a
+/// mandatory node, the smallest exactly-one cluster, or none.
+fn choose_root(instance: &Instance) -> Root {
+    match instance.route() {
+        RouteKind::Path { start, end } => Root::Virtual { start, end },
+        RouteKind::DepotTour { depot } => Root::Set(vec![depot]),
+        RouteKind::FreeTour => {
+            if let Some(node) = (0..instance.node_count()).find(|&node| instance.is_required(node))
+            {
+                return Root::Set(vec![node]);
+            }
+            instance
+                .targets()
+                .iter()
+                .filter(|target| target.demand == Demand::ExactlyOne)
+                .min_by_key(|target| target.cover.len())
+                .map(|target| Root::Set(target.cover.iter().map(|entry| entry.0).collect()))
+                .unwrap_or(Root::Free)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Distances, Node};
+
+    fn instance(count: usize) -> Instance {
+        let nodes = (0..count)
+            .map(|index| Node {
+                position: Some((index as f64, 0.0)),
+                ..Node::with_cost(1.0)
+            })
+            .collect();
+        Instance::new(
+            "line",
+            RouteKind::Path {
+                start: 0,
+                end: count - 1,
+            },
+            nodes,
+            Distances::Euclidean,
+            1.0,
+            vec![],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn edge_index_matches_enumeration() {
+        let formulation = Formulation::new(&instance(7));
+        for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+            assert_eq!(formulation.edge_between(first, second), edge);
+            assert_eq!(formulation.edge_between(second, first), edge);
+        }
+    }
+
+    #[test]
+    fn path_degree_rows_count_the_virtual_edges() {
+        let formulation = Formulation::new(&instance(4));
+        assert_eq!(formulation.root, Root::Virtual { start: 0, end: 3 });
+        assert_eq!(formulation.model.rows[0].rhs, -1.0);
+        assert_eq!(formulation.model.rows[1].rhs, 0.0);
+    }
+}

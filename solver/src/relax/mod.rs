@@ -1,0 +1,121 @@
+//! Linear relaxations: the model the search maintains ([`LpModel`]) and the
+//! backend trait that solves it ([`Relaxation`]).
+//!
+//! The search owns one [`LpModel`] and only ever appends rows and changes
+//! column bounds; a backend keeps whatever state it can between calls and
+//! re-solves in place where it is able to.
+
+mod clarabel_backend;
+mod microlp_backend;
+
+pub use clarabel_backend::InteriorPointBackend;
+pub use microlp_backend::SimplexBackend;
+
+/// The sense of a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowSense {
+    /// `terms >= rhs`.
+    GreaterEqual,
+    /// `terms <= rhs`.
+    LessEqual,
+    /// `terms = rhs`.
+    Equal,
+}
+
+/// A linear row `sum coefficient * column (sense) rhs`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LpRow {
+    /// `(column, coefficient)` pairs, columns distinct.
+    pub terms: Vec<(usize, f64)>,
+    /// The sense.
+    pub sense: RowSense,
+    /// The right-hand side.
+    pub rhs: f64,
+}
+
+impl LpRow {
+    /// How much the point violates the row (0 when satisfied).
+    pub fn violation(&self, values: &[f64]) -> f64 {
+        let activity: f64 = self
+            .terms
+            .iter()
+            .map(|&(column, coefficient)| coefficient * values[column])
+            .sum();
+        match self.sense {
+            RowSense::GreaterEqual => (self.rhs - activity).max(0.0),
+            RowSense::LessEqual => (activity - self.rhs).max(0.0),
+            RowSense::Equal => (activity - self.rhs).abs(),
+        }
+    }
+}
+
+/// A linear program in minimisation form with bounded columns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LpModel {
+    /// Objective coefficient per column.
+    pub costs: Vec<f64>,
+    /// Lower bound per column.
+    pub lower: Vec<f64>,
+    /// Upper bound per column.
+    pub upper: Vec<f64>,
+    /// The rows, in the order they were added.
+    pub rows: Vec<LpRow>,
+}
+
+impl LpModel {
+    /// Adds a column and returns its index.
+    pub fn add_column(&mut self, cost: f64, lower: f64, upper: f64) -> usize {
+        self.costs.push(cost);
+        self.lower.push(lower);
+        self.upper.push(upper);
+        self.costs.len() - 1
+    }
+
+    /// Number of columns.
+    pub fn column_count(&self) -> usize {
+        self.costs.len()
+    }
+}
+
+/// What a relaxation solve found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RelaxationOutcome {
+    /// Solved: a lower bound on the relaxation's optimum that is safe to
+    /// prune with, and the primal values.
+    Optimal {
+        /// A bound no larger than the relaxation optimum (up to the backend's
+        /// tolerance).
+        bound: f64,
+        /// Primal values, one per column.
+        values: Vec<f64>,
+    },
+    /// The relaxation is infeasible.
+    Infeasible,
+    /// The backend could not produce a reliable answer (numerical trouble,
+    /// iteration limit). The search must not prune on it.
+    Unreliable(String),
+}
+
+/// A relaxation backend.
+///
+/// `solve` receives the whole current model; the backend decides what it
+/// can reuse from the previous call (rows are only ever appended, bounds may
+/// change either way).
+pub trait Relaxation {
+    /// Solves the model as it stands.
+    fn solve(&mut self, model: &LpModel) -> RelaxationOutcome;
+
+    /// Solves the model with one column's bounds replaced, leaving the
+    /// backend ready for the unmodified model (used by strong branching).
+    fn probe(&mut self, model: &LpModel, column: usize, value: f64) -> RelaxationOutcome {
+        let mut changed = model.clone();
+        changed.lower[column] = value;
+        changed.upper[column] = value;
+        self.solve(&changed)
+    }
+
+    /// The backend's name, for logs.
+    fn name(&self) -> &'static str {
+        "relaxation"
+    }
+}

@@ -1,0 +1,723 @@
+//! The branch-and-cut search that schedules the relaxation, the separators,
+//! the heuristics, branching and node selection.
+//!
+//! Exactness: tours through one or two nodes are not integer points of the
+//! [`Formulation`] and are enumerated here first; every other route is an
+//! integer point of it, and a node is discarded only when its relaxation is
+//! infeasible or its bound, rounded up when every objective coefficient is an
+//! integer, reaches the incumbent minus [`PRUNE_TOLERANCE`]. Integer points
+//! are accepted only after the exact route and coverage checks of
+//! [`Instance::check_route`]; the reported objective is recomputed from the
+//! route.
+
+use std::time::Instant;
+
+use crate::branch::{
+    rule_for, BranchContext, BranchingResult, BranchingRule, Candidate, ProbeResult, Pseudocosts,
+    INTEGRALITY_TOLERANCE,
+};
+use crate::cuts::{separate_edge_node, separate_subtours, CutOrigin, SubtourCut};
+use crate::formulation::{Formulation, Root};
+use crate::heur;
+use crate::model::{Demand, Instance, RouteKind};
+use crate::nodesel::{selector_for, OpenNode, SelectionContext};
+use crate::relax::{
+    InteriorPointBackend, LpModel, LpRow, Relaxation, RelaxationOutcome, RowSense, SimplexBackend,
+};
+use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
+use crate::solution::{relative_gap, Solution, Stats, Status};
+
+/// Relative tolerance of pruning by bound: a node whose bound reaches
+/// `incumbent - PRUNE_TOLERANCE * max(1, |incumbent|)` is discarded. It covers
+/// the feasibility tolerance of the relaxation backends (about `1e-7`
+/// absolute on rows); an "optimal" route is optimal within it.
+pub const PRUNE_TOLERANCE: f64 = 1e-6;
+
+/// A bound within this relative distance below an integer is rounded up to
+/// it when every objective coefficient is an integer.
+pub const BOUND_ROUNDING_TOLERANCE: f64 = 1e-6;
+
+/// Root cut rounds stop when the bound rose by less than this (relative)
+/// over [`TAILING_OFF_ROUNDS`] rounds.
+pub const TAILING_OFF_IMPROVEMENT: f64 = 1e-5;
+
+/// See [`TAILING_OFF_IMPROVEMENT`].
+pub const TAILING_OFF_ROUNDS: u32 = 8;
+
+/// Solves an instance.
+///
+/// # Errors
+/// Only invalid settings are errors; infeasibility and limits are a
+/// [`Status`] on the returned solution.
+pub fn solve(instance: &Instance, settings: &Settings) -> Result<Solution, SettingsError> {
+    settings.validate()?;
+    Ok(Search::new(instance, settings).run())
+}
+
+struct Incumbent {
+    route: Vec<usize>,
+    objective: f64,
+}
+
+/// Where a node came from, to learn pseudocosts once it is solved.
+#[derive(Debug, Clone, Copy)]
+struct BranchOrigin {
+    column: usize,
+    value: f64,
+    up: bool,
+    parent_bound: f64,
+}
+
+struct TreeNode {
+    open: OpenNode,
+    origin: Option<BranchOrigin>,
+}
+
+enum NodeOutcome {
+    Done,
+    Branch(Vec<TreeNode>),
+    Stopped,
+}
+
+struct Search<'a> {
+    instance: &'a Instance,
+    settings: &'a Settings,
+    start: Instant,
+    incumbent: Option<Incumbent>,
+    history: Vec<(f64, f64)>,
+    stats: Stats,
+    pool: std::collections::HashSet<SubtourCut>,
+    next_id: u64,
+    limit_hit: Option<Status>,
+}
+
+impl<'a> Search<'a> {
+    fn new(instance: &'a Instance, settings: &'a Settings) -> Self {
+        Search {
+            instance,
+            settings,
+            start: Instant::now(),
+            incumbent: None,
+            history: Vec::new(),
+            stats: Stats::default(),
+            pool: Default::default(),
+            next_id: 0,
+            limit_hit: None,
+        }
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn log(&self, line: impl FnOnce() -> String) {
+        if self.settings.verbosity == Verbosity::Normal {
+            eprintln!("{}", line());
+        }
+    }
+
+    /// Offers a route; keeps it when it is legal and better.
+    fn offer(&mut self, route: Vec<usize>, source: &str) {
+        if self.instance.check_route(&route).is_err() {
+            return;
+        }
+        let objective = self.instance.objective_of(&route);
+        if self
+            .incumbent
+            .as_ref()
+            .is_some_and(|incumbent| objective >= incumbent.objective - 1e-12)
+        {
+            return;
+        }
+        let time = self.elapsed();
+        if self.stats.time_to_first.is_none() {
+            self.stats.time_to_first = Some(time);
+        }
+        self.stats.time_to_best = Some(time);
+        self.history.push((time, objective));
+        self.log(|| {
+            format!(
+                "{time:9.3}s  nodes {:>7}  incumbent {objective:.9}  ({source})",
+                self.stats.nodes
+            )
+        });
+        self.incumbent = Some(Incumbent { route, objective });
+    }
+
+    fn upper(&self) -> f64 {
+        self.incumbent
+            .as_ref()
+            .map_or(f64::INFINITY, |incumbent| incumbent.objective)
+    }
+
+    fn prunes(&self, bound: f64, integral_objective: bool) -> bool {
+        let upper = self.upper();
+        if upper.is_infinite() {
+            return false;
+        }
+        let effective = if integral_objective {
+            (bound - BOUND_ROUNDING_TOLERANCE * bound.abs().max(1.0)).ceil()
+        } else {
+            bound
+        };
+        effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+    }
+
+    fn limit_reached(&mut self) -> bool {
+        if let Some(limit) = self.settings.time_limit {
+            if self.start.elapsed() >= limit {
+                self.limit_hit = Some(Status::TimeLimit);
+                return true;
+            }
+        }
+        if let Some(limit) = self.settings.node_limit {
+            if self.stats.nodes >= limit {
+                self.limit_hit = Some(Status::NodeLimit);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Tours through one or two nodes (not integer points of the
+    /// formulation).
+    fn enumerate_small_tours(&mut self) {
+        let count = self.instance.node_count();
+        let mut candidates: Vec<Vec<usize>> = Vec::new();
+        match self.instance.route() {
+            RouteKind::Path { .. } => return,
+            RouteKind::DepotTour { depot } => {
+                candidates.push(vec![depot]);
+                candidates.extend((0..count).filter(|&n| n != depot).map(|n| vec![depot, n]));
+            }
+            RouteKind::FreeTour => {
+                for first in 0..count {
+                    candidates.push(vec![first]);
+                    candidates.extend((first + 1..count).map(|second| vec![first, second]));
+                }
+            }
+        }
+        for route in candidates {
+            self.offer(route, "small tour");
+        }
+    }
+
+    fn run(mut self) -> Solution {
+        let instance = self.instance;
+        self.log(|| {
+            format!(
+                "covertour: {} — {} nodes, {} targets, route {:?}, travel weight {}\nsettings: {:?}",
+                instance.name(),
+                instance.node_count(),
+                instance.targets().len(),
+                instance.route(),
+                instance.travel_weight(),
+                self.settings
+            )
+        });
+        self.enumerate_small_tours();
+        if self.settings.heuristics {
+            if let Some(route) = heur::greedy_cover(instance) {
+                let improved = heur::local_search(instance, route);
+                self.offer(improved, "greedy cover");
+            }
+        }
+        let is_tour = !matches!(instance.route(), RouteKind::Path { .. });
+        let (status, bound) = if is_tour && instance.node_count() < 3 {
+            (self.exhausted_status(), self.upper())
+        } else {
+            self.branch_and_cut()
+        };
+        self.stats.time_seconds = self.elapsed();
+        self.stats.primal_integral = self.primal_integral();
+        let route = self.incumbent.as_ref().map(|incumbent| incumbent.route.clone());
+        let bound = if status == Status::Optimal {
+            self.upper()
+        } else {
+            bound
+        };
+        let solution = Solution::from_route(instance, status, route, bound, self.stats.clone());
+        self.log(|| {
+            format!(
+                "status {:?}  objective {:?}  bound {:.9}  nodes {}  lp solves {}  cuts {}+{}+{}  time {:.3}s",
+                solution.status,
+                solution.objective,
+                solution.bound,
+                solution.stats.nodes,
+                solution.stats.lp_solves,
+                solution.stats.cuts_subtour_integer,
+                solution.stats.cuts_subtour_fractional,
+                solution.stats.cuts_coverage,
+                solution.stats.time_seconds
+            )
+        });
+        solution
+    }
+
+    fn exhausted_status(&self) -> Status {
+        if self.incumbent.is_some() {
+            Status::Optimal
+        } else {
+            Status::Infeasible
+        }
+    }
+
+    fn primal_integral(&self) -> f64 {
+        let end = self.elapsed();
+        let Some(best) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
+            return end;
+        };
+        let mut integral = 0.0;
+        let mut last_time = 0.0;
+        let mut last_gap = 1.0;
+        for &(time, value) in &self.history {
+            integral += last_gap * (time - last_time);
+            last_time = time;
+            last_gap = ((value - best) / value.abs().max(best.abs()).max(1e-9)).min(1.0);
+        }
+        integral + last_gap * (end - last_time)
+    }
+
+    fn branch_and_cut(&mut self) -> (Status, f64) {
+        let formulation = Formulation::new(self.instance);
+        let mut model = formulation.model.clone();
+        let mut backend: Box<dyn Relaxation> = match self.settings.backend {
+            Backend::Simplex => Box::new(SimplexBackend::new()),
+            Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
+        };
+        let mut rule = rule_for(self.settings.branching);
+        let mut selector = selector_for(self.settings.node_selection);
+        let mut pseudocosts = Pseudocosts::new(model.column_count());
+        let mut open: Vec<TreeNode> = vec![TreeNode {
+            open: OpenNode {
+                id: self.fresh_id(),
+                bound: f64::NEG_INFINITY,
+                estimate: f64::NEG_INFINITY,
+                depth: 0,
+                fixings: Vec::new(),
+            },
+            origin: None,
+        }];
+        let mut last_children: Vec<u64> = Vec::new();
+        loop {
+            open.retain(|node| !self.prunes(node.open.bound, formulation.integral_objective));
+            let global_bound = open
+                .iter()
+                .map(|node| node.open.bound)
+                .fold(f64::INFINITY, f64::min);
+            if open.is_empty() {
+                return (self.exhausted_status(), self.upper());
+            }
+            let lower = global_bound.min(self.upper());
+            if self.settings.gap_limit > 0.0
+                && self.incumbent.is_some()
+                && relative_gap(self.upper(), lower) <= self.settings.gap_limit
+            {
+                return (Status::GapLimit, lower);
+            }
+            if self.limit_reached() {
+                return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
+            }
+            let plain: Vec<OpenNode> = open.iter().map(|node| node.open.clone()).collect();
+            let context = SelectionContext {
+                last_children: &last_children,
+                incumbent: self.incumbent.as_ref().map(|incumbent| incumbent.objective),
+                global_bound,
+            };
+            let index = selector.select(&plain, context);
+            let node = open.swap_remove(index);
+            self.stats.nodes += 1;
+            let outcome = self.process(
+                &formulation,
+                &mut model,
+                backend.as_mut(),
+                rule.as_mut(),
+                &mut pseudocosts,
+                &node,
+            );
+            last_children.clear();
+            match outcome {
+                NodeOutcome::Done => {}
+                NodeOutcome::Branch(children) => {
+                    for child in children {
+                        last_children.push(child.open.id);
+                        open.push(child);
+                    }
+                }
+                NodeOutcome::Stopped => {
+                    open.push(node);
+                    let lower = open
+                        .iter()
+                        .map(|node| node.open.bound)
+                        .fold(f64::INFINITY, f64::min)
+                        .min(self.upper());
+                    return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
+                }
+            }
+        }
+    }
+
+    fn fresh_id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id - 1
+    }
+
+    /// Solves a node: cut rounds, integer points, heuristics, branching.
+    #[allow(clippy::too_many_arguments)]
+    fn process(
+        &mut self,
+        formulation: &Formulation,
+        model: &mut LpModel,
+        backend: &mut dyn Relaxation,
+        rule: &mut dyn BranchingRule,
+        pseudocosts: &mut Pseudocosts,
+        node: &TreeNode,
+    ) -> NodeOutcome {
+        let integral_objective = formulation.integral_objective;
+        model.lower.clone_from(&formulation.model.lower);
+        model.upper.clone_from(&formulation.model.upper);
+        for &(column, value) in &node.open.fixings {
+            model.lower[column] = value;
+            model.upper[column] = value;
+        }
+        let is_root = node.open.depth == 0;
+        let fractional_allowed = self.settings.fractional_separation
+            && (is_root || self.settings.cut_policy == CutPolicy::EveryNode);
+        let max_rounds = if is_root {
+            self.settings.max_root_rounds
+        } else {
+            self.settings.max_node_rounds
+        };
+        let mut rounds = 0u32;
+        let mut stall_bound = f64::NEG_INFINITY;
+        let mut stall_rounds = 0u32;
+        let (bound, values) = loop {
+            if self.limit_reached() {
+                return NodeOutcome::Stopped;
+            }
+            self.stats.lp_solves += 1;
+            let (lp_bound, values) = match backend.solve(model) {
+                RelaxationOutcome::Optimal { bound, values } => (bound, values),
+                RelaxationOutcome::Infeasible => return NodeOutcome::Done,
+                RelaxationOutcome::Unreliable(reason) => {
+                    self.log(|| format!("unreliable relaxation at node {}: {reason}", node.open.id));
+                    return self.branch_unreliable(formulation, model, node);
+                }
+            };
+            let bound = lp_bound.max(node.open.bound);
+            if rounds == 0 {
+                if let Some(origin) = node.origin {
+                    pseudocosts.record(
+                        origin.column,
+                        origin.value,
+                        origin.up,
+                        bound - origin.parent_bound,
+                    );
+                }
+            }
+            if self.prunes(bound, integral_objective) {
+                return NodeOutcome::Done;
+            }
+            let integral = values
+                .iter()
+                .all(|value| value.min(1.0 - value).abs() <= INTEGRALITY_TOLERANCE);
+            let cutting = integral || (rounds < max_rounds && stall_rounds < TAILING_OFF_ROUNDS);
+            let mut rows = Vec::new();
+            if cutting {
+                rows = self.separate(formulation, &values, integral, fractional_allowed);
+            }
+            if integral && rows.is_empty() {
+                match extract_route(self.instance, formulation, &values) {
+                    Some(route) => {
+                        self.offer(route, "integer relaxation");
+                        return NodeOutcome::Done;
+                    }
+                    None => return self.branch_unreliable(formulation, model, node),
+                }
+            }
+            if rows.is_empty() {
+                break (bound, values);
+            }
+            if is_root {
+                if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs().max(1.0) {
+                    stall_bound = bound;
+                    stall_rounds = 0;
+                } else {
+                    stall_rounds += 1;
+                }
+            }
+            model.rows.extend(rows);
+            rounds += 1;
+        };
+        if is_root {
+            self.stats.root_bound = bound;
+            self.log(|| {
+                format!(
+                    "{:9.3}s  root bound {bound:.9} after {rounds} cut rounds, {} rows",
+                    self.elapsed(),
+                    model.rows.len()
+                )
+            });
+        }
+        if self.settings.heuristics
+            && (is_root || self.stats.nodes % self.settings.heuristic_frequency == 0)
+        {
+            let phi = &values[..formulation.node_count];
+            if let Some(route) = heur::round_relaxation(self.instance, phi) {
+                let improved = heur::local_search(self.instance, route);
+                self.offer(improved, "relaxation rounding");
+            }
+            if self.prunes(bound, integral_objective) {
+                return NodeOutcome::Done;
+            }
+        }
+        self.branch(formulation, model, backend, rule, pseudocosts, node, bound, &values)
+    }
+
+    /// Separates every family at a point and returns the new rows.
+    fn separate(
+        &mut self,
+        formulation: &Formulation,
+        values: &[f64],
+        integral: bool,
+        fractional_allowed: bool,
+    ) -> Vec<LpRow> {
+        let limit = self.settings.max_cuts_per_round;
+        let mut rows = Vec::new();
+        if integral {
+            rows.extend(self.coverage_cuts(formulation, values));
+        }
+        for (cut, row, origin) in separate_subtours(formulation, values, fractional_allowed, limit)
+        {
+            if self.pool.insert(cut) {
+                match origin {
+                    CutOrigin::Component if integral => self.stats.cuts_subtour_integer += 1,
+                    _ => self.stats.cuts_subtour_fractional += 1,
+                }
+                rows.push(row);
+            }
+        }
+        if rows.is_empty() && (fractional_allowed || integral) {
+            let edge_rows = separate_edge_node(formulation, values, limit);
+            self.stats.cuts_subtour_fractional += edge_rows.len() as u64;
+            rows.extend(edge_rows);
+        }
+        rows
+    }
+
+    /// At an integer point whose selection misses a probability demand (the
+    /// relaxation's tolerance can allow that), the cut "select one more
+    /// covering node": `sum_{j in cover, not selected} phi_j >= 1`.
+    fn coverage_cuts(&mut self, formulation: &Formulation, values: &[f64]) -> Vec<LpRow> {
+        let selected: Vec<bool> = values[..formulation.node_count]
+            .iter()
+            .map(|&value| value > 0.5)
+            .collect();
+        let mut rows = Vec::new();
+        for (target, entry) in self.instance.targets().iter().enumerate() {
+            if entry.demand == Demand::ExactlyOne
+                || self.instance.coverage_satisfied(target, &selected)
+            {
+                continue;
+            }
+            let terms: Vec<(usize, f64)> = self
+                .instance
+                .log_cover(target)
+                .iter()
+                .filter(|&&(node, _)| !selected[node])
+                .map(|&(node, _)| (node, 1.0))
+                .collect();
+            self.stats.cuts_coverage += 1;
+            rows.push(LpRow {
+                terms,
+                sense: RowSense::GreaterEqual,
+                rhs: 1.0,
+            });
+        }
+        rows
+    }
+
+    /// Branching when the relaxation gave no usable point: split on the
+    /// first free column (node columns first) without pruning.
+    fn branch_unreliable(
+        &mut self,
+        formulation: &Formulation,
+        model: &LpModel,
+        node: &TreeNode,
+    ) -> NodeOutcome {
+        let free = (0..model.column_count()).find(|&column| model.lower[column] < model.upper[column]);
+        let Some(column) = free else {
+            // Everything is fixed: the point is the fixing itself.
+            if let Some(route) = extract_route(self.instance, formulation, &model.lower) {
+                self.offer(route, "fixed point");
+            }
+            return NodeOutcome::Done;
+        };
+        let children = [0.0, 1.0]
+            .into_iter()
+            .map(|value| self.child(node, column, value, node.open.bound, node.open.bound, None))
+            .collect();
+        NodeOutcome::Branch(children)
+    }
+
+    fn child(
+        &mut self,
+        node: &TreeNode,
+        column: usize,
+        value: f64,
+        bound: f64,
+        estimate: f64,
+        origin: Option<BranchOrigin>,
+    ) -> TreeNode {
+        let mut fixings = node.open.fixings.clone();
+        fixings.push((column, value));
+        TreeNode {
+            open: OpenNode {
+                id: self.fresh_id(),
+                bound,
+                estimate,
+                depth: node.open.depth + 1,
+                fixings,
+            },
+            origin,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn branch(
+        &mut self,
+        formulation: &Formulation,
+        model: &LpModel,
+        backend: &mut dyn Relaxation,
+        rule: &mut dyn BranchingRule,
+        pseudocosts: &mut Pseudocosts,
+        node: &TreeNode,
+        bound: f64,
+        values: &[f64],
+    ) -> NodeOutcome {
+        let fractional = |range: std::ops::Range<usize>| -> Vec<Candidate> {
+            range
+                .filter(|&column| {
+                    let value = values[column];
+                    value > INTEGRALITY_TOLERANCE && value < 1.0 - INTEGRALITY_TOLERANCE
+                })
+                .map(|column| Candidate {
+                    column,
+                    value: values[column],
+                })
+                .collect()
+        };
+        let mut candidates = fractional(0..formulation.node_count);
+        if candidates.is_empty() {
+            candidates = fractional(formulation.node_count..model.column_count());
+        }
+        if candidates.is_empty() {
+            return self.branch_unreliable(formulation, model, node);
+        }
+        let integral_objective = formulation.integral_objective;
+        let upper = self.upper();
+        let mut probes = 0u64;
+        let mut probe = |column: usize, value: f64| -> ProbeResult {
+            probes += 1;
+            match backend.probe(model, column, value) {
+                RelaxationOutcome::Optimal { bound, .. } => {
+                    let cut_off = upper.is_finite() && {
+                        let effective = if integral_objective {
+                            (bound - BOUND_ROUNDING_TOLERANCE * bound.abs().max(1.0)).ceil()
+                        } else {
+                            bound
+                        };
+                        effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+                    };
+                    if cut_off {
+                        ProbeResult::Infeasible
+                    } else {
+                        ProbeResult::Bound(bound)
+                    }
+                }
+                RelaxationOutcome::Infeasible => ProbeResult::Infeasible,
+                RelaxationOutcome::Unreliable(_) => ProbeResult::Unknown,
+            }
+        };
+        let mut context = BranchContext {
+            candidates: &candidates,
+            bound,
+            pseudocosts,
+            probe: &mut probe,
+            reliability_threshold: self.settings.reliability_threshold,
+            strong_candidates: self.settings.strong_candidates,
+        };
+        let BranchingResult::Branched { column, down, up } = rule.choose(&mut context);
+        self.stats.lp_solves += probes;
+        let integrality_cost: f64 = candidates
+            .iter()
+            .filter(|candidate| candidate.column != column)
+            .map(|candidate| {
+                let (down, up) = pseudocosts.estimate(candidate.column, candidate.value);
+                down.min(up)
+            })
+            .sum();
+        let value = values[column];
+        let (down_gain, up_gain) = pseudocosts.estimate(column, value);
+        let mut children = Vec::new();
+        for (direction, probe_result, gain) in [(0.0, down, down_gain), (1.0, up, up_gain)] {
+            let child_bound = match probe_result {
+                Some(ProbeResult::Infeasible) => continue,
+                Some(ProbeResult::Bound(child)) => child.max(bound),
+                _ => bound,
+            };
+            let estimate = child_bound.max(bound + gain) + integrality_cost;
+            let origin = BranchOrigin {
+                column,
+                value,
+                up: direction == 1.0,
+                parent_bound: bound,
+            };
+            let child = self.child(node, column, direction, child_bound, estimate, Some(origin));
+            children.push(child);
+        }
+        // The preferred child (smaller estimate, ties to the up child) last:
+        // depth-first selection takes the newest node.
+        if children.len() == 2 && children[0].open.estimate < children[1].open.estimate {
+            children.swap(0, 1);
+            let (first, second) = (children[0].open.id, children[1].open.id);
+            children[0].open.id = second;
+            children[1].open.id = first;
+        }
+        NodeOutcome::Branch(children)
+    }
+}
+
+/// The route of an integer point, if it is one legal route.
+fn extract_route(instance: &Instance, formulation: &Formulation, values: &[f64]) -> Option<Vec<usize>> {
+    let count = formulation.node_count;
+    let selected: Vec<usize> = (0..count).filter(|&node| values[node] > 0.5).collect();
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        if values[formulation.edge_column(edge)] > 0.5 {
+            neighbours[first].push(second);
+            neighbours[second].push(first);
+        }
+    }
+    let first = match formulation.root {
+        Root::Virtual { start, .. } => start,
+        _ => match instance.route() {
+            RouteKind::DepotTour { depot } => depot,
+            _ => *selected.first()?,
+        },
+    };
+    let mut route = vec![first];
+    let mut visited = vec![false; count];
+    visited[first] = true;
+    let mut current = first;
+    while let Some(&next) = neighbours[current].iter().find(|&&next| !visited[next]) {
+        visited[next] = true;
+        route.push(next);
+        current = next;
+    }
+    if route.len() != selected.len() {
+        return None;
+    }
+    instance.check_route(&route).ok()?;
+    Some(route)
+}

@@ -1,0 +1,223 @@
+//! Solver settings: a validated builder with the default written beside each
+//! field.
+
+use std::time::Duration;
+
+use thiserror::Error;
+
+/// Which open node the search processes next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum NodeSelection {
+    /// The open node with the smallest lower bound.
+    BestBound,
+    /// The most recently created node (a stack), better child first.
+    DepthFirst,
+    /// Dive into a child of the last node while its bound stays within the
+    /// plunge window, otherwise the node with the best estimate (bound plus
+    /// the pseudocost cost of making its relaxation integral).
+    BestEstimate,
+}
+
+/// How the branching variable is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Branching {
+    /// The variable whose value is closest to 1/2 (node variables first).
+    MostFractional,
+    /// The best product score of pseudocost estimates (learned from the
+    /// observed bound changes of earlier branchings).
+    Pseudocost,
+    /// Reliability branching: strong branching on candidates whose
+    /// pseudocosts are not yet reliable, pseudocosts otherwise.
+    Reliability,
+}
+
+/// Which relaxation backend solves the linear programs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Backend {
+    /// Warm-started dual simplex (the `microlp` crate), re-solved in place.
+    Simplex,
+    /// Interior point (the `clarabel` crate), rebuilt for every solve.
+    InteriorPoint,
+}
+
+/// Where fractional subtour cuts are separated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum CutPolicy {
+    /// At the root only (integer points are always separated everywhere, as
+    /// correctness requires).
+    RootOnly,
+    /// At every node.
+    EveryNode,
+}
+
+/// How much the solver prints to standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Verbosity {
+    /// Nothing.
+    Quiet,
+    /// A header, one line per improvement, a summary.
+    Normal,
+}
+
+/// A setting out of range.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SettingsError {
+    /// A numeric setting is out of its range.
+    #[error("setting {name} = {value} is invalid: expected {expected}")]
+    OutOfRange {
+        /// The setting.
+        name: &'static str,
+        /// The value.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+}
+
+/// Solver settings. Build with [`Settings::default`] and the `with_*`
+/// methods, then [`Settings::validate`] (done by [`crate::solve`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    /// Wall-clock limit. Default: none.
+    pub time_limit: Option<Duration>,
+    /// Limit on branch-and-bound nodes. Default: none.
+    pub node_limit: Option<u64>,
+    /// Stop when the relative gap is at most this. Default: 0 (prove
+    /// optimality, up to [`crate::search::PRUNE_TOLERANCE`]).
+    pub gap_limit: f64,
+    /// Node selection. Default: [`NodeSelection::BestEstimate`].
+    pub node_selection: NodeSelection,
+    /// Branching rule. Default: [`Branching::Reliability`].
+    pub branching: Branching,
+    /// Relaxation backend. Default: [`Backend::Simplex`] (measured faster; see
+    /// the README).
+    pub backend: Backend,
+    /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
+    pub cut_policy: CutPolicy,
+    /// Whether fractional points are separated by minimum cuts at all
+    /// (integer points always are). Default: true.
+    pub fractional_separation: bool,
+    /// Whether primal heuristics run. Default: true.
+    pub heuristics: bool,
+    /// Maximum cut rounds at the root. Default: 200.
+    pub max_root_rounds: u32,
+    /// Maximum cut rounds at other nodes. Default: 10.
+    pub max_node_rounds: u32,
+    /// Maximum cuts added per round. Default: 50.
+    pub max_cuts_per_round: usize,
+    /// Number of strong-branching observations after which a variable's
+    /// pseudocost counts as reliable (reliability branching). Default: 4.
+    pub reliability_threshold: u32,
+    /// Maximum candidates strong-branched per node. Default: 8.
+    pub strong_candidates: usize,
+    /// Run the LP-rounding heuristic every this many nodes. Default: 10.
+    pub heuristic_frequency: u64,
+    /// Log to standard error. Default: [`Verbosity::Quiet`].
+    pub verbosity: Verbosity,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            time_limit: None,
+            node_limit: None,
+            gap_limit: 0.0,
+            node_selection: NodeSelection::BestEstimate,
+            branching: Branching::Reliability,
+            backend: Backend::Simplex,
+            cut_policy: CutPolicy::EveryNode,
+            fractional_separation: true,
+            heuristics: true,
+            max_root_rounds: 200,
+            max_node_rounds: 10,
+            max_cuts_per_round: 50,
+            reliability_threshold: 4,
+            strong_candidates: 8,
+            heuristic_frequency: 10,
+            verbosity: Verbosity::Quiet,
+        }
+    }
+}
+
+impl Settings {
+    /// Sets the time limit.
+    pub fn with_time_limit(mut self, limit: Duration) -> Self {
+        self.time_limit = Some(limit);
+        self
+    }
+    /// Sets the node limit.
+    pub fn with_node_limit(mut self, limit: u64) -> Self {
+        self.node_limit = Some(limit);
+        self
+    }
+    /// Sets the relative gap limit.
+    pub fn with_gap_limit(mut self, gap: f64) -> Self {
+        self.gap_limit = gap;
+        self
+    }
+    /// Sets the node selection.
+    pub fn with_node_selection(mut self, selection: NodeSelection) -> Self {
+        self.node_selection = selection;
+        self
+    }
+    /// Sets the branching rule.
+    pub fn with_branching(mut self, branching: Branching) -> Self {
+        self.branching = branching;
+        self
+    }
+    /// Sets the relaxation backend.
+    pub fn with_backend(mut self, backend: Backend) -> Self {
+        self.backend = backend;
+        self
+    }
+    /// Sets the cut policy.
+    pub fn with_cut_policy(mut self, policy: CutPolicy) -> Self {
+        self.cut_policy = policy;
+        self
+    }
+    /// Turns fractional separation on or off.
+    pub fn with_fractional_separation(mut self, enabled: bool) -> Self {
+        self.fractional_separation = enabled;
+        self
+    }
+    /// Turns the primal heuristics on or off.
+    pub fn with_heuristics(mut self, enabled: bool) -> Self {
+        self.heuristics = enabled;
+        self
+    }
+    /// Sets the verbosity.
+    pub fn with_verbosity(mut self, verbosity: Verbosity) -> Self {
+        self.verbosity = verbosity;
+        self
+    }
+
+    /// Checks every numeric setting.
+    ///
+    /// # Errors
+    /// [`SettingsError::OutOfRange`] naming the setting.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(self.gap_limit >= 0.0 && self.gap_limit.is_finite()) {
+            return Err(SettingsError::OutOfRange {
+                name: "gap_limit",
+                value: self.gap_limit,
+                expected: "a finite number >= 0",
+            });
+        }
+        if self.max_cuts_per_round == 0 {
+            return Err(SettingsError::OutOfRange {
+                name: "max_cuts_per_round",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        if self.heuristic_frequency == 0 {
+            return Err(SettingsError::OutOfRange {
+                name: "heuristic_frequency",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        Ok(())
+    }
+}
