@@ -193,6 +193,8 @@ impl TsplibRule {
                 }
             }
             TsplibRule::Geo => {
+                // TSPLIB95 defines PI as exactly 3.141592, not the true constant.
+                #[allow(clippy::approx_constant)]
                 const PI: f64 = 3.141592;
                 const EARTH_RADIUS: f64 = 6378.388;
                 let radians = |value: f64| {
@@ -687,6 +689,7 @@ impl Instance {
                 }
             }
         }
+        #[allow(clippy::needless_range_loop)]
         for node in 0..count {
             if self.is_required(node) && !selected[node] {
                 return Err(format!("required node {node} is not visited"));
