@@ -115,6 +115,25 @@ pub enum ReadError {
         /// What is wrong, naming the field and the value.
         message: String,
     },
+    /// The file is larger than the reader accepts.
+    #[error("{file}: the file has {size} bytes, more than the accepted {limit}")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Its size in bytes.
+        size: u64,
+        /// The limit in bytes.
+        limit: u64,
+    },
+    /// The format of the file could be recognised neither from its content
+    /// nor from its extension.
+    #[error(
+        "{file}: unknown file format (expected covertour/1 JSON, TSPLIB .tsp or GTSPLIB .gtsp)"
+    )]
+    UnknownFormat {
+        /// The file.
+        file: String,
+    },
     /// The file parsed but describes an invalid instance.
     #[error("{file}: {source}")]
     Model {

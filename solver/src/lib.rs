@@ -55,6 +55,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod io;
 pub mod model;
 pub mod solution;
 

@@ -1,0 +1,248 @@
+//! Reading and writing instance files: the project's own JSON format
+//! ([`json`], `covertour/1`), TSPLIB `.tsp` and GTSPLIB `.gtsp`
+//! ([`tsplib`]).
+//!
+//! [`read_instance_file`] recognises the format ([`detect_format`]) and
+//! refuses files larger than [`MAX_FILE_BYTES`].
+
+pub mod json;
+pub mod tsplib;
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::error::ReadError;
+use crate::model::Instance;
+
+pub use json::{read_json_str, to_json_string};
+pub use tsplib::{read_gtsplib_str, read_tsplib_str};
+
+/// Largest file [`read_instance_file`] accepts, in bytes (256 MiB).
+pub const MAX_FILE_BYTES: u64 = 256 * 1024 * 1024;
+
+/// The instance file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileFormat {
+    /// The project's JSON format `covertour/1`.
+    Json,
+    /// A TSPLIB symmetric TSP file (`.tsp`).
+    Tsplib,
+    /// A GTSPLIB generalized TSP file (`.gtsp`).
+    Gtsplib,
+}
+
+/// What the content of a file says about its format, if anything.
+fn format_from_content(text: &str) -> Option<FileFormat> {
+    if text.trim_start().starts_with('{') {
+        return Some(FileFormat::Json);
+    }
+    let mut tsplib = false;
+    for line in text.lines() {
+        let line = line.trim();
+        if !line.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            continue;
+        }
+        let (keyword, value) = match line.split_once(':') {
+            Some((keyword, value)) => (keyword.trim(), value.trim()),
+            None => (line, ""),
+        };
+        match (keyword, value) {
+            ("GTSP_SETS" | "GTSP_SET_SECTION", _) | ("TYPE", "GTSP") => {
+                return Some(FileFormat::Gtsplib)
+            }
+            ("TYPE", "TSP") | ("NODE_COORD_SECTION" | "EDGE_WEIGHT_SECTION", _) => tsplib = true,
+            ("EOF", _) => break,
+            _ => {}
+        }
+    }
+    tsplib.then_some(FileFormat::Tsplib)
+}
+
+/// What the extension of a path says about its format (case-insensitive).
+fn format_from_extension(path: &Path) -> Option<FileFormat> {
+    let extension = path.extension()?.to_str()?.to_ascii_lowercase();
+    match extension.as_str() {
+        "json" => Some(FileFormat::Json),
+        "tsp" => Some(FileFormat::Tsplib),
+        "gtsp" => Some(FileFormat::Gtsplib),
+        _ => None,
+    }
+}
+
+/// Recognises the format of a file, by content first (a JSON object starting
+/// with `{`; a `GTSP_SETS`, `GTSP_SET_SECTION` or `TYPE: GTSP` line for
+/// GTSPLIB; `TYPE: TSP`, `NODE_COORD_SECTION` or `EDGE_WEIGHT_SECTION` for
+/// TSPLIB), then by the extension `.json`, `.tsp` or `.gtsp`.
+pub fn detect_format(path: &Path, text: &str) -> Option<FileFormat> {
+    format_from_content(text).or_else(|| format_from_extension(path))
+}
+
+/// Reads an instance from text in the given format. `file_name` names the
+/// source in error messages (and gives the default instance name).
+///
+/// # Errors
+/// The [`ReadError`] of the format's reader.
+pub fn read_instance_str(
+    text: &str,
+    file_name: &str,
+    format: FileFormat,
+) -> Result<Instance, ReadError> {
+    match format {
+        FileFormat::Json => read_json_str(text, file_name),
+        FileFormat::Tsplib => read_tsplib_str(text, file_name),
+        FileFormat::Gtsplib => read_gtsplib_str(text, file_name),
+    }
+}
+
+/// Reads an instance file, recognising its format with [`detect_format`].
+///
+/// # Errors
+/// [`ReadError::Io`] if the file cannot be read, [`ReadError::TooLarge`]
+/// beyond [`MAX_FILE_BYTES`], [`ReadError::Syntax`] if it is not UTF-8 text
+/// (with the line of the first bad byte), [`ReadError::UnknownFormat`] if
+/// the format cannot be recognised, and otherwise the reader's errors.
+pub fn read_instance_file(path: &Path) -> Result<Instance, ReadError> {
+    let file_name = path.display().to_string();
+    let text = read_text_capped(path, &file_name)?;
+    let format = detect_format(path, &text).ok_or_else(|| ReadError::UnknownFormat {
+        file: file_name.clone(),
+    })?;
+    read_instance_str(&text, &file_name, format)
+}
+
+/// Reads a whole file as UTF-8, refusing more than [`MAX_FILE_BYTES`]
+/// (checked on the metadata and again while reading).
+fn read_text_capped(path: &Path, file_name: &str) -> Result<String, ReadError> {
+    let io_error = |source| ReadError::Io {
+        file: file_name.to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io_error)?;
+    let too_large = |size| ReadError::TooLarge {
+        file: file_name.to_string(),
+        size,
+        limit: MAX_FILE_BYTES,
+    };
+    let size = file.metadata().map_err(io_error)?.len();
+    if size > MAX_FILE_BYTES {
+        return Err(too_large(size));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_error)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_large(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|error| {
+        let valid = error.utf8_error().valid_up_to();
+        let line = 1 + error.as_bytes()[..valid]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        ReadError::Syntax {
+            file: file_name.to_string(),
+            line,
+            message: format!("the file is not UTF-8 text (invalid byte at offset {valid})"),
+        }
+    })
+}
+
+/// Writes an instance as pretty-printed `covertour/1` JSON
+/// ([`to_json_string`]), with a final newline.
+///
+/// # Errors
+/// [`ReadError::Io`] if the file cannot be written.
+pub fn write_json_file(instance: &Instance, path: &Path) -> Result<(), ReadError> {
+    let mut text = to_json_string(instance);
+    text.push('\n');
+    std::fs::write(path, text).map_err(|source| ReadError::Io {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detects_by_content_then_extension() {
+        let path = Path::new("x.txt");
+        assert_eq!(
+            detect_format(path, "  {\"format\": 1}"),
+            Some(FileFormat::Json)
+        );
+        assert_eq!(
+            detect_format(path, "NAME: a\nTYPE: TSP\nDIMENSION: 3\n"),
+            Some(FileFormat::Tsplib)
+        );
+        assert_eq!(
+            detect_format(path, "NAME: a\nTYPE : GTSP\n"),
+            Some(FileFormat::Gtsplib)
+        );
+        assert_eq!(
+            detect_format(
+                path,
+                "DIMENSION: 3\nNODE_COORD_SECTION\n1 0 0\nGTSP_SET_SECTION:\n"
+            ),
+            Some(FileFormat::Gtsplib)
+        );
+        assert_eq!(
+            detect_format(path, "DIMENSION: 3\nEDGE_WEIGHT_SECTION\n"),
+            Some(FileFormat::Tsplib)
+        );
+        assert_eq!(detect_format(path, "hello"), None);
+        assert_eq!(
+            detect_format(Path::new("a.GTSP"), "hello"),
+            Some(FileFormat::Gtsplib)
+        );
+        assert_eq!(
+            detect_format(Path::new("a.tsp"), ""),
+            Some(FileFormat::Tsplib)
+        );
+        assert_eq!(
+            detect_format(Path::new("a.json"), ""),
+            Some(FileFormat::Json)
+        );
+    }
+
+    #[test]
+    fn file_round_trip_and_errors() {
+        let directory = std::env::temp_dir().join(format!("covertour-io-{}", std::process::id()));
+        std::fs::create_dir_all(&directory).unwrap();
+        let tsp = directory.join("three.tsp");
+        std::fs::write(
+            &tsp,
+            "TYPE: TSP\nDIMENSION: 3\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 0\n2 3 4\n3 6 8\n",
+        )
+        .unwrap();
+        let instance = read_instance_file(&tsp).unwrap();
+        assert_eq!(instance.name(), "three");
+        let json = directory.join("three.out");
+        write_json_file(&instance, &json).unwrap();
+        let again = read_instance_file(&json).unwrap();
+        assert_eq!(again.nodes(), instance.nodes());
+        assert_eq!(again.distance(0, 2), 10.0);
+
+        let binary = directory.join("bad.tsp");
+        std::fs::write(&binary, b"TYPE: TSP\n\xff\xfe").unwrap();
+        match read_instance_file(&binary) {
+            Err(ReadError::Syntax {
+                line: 2, message, ..
+            }) => assert!(message.contains("UTF-8")),
+            other => panic!("unexpected {other:?}"),
+        }
+        let unknown = directory.join("what.txt");
+        std::fs::write(&unknown, "hello").unwrap();
+        assert!(matches!(
+            read_instance_file(&unknown),
+            Err(ReadError::UnknownFormat { .. })
+        ));
+        assert!(matches!(
+            read_instance_file(&directory.join("absent.json")),
+            Err(ReadError::Io { .. })
+        ));
+        std::fs::remove_dir_all(&directory).unwrap();
+    }
+}
