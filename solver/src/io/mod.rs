@@ -245,4 +245,116 @@ mod tests {
         ));
         std::fs::remove_dir_all(&directory).unwrap();
     }
+
+    mod never_panic {
+        use super::*;
+        use proptest::prelude::*;
+
+        fn read_all(text: &str) {
+            for format in [FileFormat::Json, FileFormat::Tsplib, FileFormat::Gtsplib] {
+                let _ = read_instance_str(text, "fuzz", format);
+            }
+            let _ = detect_format(Path::new("fuzz.tsp"), text);
+        }
+
+        /// Lines built from TSPLIB/GTSPLIB keywords and number-like tokens.
+        fn tsplib_like() -> impl Strategy<Value = String> {
+            let keyword = prop_oneof![
+                Just("NAME: x".to_string()),
+                Just("TYPE: TSP".to_string()),
+                Just("TYPE : GTSP".to_string()),
+                (0u64..8).prop_map(|n| format!("DIMENSION: {n}")),
+                Just("DIMENSION: 1000000000".to_string()),
+                (0u64..5).prop_map(|n| format!("GTSP_SETS: {n}")),
+                prop::sample::select(vec![
+                    "EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT", "MAN_2D"
+                ])
+                .prop_map(|rule| format!("EDGE_WEIGHT_TYPE: {rule}")),
+                prop::sample::select(vec![
+                    "FULL_MATRIX",
+                    "UPPER_ROW",
+                    "LOWER_ROW",
+                    "UPPER_DIAG_ROW",
+                    "LOWER_DIAG_ROW",
+                    "FUNCTION"
+                ])
+                .prop_map(|format| format!("EDGE_WEIGHT_FORMAT: {format}")),
+                Just("NODE_COORD_SECTION".to_string()),
+                Just("EDGE_WEIGHT_SECTION".to_string()),
+                Just("DISPLAY_DATA_SECTION".to_string()),
+                Just("GTSP_SET_SECTION:".to_string()),
+                Just("EOF".to_string()),
+                "[-0-9 .eNaif]{0,24}",
+                prop::collection::vec(-2i64..9, 0..8).prop_map(|numbers| numbers
+                    .iter()
+                    .map(i64::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" ")),
+            ];
+            prop::collection::vec(keyword, 0..40).prop_map(|lines| lines.join("\n"))
+        }
+
+        /// JSON-ish text built from the covertour/1 vocabulary.
+        fn json_like() -> impl Strategy<Value = String> {
+            let piece = prop::sample::select(vec![
+                "{",
+                "}",
+                "[",
+                "]",
+                ",",
+                ":",
+                "\"format\"",
+                "\"covertour/1\"",
+                "\"route\"",
+                "\"path\"",
+                "\"tour\"",
+                "\"start\"",
+                "\"end\"",
+                "\"nodes\"",
+                "\"cost\"",
+                "\"x\"",
+                "\"y\"",
+                "\"distance\"",
+                "\"matrix\"",
+                "\"euclidean\"",
+                "\"targets\"",
+                "\"delta\"",
+                "\"cover\"",
+                "\"exactly_one\"",
+                "true",
+                "0",
+                "1",
+                "0.5",
+                "-1",
+                "1e400",
+                "\"travel_weight\"",
+                "\"é\"",
+            ]);
+            prop::collection::vec(piece, 0..60).prop_map(|pieces| pieces.concat())
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(256))]
+
+            #[test]
+            fn arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+                read_all(&String::from_utf8_lossy(&bytes));
+            }
+
+            #[test]
+            fn arbitrary_strings(text in "\\PC{0,256}") {
+                read_all(&text);
+            }
+
+            #[test]
+            fn tsplib_like_text(text in tsplib_like()) {
+                read_all(&text);
+            }
+
+            #[test]
+            fn json_like_text(text in json_like()) {
+                read_all(&text);
+            }
+        }
+    }
 }
