@@ -59,6 +59,7 @@ pub mod cuts;
 pub mod error;
 pub mod formulation;
 pub mod heur;
+pub mod io;
 pub mod model;
 pub mod nodesel;
 pub mod relax;
