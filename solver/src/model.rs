@@ -193,6 +193,8 @@ impl TsplibRule {
                 }
             }
             TsplibRule::Geo => {
+                // TSPLIB95 prescribes this truncated value, not `std::f64::consts::PI`.
+                #[allow(clippy::approx_constant)]
                 const PI: f64 = 3.141592;
                 const EARTH_RADIUS: f64 = 6378.388;
                 let radians = |value: f64| {
@@ -687,8 +689,8 @@ impl Instance {
                 }
             }
         }
-        for node in 0..count {
-            if self.is_required(node) && !selected[node] {
+        for (node, &visited) in selected.iter().enumerate() {
+            if self.is_required(node) && !visited {
                 return Err(format!("required node {node} is not visited"));
             }
         }
