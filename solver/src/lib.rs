@@ -55,8 +55,11 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod exact;
 pub mod model;
 pub mod solution;
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub use error::{ModelError, ReadError};
 pub use model::Instance;
