@@ -56,6 +56,7 @@
 
 pub mod error;
 pub mod exact;
+pub mod heur;
 pub mod model;
 pub mod solution;
 #[cfg(test)]

@@ -1,0 +1,210 @@
+use proptest::prelude::*;
+
+use super::*;
+use crate::exact::{solve_exact, ExactLimits};
+use crate::model::{Demand, Distances, Instance, Node, RouteKind, Target};
+use crate::test_support::{instance_strategy, Rng};
+use crate::Status;
+
+/// A random sequence through all nodes that respects the route's fixed ends.
+fn shuffled_route(instance: &Instance, seed: u64) -> Vec<usize> {
+    let mut rng = Rng::new(seed);
+    let count = instance.node_count();
+    let mut route: Vec<usize> = (0..count).collect();
+    for index in (1..count).rev() {
+        route.swap(index, rng.below(index + 1));
+    }
+    let place = |route: &mut Vec<usize>, node: usize, at: usize| {
+        let from = route.iter().position(|&entry| entry == node).unwrap();
+        route.swap(from, at);
+    };
+    match instance.route() {
+        RouteKind::Path { start, end } => {
+            place(&mut route, start, 0);
+            place(&mut route, end, count - 1);
+        }
+        RouteKind::DepotTour { depot } => place(&mut route, depot, 0),
+        RouteKind::FreeTour => {}
+    }
+    route
+}
+
+fn sorted(route: &[usize]) -> Vec<usize> {
+    let mut nodes = route.to_vec();
+    nodes.sort_unstable();
+    nodes
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn improve_route_keeps_nodes_and_never_lengthens(
+        instance in instance_strategy(1, 14),
+        seed in any::<u64>(),
+    ) {
+        let mut route = shuffled_route(&instance, seed);
+        let before = instance.route_travel(&route);
+        let nodes = sorted(&route);
+        improve_route(&instance, &mut route);
+        prop_assert_eq!(sorted(&route), nodes);
+        prop_assert!(instance.route_travel(&route) <= before + 1e-9);
+        match instance.route() {
+            RouteKind::Path { start, end } => {
+                prop_assert_eq!(route[0], start);
+                prop_assert_eq!(*route.last().unwrap(), end);
+            }
+            RouteKind::DepotTour { depot } => prop_assert_eq!(route[0], depot),
+            RouteKind::FreeTour => {}
+        }
+    }
+
+    #[test]
+    fn heuristics_return_valid_routes(
+        instance in instance_strategy(1, 14),
+        seed in any::<u64>(),
+    ) {
+        let everything: Vec<usize> = (0..instance.node_count()).collect();
+        let through = route_through(&instance, &everything);
+        prop_assert_eq!(sorted(&through), everything.clone());
+        if let Some(route) = greedy_cover(&instance) {
+            prop_assert_eq!(instance.check_route(&route), Ok(()));
+            let value = instance.objective_of(&route);
+            let improved = local_search(&instance, route);
+            prop_assert_eq!(instance.check_route(&improved), Ok(()));
+            prop_assert!(instance.objective_of(&improved) <= value + 1e-9);
+        }
+        let mut rng = Rng::new(seed);
+        let phi: Vec<f64> = (0..instance.node_count()).map(|_| rng.below(5) as f64 / 4.0).collect();
+        if let Some(route) = round_relaxation(&instance, &phi) {
+            prop_assert_eq!(instance.check_route(&route), Ok(()));
+            let improved = local_search(&instance, route);
+            prop_assert_eq!(instance.check_route(&improved), Ok(()));
+        }
+    }
+
+    #[test]
+    fn heuristics_never_beat_the_optimum(instance in instance_strategy(1, 9)) {
+        let exact = solve_exact(&instance, &ExactLimits::default()).unwrap();
+        let greedy = greedy_cover(&instance);
+        let Some(optimum) = exact.objective else {
+            prop_assert_eq!(exact.status, Status::Infeasible);
+            prop_assert!(greedy.is_none());
+            return Ok(());
+        };
+        // Routing the optimal selection is valid and no better than optimal.
+        let through = route_through(&instance, &exact.selected);
+        prop_assert_eq!(instance.check_route(&through), Ok(()));
+        prop_assert!(instance.objective_of(&through) >= optimum - 1e-9);
+        // Rounding the optimum itself gives a valid route.
+        let mut phi = vec![0.0; instance.node_count()];
+        for &node in &exact.selected {
+            phi[node] = 1.0;
+        }
+        if let Some(route) = round_relaxation(&instance, &phi) {
+            prop_assert_eq!(instance.check_route(&route), Ok(()));
+            prop_assert!(instance.objective_of(&route) >= optimum - 1e-9);
+        }
+        if let Some(route) = greedy {
+            let value = instance.objective_of(&route);
+            prop_assert!(value >= optimum - 1e-9, "greedy {} below optimum {}", value, optimum);
+            let improved = local_search(&instance, route);
+            prop_assert!(instance.objective_of(&improved) >= optimum - 1e-9);
+        }
+    }
+}
+
+fn euclidean(route: RouteKind, points: &[(f64, f64)], targets: Vec<Target>) -> Instance {
+    let nodes = points
+        .iter()
+        .map(|&position| Node {
+            position: Some(position),
+            ..Node::with_cost(0.0)
+        })
+        .collect();
+    Instance::new("hand", route, nodes, Distances::Euclidean, 1.0, targets).unwrap()
+}
+
+fn cluster(members: &[usize]) -> Target {
+    Target {
+        demand: Demand::ExactlyOne,
+        cover: members.iter().map(|&node| (node, 0.0)).collect(),
+    }
+}
+
+#[test]
+fn two_opt_uncrosses_a_square() {
+    let square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, -1.0)];
+    let targets = (0..5).map(|node| cluster(&[node])).collect();
+    let instance = euclidean(RouteKind::DepotTour { depot: 0 }, &square, targets);
+    // 0 -> 4 -> 1 -> 3 -> 2 -> 0 crosses itself twice.
+    let mut route = vec![0, 4, 1, 3, 2];
+    let before = instance.route_travel(&route);
+    improve_route(&instance, &mut route);
+    let expected = 3.0 + 2.0 * (1.25f64).sqrt();
+    assert!(before > expected + 0.5);
+    assert!(
+        (instance.route_travel(&route) - expected).abs() < 1e-9,
+        "{route:?}"
+    );
+    assert_eq!(route[0], 0);
+}
+
+#[test]
+fn two_opt_alone_fixes_a_crossing_path() {
+    let points = [
+        (0.0, 0.0),
+        (1.0, 1.0),
+        (1.0, 0.0),
+        (2.0, 1.0),
+        (2.0, 0.0),
+        (3.0, 0.0),
+    ];
+    let targets = (0..6).map(|node| cluster(&[node])).collect();
+    let instance = euclidean(RouteKind::Path { start: 0, end: 5 }, &points, targets);
+    let mut route = vec![0, 1, 4, 3, 2, 5];
+    improve_route(&instance, &mut route);
+    assert_eq!(instance.check_route(&route), Ok(()));
+    assert!(instance.route_travel(&route) < 5.5, "{route:?}");
+}
+
+#[test]
+fn swap_finds_the_better_cluster_member() {
+    // Clusters {0}, {1}, {2, 3}: member 3 lies almost on the way.
+    let points = [(0.0, 0.0), (10.0, 0.0), (5.0, 8.0), (5.0, 1.0)];
+    let targets = vec![cluster(&[0]), cluster(&[1]), cluster(&[2, 3])];
+    let instance = euclidean(RouteKind::FreeTour, &points, targets);
+    let start = vec![0, 2, 1];
+    assert_eq!(instance.check_route(&start), Ok(()));
+    let better = local_search(&instance, start.clone());
+    assert_eq!(instance.check_route(&better), Ok(()));
+    assert!(better.contains(&3) && !better.contains(&2), "{better:?}");
+    assert!(instance.objective_of(&better) < instance.objective_of(&start));
+    let optimum = solve_exact(&instance, &ExactLimits::default()).unwrap();
+    assert!((instance.objective_of(&better) - optimum.objective.unwrap()).abs() < 1e-9);
+}
+
+#[test]
+fn greedy_picks_one_member_per_cluster_and_covers() {
+    let points = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0), (2.0, 1.0)];
+    let targets = vec![
+        cluster(&[1, 2]),
+        Target {
+            demand: Demand::Probability(0.9),
+            cover: vec![(3, 0.7), (4, 0.7), (2, 0.5)],
+        },
+    ];
+    let instance = euclidean(RouteKind::DepotTour { depot: 0 }, &points, targets);
+    let route = greedy_cover(&instance).unwrap();
+    assert_eq!(instance.check_route(&route), Ok(()));
+    assert_eq!(route[0], 0);
+}
+
+#[test]
+fn free_tour_with_nothing_to_do_is_the_cheapest_node() {
+    let nodes = vec![Node::with_cost(3.0), Node::with_cost(1.0)];
+    let rows = Distances::Matrix(vec![vec![0.0, 1.0], vec![1.0, 0.0]]);
+    let instance = Instance::new("idle", RouteKind::FreeTour, nodes, rows, 1.0, vec![]).unwrap();
+    assert_eq!(greedy_cover(&instance), Some(vec![1]));
+    assert_eq!(round_relaxation(&instance, &[1.0, 0.0]), Some(vec![1]));
+}
