@@ -57,6 +57,7 @@
 pub mod branch;
 pub mod cuts;
 pub mod error;
+pub mod exact;
 pub mod formulation;
 pub mod heur;
 pub mod io;
@@ -66,6 +67,8 @@ pub mod relax;
 pub mod search;
 pub mod settings;
 pub mod solution;
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub use error::{ModelError, ReadError};
 pub use model::Instance;

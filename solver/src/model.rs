@@ -193,7 +193,7 @@ impl TsplibRule {
                 }
             }
             TsplibRule::Geo => {
-                // TSPLIB95 defines PI as exactly 3.141592, not the true constant.
+                // TSPLIB95 prescribes this truncated value, not `std::f64::consts::PI`.
                 #[allow(clippy::approx_constant)]
                 const PI: f64 = 3.141592;
                 const EARTH_RADIUS: f64 = 6378.388;
@@ -689,9 +689,8 @@ impl Instance {
                 }
             }
         }
-        #[allow(clippy::needless_range_loop)]
-        for node in 0..count {
-            if self.is_required(node) && !selected[node] {
+        for (node, &visited) in selected.iter().enumerate() {
+            if self.is_required(node) && !visited {
                 return Err(format!("required node {node} is not visited"));
             }
         }
