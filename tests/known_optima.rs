@@ -28,7 +28,10 @@ fn table(folder: &Path, value_column: &str) -> Vec<Row> {
     let text = std::fs::read_to_string(folder.join("optimal.tsv")).expect("optimal.tsv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
-    let value_index = header.iter().position(|&c| c == value_column).expect("value column");
+    let value_index = header
+        .iter()
+        .position(|&c| c == value_column)
+        .expect("value column");
     let status_index = header.iter().position(|&c| c == "status");
     lines
         .filter(|line| !line.trim().is_empty())
@@ -75,7 +78,10 @@ fn check_folder(folder: &str, value_column: &str, extension: &str) {
             objective <= row.value + tolerance
         };
         if solution.status != Status::Optimal || !agrees {
-            failures.push(format!("{}: {:?} {objective} vs {}", row.name, solution.status, row.value));
+            failures.push(format!(
+                "{}: {:?} {objective} vs {}",
+                row.name, solution.status, row.value
+            ));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");

@@ -75,7 +75,9 @@ impl Pseudocosts {
             .iter()
             .zip(counts)
             .filter(|pair| *pair.1 > 0)
-            .fold((0.0, 0u32), |acc, pair| (acc.0 + pair.0 / *pair.1 as f64, acc.1 + 1));
+            .fold((0.0, 0u32), |acc, pair| {
+                (acc.0 + pair.0 / *pair.1 as f64, acc.1 + 1)
+            });
         if count == 0 {
             1.0
         } else {
@@ -344,9 +346,18 @@ mod tests {
     #[test]
     fn most_fractional_picks_the_half() {
         let candidates = [
-            Candidate { column: 1, value: 0.9 },
-            Candidate { column: 2, value: 0.45 },
-            Candidate { column: 3, value: 0.2 },
+            Candidate {
+                column: 1,
+                value: 0.9,
+            },
+            Candidate {
+                column: 2,
+                value: 0.45,
+            },
+            Candidate {
+                column: 3,
+                value: 0.2,
+            },
         ];
         assert_eq!(run(&mut MostFractional, &candidates), 2);
     }
@@ -354,8 +365,14 @@ mod tests {
     #[test]
     fn strong_branching_finds_the_big_gain() {
         let candidates = [
-            Candidate { column: 1, value: 0.5 },
-            Candidate { column: 3, value: 0.2 },
+            Candidate {
+                column: 1,
+                value: 0.5,
+            },
+            Candidate {
+                column: 3,
+                value: 0.2,
+            },
         ];
         assert_eq!(run(&mut ReliabilityBranching, &candidates), 3);
     }

@@ -45,6 +45,10 @@ pub struct Formulation {
     /// Whether every objective coefficient is an integer, so that every
     /// route's objective is one (bounds may then be rounded up).
     pub integral_objective: bool,
+    /// The exactly-one clusters (member lists).
+    pub clusters: Vec<Vec<usize>>,
+    /// Per node, the first exactly-one cluster it belongs to.
+    pub cluster_of: Vec<Option<usize>>,
 }
 
 /// Objective coefficients within this of an integer count as integers.
@@ -77,12 +81,26 @@ impl Formulation {
                 model.add_column(cost, 0.0, 1.0);
             }
         }
+        let clusters: Vec<Vec<usize>> = instance
+            .targets()
+            .iter()
+            .filter(|target| target.demand == Demand::ExactlyOne)
+            .map(|target| target.cover.iter().map(|entry| entry.0).collect())
+            .collect();
+        let mut cluster_of = vec![None; node_count];
+        for (index, members) in clusters.iter().enumerate() {
+            for &member in members {
+                cluster_of[member].get_or_insert(index);
+            }
+        }
         let mut formulation = Formulation {
             node_count,
             edges,
             root,
             model,
             integral_objective: integral,
+            clusters,
+            cluster_of,
         };
         formulation.add_root_rows(instance);
         formulation
@@ -157,32 +175,99 @@ impl Formulation {
         }
     }
 
-    /// The row of the subtour cut for set `set` (sorted node indices, not
-    /// meeting a [`Root::Set`]), anchored at `anchor` in the set and, for a
-    /// [`Root::Free`] formulation, `partner` outside it.
-    pub fn subtour_row(&self, set: &[usize], anchor: usize, partner: Option<usize>) -> LpRow {
-        let mut inside = vec![false; self.node_count];
+    /// The anchor set of a subtour cut on `set` through node `node`: the
+    /// members of `set` in `node`'s exactly-one cluster (at most one of them
+    /// is visited, so their sum may stand for `phi_node`), or `node` alone.
+    pub fn anchor_set(&self, set: &[usize], node: usize) -> Vec<usize> {
+        match self.cluster_of[node] {
+            Some(cluster) => {
+                let members = &self.clusters[cluster];
+                set.iter()
+                    .copied()
+                    .filter(|member| members.contains(member))
+                    .collect()
+            }
+            None => vec![node],
+        }
+    }
+
+    /// The row of the subtour cut `x(delta(S)) >= 2 phi(A)` for set `set`
+    /// (sorted node indices, not meeting a [`Root::Set`]), anchored at the
+    /// nodes `anchor` of the set (one node, or members of one exactly-one
+    /// cluster) and, for a [`Root::Free`] formulation, `partner` outside it:
+    /// `x(delta(S)) >= 2 (phi(A) + phi_l - 1)`. Virtual root edges at the
+    /// path's ends count as constants.
+    ///
+    /// The row is written in whichever of three forms, equal on the degree
+    /// rows `x(delta(j)) = 2 phi_j - virtual(j)`, has the fewest terms: the
+    /// crossing edges as above, the edges inside `S`
+    /// (`x(E(S)) <= phi(S \ A) [+ 1 - phi_l]`) or the edges inside the
+    /// complement `T` (`x(E(T)) <= phi(T) - phi(A) [- phi_l + 1] +
+    /// (virtual(S) - virtual(T)) / 2`).
+    pub fn subtour_row(&self, set: &[usize], anchor: &[usize], partner: Option<usize>) -> LpRow {
+        let count = self.node_count;
+        let mut inside = vec![false; count];
         for &node in set {
             inside[node] = true;
         }
+        let size = set.len();
+        let rest = count - size;
+        let crossing = size * rest;
+        let within_set = size * size.saturating_sub(1) / 2;
+        let within_rest = rest * rest.saturating_sub(1) / 2;
+        let virtual_in_set: f64 = set.iter().map(|&node| self.virtual_degree(node)).sum();
+        let virtual_total: f64 = (0..count).map(|node| self.virtual_degree(node)).sum();
+        let virtual_in_rest = virtual_total - virtual_in_set;
         let mut terms: Vec<(usize, f64)> = Vec::new();
-        for (edge, &(first, second)) in self.edges.iter().enumerate() {
-            if inside[first] != inside[second] {
-                terms.push((self.edge_column(edge), 1.0));
+        let push_edges = |terms: &mut Vec<(usize, f64)>, keep: &dyn Fn(bool, bool) -> bool| {
+            for (edge, &(first, second)) in self.edges.iter().enumerate() {
+                if keep(inside[first], inside[second]) {
+                    terms.push((self.edge_column(edge), 1.0));
+                }
             }
+        };
+        let mut is_anchor = vec![false; count];
+        for &node in anchor {
+            is_anchor[node] = true;
         }
-        let mut rhs = -set
-            .iter()
-            .map(|&node| self.virtual_degree(node))
-            .sum::<f64>();
-        terms.push((anchor, -2.0));
-        if let Some(partner) = partner {
-            terms.push((partner, -2.0));
-            rhs -= 2.0;
+        if crossing <= within_set.min(within_rest) {
+            push_edges(&mut terms, &|a, b| a != b);
+            let mut rhs = -virtual_in_set;
+            terms.extend(anchor.iter().map(|&node| (node, -2.0)));
+            if let Some(partner) = partner {
+                terms.push((partner, -2.0));
+                rhs -= 2.0;
+            }
+            return LpRow {
+                terms,
+                sense: RowSense::GreaterEqual,
+                rhs,
+            };
+        }
+        let mut rhs = if partner.is_some() { 1.0 } else { 0.0 };
+        if within_set <= within_rest {
+            push_edges(&mut terms, &|a, b| a && b);
+            for &node in set {
+                if !is_anchor[node] {
+                    terms.push((node, -1.0));
+                }
+            }
+            if let Some(partner) = partner {
+                terms.push((partner, 1.0));
+            }
+        } else {
+            push_edges(&mut terms, &|a, b| !a && !b);
+            for node in 0..count {
+                if !inside[node] && Some(node) != partner {
+                    terms.push((node, -1.0));
+                }
+            }
+            terms.extend(anchor.iter().map(|&node| (node, 1.0)));
+            rhs += 0.5 * (virtual_in_set - virtual_in_rest);
         }
         LpRow {
             terms,
-            sense: RowSense::GreaterEqual,
+            sense: RowSense::LessEqual,
             rhs,
         }
     }

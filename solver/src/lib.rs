@@ -59,6 +59,7 @@ pub mod cuts;
 pub mod error;
 pub mod exact;
 pub mod formulation;
+pub mod generate;
 pub mod heur;
 pub mod io;
 pub mod model;

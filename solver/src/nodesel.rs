@@ -55,7 +55,10 @@ pub struct BestBound;
 impl NodeSelector for BestBound {
     fn select(&mut self, open: &[OpenNode], _context: SelectionContext<'_>) -> usize {
         index_of_min(open, |node| {
-            (node.bound, -(node.depth as i64) * (1 << 40) - node.id as i64)
+            (
+                node.bound,
+                -(node.depth as i64) * (1 << 40) - node.id as i64,
+            )
         })
     }
     fn name(&self) -> &'static str {
@@ -103,7 +106,11 @@ impl NodeSelector for BestEstimate {
             .iter()
             .enumerate()
             .filter(|(_, node)| context.last_children.contains(&node.id) && node.estimate <= limit)
-            .min_by(|a, b| a.1.estimate.total_cmp(&b.1.estimate).then(b.1.id.cmp(&a.1.id)));
+            .min_by(|a, b| {
+                a.1.estimate
+                    .total_cmp(&b.1.estimate)
+                    .then(b.1.id.cmp(&a.1.id))
+            });
         if let Some((index, _)) = child {
             return index;
         }

@@ -230,7 +230,10 @@ impl<'a> Search<'a> {
         };
         self.stats.time_seconds = self.elapsed();
         self.stats.primal_integral = self.primal_integral();
-        let route = self.incumbent.as_ref().map(|incumbent| incumbent.route.clone());
+        let route = self
+            .incumbent
+            .as_ref()
+            .map(|incumbent| incumbent.route.clone());
         let bound = if status == Status::Optimal {
             self.upper()
         } else {
@@ -400,11 +403,16 @@ impl<'a> Search<'a> {
                 RelaxationOutcome::Optimal { bound, values } => (bound, values),
                 RelaxationOutcome::Infeasible => return NodeOutcome::Done,
                 RelaxationOutcome::Unreliable(reason) => {
-                    self.log(|| format!("unreliable relaxation at node {}: {reason}", node.open.id));
+                    self.log(|| {
+                        format!("unreliable relaxation at node {}: {reason}", node.open.id)
+                    });
                     return self.branch_unreliable(formulation, model, node);
                 }
             };
             let bound = lp_bound.max(node.open.bound);
+            if is_root {
+                self.stats.root_bound = bound;
+            }
             if rounds == 0 {
                 if let Some(origin) = node.origin {
                     pseudocosts.record(
@@ -450,7 +458,6 @@ impl<'a> Search<'a> {
             rounds += 1;
         };
         if is_root {
-            self.stats.root_bound = bound;
             self.log(|| {
                 format!(
                     "{:9.3}s  root bound {bound:.9} after {rounds} cut rounds, {} rows",
@@ -471,7 +478,16 @@ impl<'a> Search<'a> {
                 return NodeOutcome::Done;
             }
         }
-        self.branch(formulation, model, backend, rule, pseudocosts, node, bound, &values)
+        self.branch(
+            formulation,
+            model,
+            backend,
+            rule,
+            pseudocosts,
+            node,
+            bound,
+            &values,
+        )
     }
 
     /// Separates every family at a point and returns the new rows.
@@ -545,7 +561,8 @@ impl<'a> Search<'a> {
         model: &LpModel,
         node: &TreeNode,
     ) -> NodeOutcome {
-        let free = (0..model.column_count()).find(|&column| model.lower[column] < model.upper[column]);
+        let free =
+            (0..model.column_count()).find(|&column| model.lower[column] < model.upper[column]);
         let Some(column) = free else {
             // Everything is fixed: the point is the fixing itself.
             if let Some(route) = extract_route(self.instance, formulation, &model.lower) {
@@ -689,7 +706,11 @@ impl<'a> Search<'a> {
 }
 
 /// The route of an integer point, if it is one legal route.
-fn extract_route(instance: &Instance, formulation: &Formulation, values: &[f64]) -> Option<Vec<usize>> {
+fn extract_route(
+    instance: &Instance,
+    formulation: &Formulation,
+    values: &[f64],
+) -> Option<Vec<usize>> {
     let count = formulation.node_count;
     let selected: Vec<usize> = (0..count).filter(|&node| values[node] > 0.5).collect();
     let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); count];

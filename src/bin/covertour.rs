@@ -174,14 +174,13 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Bench { files, options } => {
             let settings = options.settings()?;
-            println!(
-                "| instance | nodes | status | objective | root gap | B&B nodes | time (s) |"
-            );
+            println!("| instance | nodes | status | objective | root gap | B&B nodes | time (s) |");
             println!("|---|---:|---|---:|---:|---:|---:|");
             for file in &files {
                 let (instance, solution) = solve_file(file, &settings)?;
                 let objective = solution.objective.unwrap_or(f64::NAN);
-                let root_gap = covertour::solution::relative_gap(objective, solution.stats.root_bound);
+                let root_gap =
+                    covertour::solution::relative_gap(objective, solution.stats.root_bound);
                 println!(
                     "| {} | {} | {:?} | {:.6} | {:.4}% | {} | {:.3} |",
                     instance.name(),

@@ -20,8 +20,9 @@ pub const SUPPORT_EPSILON: f64 = 1e-9;
 pub struct SubtourCut {
     /// The node set `S`, sorted.
     pub set: Vec<usize>,
-    /// The node `k` in `S` whose visit forces the crossing.
-    pub anchor: usize,
+    /// The nodes `A` of `S` whose visit forces the crossing: one node, or
+    /// the members of `S` in one exactly-one cluster.
+    pub anchor: Vec<usize>,
     /// For a free tour, the node `l` outside `S`.
     pub partner: Option<usize>,
 }
@@ -103,7 +104,7 @@ fn accept(
     origin: CutOrigin,
     found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
 ) {
-    let row = formulation.subtour_row(&cut.set, cut.anchor, cut.partner);
+    let row = formulation.subtour_row(&cut.set, &cut.anchor, cut.partner);
     if row.violation(values) > CUT_VIOLATION_TOLERANCE && !found.iter().any(|entry| entry.0 == cut)
     {
         found.push((cut, row, origin));
@@ -148,9 +149,10 @@ fn component_cuts(
         if found.len() >= limit {
             break;
         }
-        let Some(anchor) = strongest(group, values) else {
+        let Some(strong) = strongest(group, values) else {
             continue;
         };
+        let anchor = formulation.anchor_set(group, strong);
         let cut = match formulation.root {
             Root::Virtual { start, .. } => {
                 if group.contains(&start) {
@@ -195,8 +197,9 @@ fn minimum_cuts(
     limit: usize,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let count = formulation.node_count;
-    // Vertex `count` is a super source for the virtual and set roots.
-    let mut network = FlowNetwork::new(count + 1);
+    // Vertex `count` is a super source for the virtual and set roots, vertex
+    // `count + 1` a super sink standing for a whole exactly-one cluster.
+    let mut network = FlowNetwork::new(count + 2);
     for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
         let value = values[formulation.edge_column(edge)];
         if value > SUPPORT_EPSILON {
@@ -254,7 +257,8 @@ fn minimum_cuts(
         for &node in &set {
             covered[node] = true;
         }
-        let anchor = strongest(&set, values).unwrap_or(sink);
+        let strong = strongest(&set, values).unwrap_or(sink);
+        let anchor = formulation.anchor_set(&set, strong);
         let cut = SubtourCut {
             set,
             anchor,
@@ -262,7 +266,57 @@ fn minimum_cuts(
         };
         accept(formulation, values, cut, CutOrigin::MinimumCut, &mut found);
     }
+    if free_partner.is_none() {
+        cluster_cuts(formulation, values, &network, source, limit, &mut found);
+    }
     found
+}
+
+/// Cuts separating the root from a whole exactly-one cluster `C` (one of
+/// whose members every route visits): `x(delta(S)) >= 2 phi(C)` for
+/// `S` containing `C`, found by a minimum cut to a super sink joined to the
+/// members of `C`.
+fn cluster_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    base: &FlowNetwork,
+    source: usize,
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+) {
+    let count = formulation.node_count;
+    let super_sink = count + 1;
+    for members in &formulation.clusters {
+        if found.len() >= limit {
+            break;
+        }
+        if members.iter().any(|&node| is_root_node(formulation, node)) {
+            continue;
+        }
+        let threshold = 2.0 * members.iter().map(|&node| values[node]).sum::<f64>();
+        let mut network = base.clone();
+        network.reset();
+        for &member in members {
+            network.add_edge(super_sink, member, f64::INFINITY);
+        }
+        let flow = network.max_flow(source, super_sink, threshold);
+        if flow >= threshold - CUT_VIOLATION_TOLERANCE {
+            continue;
+        }
+        let source_side = network.source_side(source);
+        let set: Vec<usize> = (0..count).filter(|&node| !source_side[node]).collect();
+        let anchor: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|member| set.contains(member))
+            .collect();
+        let cut = SubtourCut {
+            set,
+            anchor,
+            partner: None,
+        };
+        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
+    }
 }
 
 /// The two-node cuts `xi_jk <= phi_k` (the subtour cuts of the pairs) that
@@ -276,8 +330,7 @@ pub fn separate_edge_node(formulation: &Formulation, values: &[f64], limit: usiz
             continue;
         }
         for node in [first, second] {
-            if value > values[node] + CUT_VIOLATION_TOLERANCE
-                && formulation.model.lower[node] < 1.0
+            if value > values[node] + CUT_VIOLATION_TOLERANCE && formulation.model.lower[node] < 1.0
             {
                 rows.push(LpRow {
                     terms: vec![(column, 1.0), (node, -1.0)],

@@ -54,8 +54,9 @@ impl Relaxation for InteriorPointBackend {
             match row.sense {
                 RowSense::Equal => equalities.push_row(terms, row.rhs),
                 RowSense::LessEqual => inequalities.push_row(terms, row.rhs),
-                RowSense::GreaterEqual => inequalities
-                    .push_row(terms.map(|(column, value)| (column, -value)), -row.rhs),
+                RowSense::GreaterEqual => {
+                    inequalities.push_row(terms.map(|(column, value)| (column, -value)), -row.rhs)
+                }
             }
         }
         for column in 0..columns {

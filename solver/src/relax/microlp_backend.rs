@@ -93,6 +93,12 @@ impl SimplexBackend {
     /// model's fixings.
     fn cold_build(&mut self, model: &LpModel) -> RelaxationOutcome {
         self.cold_builds += 1;
+        // The base must contain the model's bounds, so that the model is the
+        // base plus fixings.
+        for column in 0..model.column_count() {
+            self.base_lower[column] = self.base_lower[column].min(model.lower[column]);
+            self.base_upper[column] = self.base_upper[column].max(model.upper[column]);
+        }
         let mut problem = Problem::new(OptimizationDirection::Minimize);
         let variables: Vec<Variable> = (0..model.column_count())
             .map(|column| {
@@ -129,12 +135,16 @@ impl SimplexBackend {
         let Some(mut loaded) = self.loaded.take() else {
             return self.cold_build(model);
         };
-        // Releases first: they never make the problem infeasible.
+        // Releases first: every column whose bounds change and that is not
+        // at its base goes back to the base (a column moving from one fixed
+        // value to another is released too, so that every later edit only
+        // tightens and an infeasible intermediate state proves the final one
+        // infeasible).
         for column in 0..model.column_count() {
             let wanted = (model.lower[column], model.upper[column]);
             let current = (loaded.lower[column], loaded.upper[column]);
             let base = (self.base_lower[column], self.base_upper[column]);
-            if wanted != current && wanted == base {
+            if wanted != current && current != base {
                 match step(
                     loaded
                         .solution
@@ -159,9 +169,7 @@ impl SimplexBackend {
             .any(|&column| model.lower[column] != model.upper[column])
         {
             // A bound change that is neither a fixing nor a release: rebuild
-            // with it as the base.
-            self.base_lower = model.lower.clone();
-            self.base_upper = model.upper.clone();
+            // (the cold build widens the base to contain it).
             return self.cold_build(model);
         }
         if tightenings.is_empty() && loaded.rows_loaded == model.rows.len() {
@@ -263,5 +271,68 @@ impl Relaxation for SimplexBackend {
 
     fn name(&self) -> &'static str {
         "simplex (microlp)"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_columns() -> LpModel {
+        let mut model = LpModel::default();
+        model.add_column(1.0, 0.0, 1.0);
+        model.add_column(2.0, 0.0, 1.0);
+        model.rows.push(LpRow {
+            terms: vec![(0, 1.0), (1, 1.0)],
+            sense: RowSense::GreaterEqual,
+            rhs: 1.0,
+        });
+        model
+    }
+
+    fn bound(outcome: RelaxationOutcome) -> Option<f64> {
+        match outcome {
+            RelaxationOutcome::Optimal { bound, .. } => Some(bound),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn swapping_two_fixings_stays_feasible() {
+        // Moving from (a, b) = (0, 1) to (1, 0) passes through (0, 0), which
+        // is infeasible, if the fixings are applied one by one in place.
+        let mut backend = SimplexBackend::new();
+        let mut model = two_columns();
+        assert_eq!(bound(backend.solve(&model)), Some(1.0));
+        model.lower[0] = 0.0;
+        model.upper[0] = 0.0;
+        model.lower[1] = 1.0;
+        model.upper[1] = 1.0;
+        assert_eq!(bound(backend.solve(&model)), Some(2.0));
+        model.lower[0] = 1.0;
+        model.upper[0] = 1.0;
+        model.lower[1] = 0.0;
+        model.upper[1] = 0.0;
+        assert_eq!(bound(backend.solve(&model)), Some(1.0));
+    }
+
+    #[test]
+    fn infeasible_fixing_then_release_recovers() {
+        let mut backend = SimplexBackend::new();
+        let mut model = two_columns();
+        for column in 0..2 {
+            model.lower[column] = 0.0;
+            model.upper[column] = 0.0;
+        }
+        assert_eq!(backend.solve(&model), RelaxationOutcome::Infeasible);
+        model.upper[0] = 1.0;
+        assert_eq!(bound(backend.solve(&model)), Some(1.0));
+        model.rows.push(LpRow {
+            terms: vec![(0, 1.0)],
+            sense: RowSense::LessEqual,
+            rhs: 0.5,
+        });
+        model.upper[1] = 1.0;
+        assert_eq!(bound(backend.solve(&model)), Some(1.5));
     }
 }

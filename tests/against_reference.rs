@@ -1,0 +1,112 @@
+//! Property tests: on random small instances of every route kind, the
+//! branch-and-cut optimum equals the reference solver's for every strategy
+//! combination, and every returned route is legal (visits exactly the
+//! selected nodes, meets every demand).
+
+use covertour::exact::{solve_exact, ExactLimits};
+use covertour::generate::random_instance;
+use covertour::settings::{Backend, Branching, CutPolicy, NodeSelection, Settings};
+use covertour::{solve, Instance, Status};
+use proptest::prelude::*;
+
+/// Absolute tolerance on objective agreement (the random data are integers
+/// times a weight in {0.5, 1, 2}).
+const OBJECTIVE_TOLERANCE: f64 = 1e-6;
+
+fn check(instance: &Instance, settings: &Settings) -> Result<(), TestCaseError> {
+    let reference = solve_exact(instance, &ExactLimits::default()).expect("small instance");
+    let solution = solve(instance, settings).expect("valid settings");
+    prop_assert!(
+        solution.status == reference.status,
+        "status {:?} vs reference {:?} with {:?}",
+        solution.status,
+        reference.status,
+        settings
+    );
+    if reference.status == Status::Optimal {
+        let expected = reference.objective.unwrap();
+        let found = solution.objective.unwrap();
+        prop_assert!(
+            (found - expected).abs() <= OBJECTIVE_TOLERANCE,
+            "objective {found} vs reference {expected} with {settings:?}, route {:?} vs {:?}",
+            solution.route,
+            reference.route
+        );
+        prop_assert!(instance.check_route(&solution.route).is_ok());
+        let mut visited = solution.route.clone();
+        visited.sort_unstable();
+        prop_assert_eq!(visited, solution.selected.clone());
+        prop_assert!(solution.bound <= found + OBJECTIVE_TOLERANCE);
+    }
+    Ok(())
+}
+
+fn strategies() -> Vec<Settings> {
+    let mut all = Vec::new();
+    for selection in [
+        NodeSelection::BestBound,
+        NodeSelection::DepthFirst,
+        NodeSelection::BestEstimate,
+    ] {
+        for branching in [
+            Branching::MostFractional,
+            Branching::Pseudocost,
+            Branching::Reliability,
+        ] {
+            all.push(
+                Settings::default()
+                    .with_node_selection(selection)
+                    .with_branching(branching),
+            );
+        }
+    }
+    all
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_node_selection_and_branching_rule_agrees(
+        count in 1usize..=9, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        for settings in strategies() {
+            check(&instance, &settings)?;
+        }
+    }
+
+    #[test]
+    fn cut_policies_and_heuristics_off_agree(
+        count in 1usize..=10, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        for settings in [
+            Settings::default().with_cut_policy(CutPolicy::RootOnly),
+            Settings::default().with_fractional_separation(false),
+            Settings::default().with_heuristics(false),
+            Settings::default().with_heuristics(false).with_branching(Branching::MostFractional)
+                .with_node_selection(NodeSelection::DepthFirst),
+        ] {
+            check(&instance, &settings)?;
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn interior_point_backend_agrees(
+        count in 1usize..=8, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        for settings in [
+            Settings::default().with_backend(Backend::InteriorPoint),
+            Settings::default().with_backend(Backend::InteriorPoint).with_heuristics(false)
+                .with_branching(Branching::MostFractional),
+        ] {
+            check(&instance, &settings)?;
+        }
+    }
+}
