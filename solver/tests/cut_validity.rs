@@ -1,0 +1,144 @@
+//! Every separated cut is violated by the point it was separated from, and
+//! no separated cut removes a feasible route (checked against every route of
+//! small random instances).
+
+use covertour::cuts::{separate_edge_node, separate_subtours, CUT_VIOLATION_TOLERANCE};
+use covertour::formulation::Formulation;
+use covertour::generate::{random_instance, Rng};
+use covertour::model::{Instance, RouteKind};
+use covertour::relax::LpRow;
+use proptest::prelude::*;
+
+/// The integer point of a node sequence: closed for tours, open for paths.
+fn point_of(formulation: &Formulation, cycles: &[Vec<usize>], path: Option<&[usize]>) -> Vec<f64> {
+    let mut values = vec![0.0; formulation.model.column_count()];
+    let mut mark = |sequence: &[usize], closed: bool| {
+        for &node in sequence {
+            values[node] = 1.0;
+        }
+        let mut pairs: Vec<(usize, usize)> = sequence.windows(2).map(|w| (w[0], w[1])).collect();
+        if closed {
+            pairs.push((sequence[sequence.len() - 1], sequence[0]));
+        }
+        for (a, b) in pairs {
+            values[formulation.edge_column(formulation.edge_between(a, b))] = 1.0;
+        }
+    };
+    if let Some(path) = path {
+        mark(path, false);
+    }
+    for cycle in cycles {
+        mark(cycle, true);
+    }
+    values
+}
+
+/// Every legal route with at least three nodes (tours) or any path, by
+/// brute force over subsets and orders.
+fn all_routes(instance: &Instance) -> Vec<Vec<usize>> {
+    let count = instance.node_count();
+    let mut routes = Vec::new();
+    for mask in 1u32..(1 << count) {
+        let nodes: Vec<usize> = (0..count).filter(|&n| mask & (1 << n) != 0).collect();
+        let mut order = nodes.clone();
+        permute(&mut order, 0, &mut |sequence| {
+            if instance.check_route(sequence).is_ok() {
+                routes.push(sequence.to_vec());
+            }
+        });
+    }
+    routes
+}
+
+fn permute(items: &mut Vec<usize>, start: usize, visit: &mut dyn FnMut(&[usize])) {
+    if start == items.len() {
+        visit(items);
+        return;
+    }
+    for index in start..items.len() {
+        items.swap(start, index);
+        permute(items, start + 1, visit);
+        items.swap(start, index);
+    }
+}
+
+/// A random union of disjoint cycles (each of at least three nodes) and, for
+/// a path, a path from start to end: an integer point of the degree rows.
+fn random_degree_point(instance: &Instance, formulation: &Formulation, rng: &mut Rng) -> Vec<f64> {
+    let count = instance.node_count();
+    let mut free: Vec<usize> = (0..count).collect();
+    let mut path = None;
+    if let RouteKind::Path { start, end } = instance.route() {
+        free.retain(|&n| n != start && n != end);
+        let mut inner = Vec::new();
+        for _ in 0..rng.below(free.len() + 1) {
+            let pick = free.swap_remove(rng.below(free.len()));
+            inner.push(pick);
+        }
+        let mut sequence = vec![start];
+        sequence.extend(inner);
+        sequence.push(end);
+        path = Some(sequence);
+    }
+    let mut cycles = Vec::new();
+    while free.len() >= 3 && rng.below(3) != 0 {
+        let length = 3 + rng.below(free.len() - 2);
+        let cycle: Vec<usize> = (0..length)
+            .map(|_| free.swap_remove(rng.below(free.len())))
+            .collect();
+        cycles.push(cycle);
+    }
+    point_of(formulation, &cycles, path.as_deref())
+}
+
+fn check_rows(rows: &[LpRow], point: &[f64], feasible: &[Vec<f64>]) -> Result<(), TestCaseError> {
+    for row in rows {
+        prop_assert!(
+            row.violation(point) > CUT_VIOLATION_TOLERANCE * 0.5,
+            "cut not violated: {row:?}"
+        );
+        for route_point in feasible {
+            prop_assert!(
+                row.violation(route_point) <= 1e-9,
+                "cut removes a feasible route: {row:?}"
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn separated_cuts_are_violated_and_valid(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
+        let instance = random_instance(count, kind, seed);
+        let formulation = Formulation::new(&instance);
+        let feasible: Vec<Vec<f64>> = all_routes(&instance)
+            .into_iter()
+            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
+            .map(|route| {
+                let closed = !matches!(instance.route(), RouteKind::Path { .. });
+                if closed {
+                    point_of(&formulation, &[route], None)
+                } else {
+                    point_of(&formulation, &[], Some(&route))
+                }
+            })
+            .collect();
+        let mut rng = Rng::new(seed ^ 0x5eed);
+        for _ in 0..6 {
+            let first = random_degree_point(&instance, &formulation, &mut rng);
+            let second = random_degree_point(&instance, &formulation, &mut rng);
+            let mixed: Vec<f64> = first.iter().zip(&second).map(|(a, b)| 0.5 * (a + b)).collect();
+            for point in [&first, &mixed] {
+                let subtours: Vec<LpRow> = separate_subtours(&formulation, point, true, 50)
+                    .into_iter()
+                    .map(|entry| entry.1)
+                    .collect();
+                check_rows(&subtours, point, &feasible)?;
+                check_rows(&separate_edge_node(&formulation, point, 50), point, &feasible)?;
+            }
+        }
+    }
+}
