@@ -257,8 +257,8 @@ impl Formulation {
             }
         } else {
             push_edges(&mut terms, &|a, b| !a && !b);
-            for node in 0..count {
-                if !inside[node] && Some(node) != partner {
+            for (node, &in_set) in inside.iter().enumerate() {
+                if !in_set && Some(node) != partner {
                     terms.push((node, -1.0));
                 }
             }

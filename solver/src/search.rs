@@ -467,7 +467,11 @@ impl<'a> Search<'a> {
             });
         }
         if self.settings.heuristics
-            && (is_root || self.stats.nodes % self.settings.heuristic_frequency == 0)
+            && (is_root
+                || self
+                    .stats
+                    .nodes
+                    .is_multiple_of(self.settings.heuristic_frequency))
         {
             let phi = &values[..formulation.node_count];
             if let Some(route) = heur::round_relaxation(self.instance, phi) {

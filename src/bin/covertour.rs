@@ -136,7 +136,10 @@ impl SolveOptions {
     }
 }
 
-fn solve_file(file: &PathBuf, settings: &Settings) -> Result<(covertour::Instance, Solution)> {
+fn solve_file(
+    file: &std::path::Path,
+    settings: &Settings,
+) -> Result<(covertour::Instance, Solution)> {
     let instance = io::read_instance_file(file)?;
     let solution = covertour::solve(&instance, settings)?;
     Ok((instance, solution))

@@ -1,0 +1,82 @@
+//! The `covertour` command: JSON output, exit codes, one-line errors.
+
+use std::path::Path;
+use std::process::Command;
+
+fn covertour() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_covertour"))
+}
+
+fn instance(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("instances")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn solve_prints_a_json_solution() {
+    let output = covertour()
+        .args(["solve", &instance("tiny-path.json"), "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(solution["status"], "Optimal");
+    let objective = solution["objective"].as_f64().unwrap();
+    // Neither stop covers both targets alone: both are needed, in either
+    // order, at cost 2 + 1.12 * (2 * sqrt(1.25) + 1).
+    let expected = 2.0 + 1.12 * (2.0 * 1.25f64.sqrt() + 1.0);
+    assert!(
+        (objective - expected).abs() < 1e-9,
+        "{objective} vs {expected}"
+    );
+    assert_eq!(solution["route"][0], 0);
+}
+
+#[test]
+fn limits_are_a_status_not_an_error() {
+    let output = covertour()
+        .args([
+            "solve",
+            &instance("tiny-path.json"),
+            "--json",
+            "--node-limit",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(solution["status"], "NodeLimit");
+    assert!(
+        solution["objective"].as_f64().is_some(),
+        "the greedy incumbent is reported"
+    );
+}
+
+#[test]
+fn bad_input_is_a_one_line_error_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("covertour-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("broken.tsp");
+    std::fs::write(&file, "NAME: x\nTYPE: TSP\nDIMENSION: 3\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 0\n2 nan 1\n3 1 1\nEOF\n").unwrap();
+    let output = covertour()
+        .args(["solve", &file.display().to_string()])
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("broken.tsp"), "{stderr}");
+    let missing = covertour()
+        .args(["solve", "/nonexistent/file.json"])
+        .output()
+        .unwrap();
+    assert!(!missing.status.success());
+}
