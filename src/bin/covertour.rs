@@ -184,9 +184,13 @@ fn run(cli: Cli) -> Result<()> {
                 let objective = solution.objective.unwrap_or(f64::NAN);
                 let root_gap =
                     covertour::solution::relative_gap(objective, solution.stats.root_bound);
+                let label = file.file_stem().map_or_else(
+                    || instance.name().to_string(),
+                    |stem| stem.to_string_lossy().into_owned(),
+                );
                 println!(
                     "| {} | {} | {:?} | {:.6} | {:.4}% | {} | {:.3} |",
-                    instance.name(),
+                    label,
                     instance.node_count(),
                     solution.status,
                     objective,
