@@ -680,7 +680,7 @@ impl<'a> Search<'a> {
             .sum();
         let value = values[column];
         let (down_gain, up_gain) = pseudocosts.estimate(column, value);
-        let mut children = Vec::new();
+        let mut planned = Vec::new();
         for (direction, probe_result, gain) in [(0.0, down, down_gain), (1.0, up, up_gain)] {
             let child_bound = match probe_result {
                 Some(ProbeResult::Infeasible) => continue,
@@ -688,23 +688,25 @@ impl<'a> Search<'a> {
                 _ => bound,
             };
             let estimate = child_bound.max(bound + gain) + integrality_cost;
-            let origin = BranchOrigin {
-                column,
-                value,
-                up: direction == 1.0,
-                parent_bound: bound,
-            };
-            let child = self.child(node, column, direction, child_bound, estimate, Some(origin));
-            children.push(child);
+            planned.push((direction, child_bound, estimate));
         }
-        // The preferred child (smaller estimate, ties to the up child) last:
-        // depth-first selection takes the newest node.
-        if children.len() == 2 && children[0].open.estimate < children[1].open.estimate {
-            children.swap(0, 1);
-            let (first, second) = (children[0].open.id, children[1].open.id);
-            children[0].open.id = second;
-            children[1].open.id = first;
+        // The preferred child (smaller estimate, ties to the up child) is
+        // created last: depth-first selection takes the newest node.
+        if planned.len() == 2 && planned[0].2 < planned[1].2 {
+            planned.swap(0, 1);
         }
+        let children = planned
+            .into_iter()
+            .map(|(direction, child_bound, estimate)| {
+                let origin = BranchOrigin {
+                    column,
+                    value,
+                    up: direction == 1.0,
+                    parent_bound: bound,
+                };
+                self.child(node, column, direction, child_bound, estimate, Some(origin))
+            })
+            .collect();
         NodeOutcome::Branch(children)
     }
 }
