@@ -151,16 +151,7 @@ impl<'a> Search<'a> {
     }
 
     fn prunes(&self, bound: f64, integral_objective: bool) -> bool {
-        let upper = self.upper();
-        if upper.is_infinite() {
-            return false;
-        }
-        let effective = if integral_objective {
-            (bound - BOUND_ROUNDING_TOLERANCE * bound.abs().max(1.0)).ceil()
-        } else {
-            bound
-        };
-        effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+        bound_reaches(bound, self.upper(), integral_objective)
     }
 
     fn limit_reached(&mut self) -> bool {
@@ -642,15 +633,7 @@ impl<'a> Search<'a> {
             probes += 1;
             match backend.probe(model, column, value) {
                 RelaxationOutcome::Optimal { bound, .. } => {
-                    let cut_off = upper.is_finite() && {
-                        let effective = if integral_objective {
-                            (bound - BOUND_ROUNDING_TOLERANCE * bound.abs().max(1.0)).ceil()
-                        } else {
-                            bound
-                        };
-                        effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
-                    };
-                    if cut_off {
+                    if bound_reaches(bound, upper, integral_objective) {
                         ProbeResult::Infeasible
                     } else {
                         ProbeResult::Bound(bound)
@@ -709,6 +692,21 @@ impl<'a> Search<'a> {
             .collect();
         NodeOutcome::Branch(children)
     }
+}
+
+/// Whether a lower bound prunes against the incumbent value `upper`: the
+/// bound, rounded up first when every objective coefficient is an integer,
+/// reaches `upper - PRUNE_TOLERANCE * max(1, |upper|)`.
+fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
+    if upper.is_infinite() {
+        return false;
+    }
+    let effective = if integral_objective {
+        (bound - BOUND_ROUNDING_TOLERANCE * bound.abs().max(1.0)).ceil()
+    } else {
+        bound
+    };
+    effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
 }
 
 /// The route of an integer point, if it is one legal route.
