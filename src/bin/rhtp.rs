@@ -1,13 +1,274 @@
-//! The `rhtp` command. The planner (`rhtp plan SCENE.rhtp`) is not
-//! implemented yet; this binary says so instead of pretending.
+//! The `rhtp` command: plan a scene, export its `covertour` instance.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use covertour::Settings;
+use rhtp::plan::{build_instance, plan, Plan, Request};
+use rhtp::ptrm::ReachabilityMap;
+use rhtp::scene::{Refinement, Scene};
+
+/// Energy-efficient planning for repetitive heterogeneous tasks (weed
+/// flaming with a mobile manipulator), solved exactly by covertour.
+#[derive(Parser)]
+#[command(name = "rhtp", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a scene: stops, poses, targets per stop, probabilities, energy.
+    Plan {
+        /// The scene file (.rhtp, TOML).
+        scene: PathBuf,
+        /// Print the plan as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Draw the scene, the PTRM, the partition and the plan as SVG.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+        /// Partition rule (default: the scene's, itself `levels` by default).
+        #[arg(long, value_enum)]
+        partition: Option<PartitionArg>,
+        /// Solver time limit in seconds (default: none).
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
+    },
+    /// Write the scene's covertour/1 instance (JSON).
+    Export {
+        /// The scene file (.rhtp, TOML).
+        scene: PathBuf,
+        /// The instance file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// Partition rule (default: the scene's).
+        #[arg(long, value_enum)]
+        partition: Option<PartitionArg>,
+    },
+    /// Plan scenes repeatedly and print the median time of each pipeline
+    /// stage and the process's peak memory, as a markdown table.
+    Bench {
+        /// The scene files.
+        scenes: Vec<PathBuf>,
+        /// Plans per scene (the median is reported).
+        #[arg(long, default_value_t = 11)]
+        repeat: usize,
+        /// Partition rule (default: each scene's).
+        #[arg(long, value_enum)]
+        partition: Option<PartitionArg>,
+        /// Solver time limit per plan in seconds (default: none).
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PartitionArg {
+    Paper,
+    Levels,
+}
+
+fn load(path: &Path, partition: Option<PartitionArg>) -> Result<Scene> {
+    let scene = Scene::from_file(path)?;
+    Ok(match partition {
+        None => scene,
+        Some(PartitionArg::Paper) => scene.with_refinement(Refinement::Paper),
+        Some(PartitionArg::Levels) => scene.with_refinement(Refinement::Levels),
+    })
+}
+
+fn print_plan(plan: &Plan, scene: &Scene) {
+    println!(
+        "scene {}: {} targets, partition {} ({} regions, {} slivers dropped, {:.1} cm2)",
+        plan.scene,
+        scene.targets.len(),
+        plan.refinement,
+        plan.regions,
+        plan.dropped_slivers.0,
+        plan.dropped_slivers.1 * 1e4
+    );
+    println!(
+        "start ({:.3}, {:.3}) -> {} stops -> goal ({:.3}, {:.3})",
+        plan.start.x,
+        plan.start.y,
+        plan.stops.len(),
+        plan.goal.x,
+        plan.goal.y
+    );
+    for (index, stop) in plan.stops.iter().enumerate() {
+        let targets: Vec<String> = stop
+            .targets
+            .iter()
+            .zip(&stop.pose_probabilities)
+            .map(|(&(target, region), &(_, pose))| {
+                format!("T{target} (region {region:.3}, pose {pose:.3})")
+            })
+            .collect();
+        println!(
+            "  stop {}: pose ({:.3}, {:.3}) in region Q{}: {}",
+            index + 1,
+            stop.pose.x,
+            stop.pose.y,
+            stop.region,
+            targets.join(", ")
+        );
+    }
+    let success: Vec<String> = plan
+        .success
+        .iter()
+        .zip(&plan.pose_success)
+        .map(|(&(target, region), &(_, pose))| format!("T{target} {region:.3} ({pose:.3})"))
+        .collect();
+    println!(
+        "success probability per target, by region P (at the poses): {}",
+        success.join(", ")
+    );
+    println!(
+        "path length {:.4} m, energy by eq. (2) {:.4} (solver objective {:.6}, {:?}{})",
+        plan.path_length,
+        plan.energy,
+        plan.objective,
+        plan.status,
+        plan.gap
+            .map(|gap| format!(", gap {:.3}%", gap * 100.0))
+            .unwrap_or_default()
+    );
+    let times = &plan.times;
+    println!(
+        "time: ptrm {:.2} ms, partition {:.2} ms, distances {:.2} ms, solve {:.2} ms, poses {:.2} ms, total {:.2} ms",
+        times.ptrm * 1e3,
+        times.partition * 1e3,
+        times.distances * 1e3,
+        times.solve * 1e3,
+        times.poses * 1e3,
+        times.total() * 1e3
+    );
+}
+
+fn settings(time_limit: Option<f64>) -> Result<Settings> {
+    let mut settings = Settings::default();
+    if let Some(seconds) = time_limit {
+        anyhow::ensure!(
+            seconds.is_finite() && seconds > 0.0,
+            "--time-limit {seconds}: expected a positive number of seconds"
+        );
+        settings = settings.with_time_limit(Duration::from_secs_f64(seconds));
+    }
+    Ok(settings)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Plan {
+            scene,
+            json,
+            svg,
+            partition,
+            time_limit,
+        } => {
+            let path = scene;
+            let scene = load(&path, partition)?;
+            let settings = settings(time_limit)?;
+            let clock = Instant::now();
+            let map = ReachabilityMap::initial(&scene);
+            let ptrm_seconds = clock.elapsed().as_secs_f64();
+            let request = Request::initial(&scene, &map);
+            let plan = plan(&request, &settings, ptrm_seconds)
+                .with_context(|| format!("{}: cannot plan", path.display()))?;
+            if let Some(svg_path) = svg {
+                let built = build_instance(&request)?;
+                let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan));
+                std::fs::write(&svg_path, drawing)
+                    .with_context(|| format!("cannot write {}", svg_path.display()))?;
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&plan)?);
+            } else {
+                print_plan(&plan, &scene);
+            }
+        }
+        Command::Bench {
+            scenes,
+            repeat,
+            partition,
+            time_limit,
+        } => {
+            anyhow::ensure!(repeat >= 1, "--repeat {repeat}: expected at least 1");
+            let settings = settings(time_limit)?;
+            println!("| scene | targets | regions | stops | objective | status | ptrm ms | partition ms | distances ms | solve ms | poses ms | total ms |");
+            println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|");
+            for path in scenes {
+                let scene = load(&path, partition)?;
+                let mut runs = Vec::with_capacity(repeat);
+                for _ in 0..repeat {
+                    let clock = Instant::now();
+                    let map = ReachabilityMap::initial(&scene);
+                    let ptrm_seconds = clock.elapsed().as_secs_f64();
+                    let plan = plan(&Request::initial(&scene, &map), &settings, ptrm_seconds)
+                        .with_context(|| format!("{}: cannot plan", path.display()))?;
+                    runs.push(plan);
+                }
+                let median = |stage: fn(&Plan) -> f64| -> f64 {
+                    let mut values: Vec<f64> = runs.iter().map(stage).collect();
+                    values.sort_by(f64::total_cmp);
+                    values[values.len() / 2] * 1e3
+                };
+                let last = &runs[runs.len() - 1];
+                println!(
+                    "| {} | {} | {} | {} | {:.6} | {:?} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                    scene.name,
+                    scene.targets.len(),
+                    last.regions,
+                    last.stops.len(),
+                    last.objective,
+                    last.status,
+                    median(|plan| plan.times.ptrm),
+                    median(|plan| plan.times.partition),
+                    median(|plan| plan.times.distances),
+                    median(|plan| plan.times.solve),
+                    median(|plan| plan.times.poses),
+                    median(|plan| plan.times.total()),
+                );
+            }
+            if let Some(peak) = peak_memory_mib() {
+                println!("\npeak memory of this process (VmHWM): {peak:.1} MiB");
+            }
+        }
+        Command::Export {
+            scene,
+            output,
+            partition,
+        } => {
+            let path = scene;
+            let scene = load(&path, partition)?;
+            let map = ReachabilityMap::initial(&scene);
+            let built = build_instance(&Request::initial(&scene, &map))
+                .with_context(|| format!("{}: cannot build the instance", path.display()))?;
+            covertour::io::write_json_file(&built.instance, &output)?;
+        }
+    }
+    Ok(())
+}
+
+/// The process's peak resident memory in MiB (Linux `VmHWM`), if known.
+fn peak_memory_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
 
 fn main() -> ExitCode {
-    eprintln!(
-        "rhtp {}: the scene planner is not implemented yet (see the project's issues); \
-         use `covertour solve` on a covertour/1 instance in the meantime",
-        rhtp::solver_version()
-    );
-    ExitCode::FAILURE
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("rhtp: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

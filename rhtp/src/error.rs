@@ -1,0 +1,142 @@
+//! Typed errors of the planner front end.
+
+use std::path::PathBuf;
+
+/// A scene file that cannot be used.
+///
+/// Every variant names the file and, where there is one, the field and the
+/// offending value, so that the one-line message is enough to fix the file.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{file}: cannot read the scene: {source}")]
+    Io {
+        /// The scene file.
+        file: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The text is not TOML of the scene schema (syntax errors, unknown or
+    /// missing keys, wrong types). The message of the TOML reader gives the
+    /// line, the column and the key.
+    #[error("{file}: {message}")]
+    Parse {
+        /// The scene file.
+        file: PathBuf,
+        /// What the TOML reader said, with line and column.
+        message: String,
+    },
+    /// A field holds a value outside its domain.
+    #[error("{file}: {field} = {value}: expected {expected}")]
+    InvalidValue {
+        /// The scene file.
+        file: PathBuf,
+        /// The field, as a TOML path (`targets[2].radius`).
+        field: String,
+        /// The value as written.
+        value: String,
+        /// What the field must hold.
+        expected: String,
+    },
+    /// A target that no admissible base position can reach with a positive
+    /// probability (the paper's assumption a.2 does not hold).
+    #[error(
+        "{file}: targets[{target}] at {center:?} cannot be reached: no base position in \
+         the base area {base_min:?}..{base_max:?} lies within reach of its region of interest"
+    )]
+    Unreachable {
+        /// The scene file.
+        file: PathBuf,
+        /// Index of the target in `[[targets]]`.
+        target: usize,
+        /// Its centre.
+        center: [f64; 2],
+        /// Lower corner of the base area.
+        base_min: [f64; 2],
+        /// Upper corner of the base area.
+        base_max: [f64; 2],
+    },
+    /// The observation annulus does not contain every manipulation annulus
+    /// of the target's region of interest (the paper's eq. (6)).
+    #[error(
+        "{file}: robot.observe_min/observe_max = [{observe_min}, {observe_max}] violates eq. (6) \
+         for targets[{target}] (radius {radius}): it must contain [{needed_min}, {needed_max}] \
+         (reach annulus widened by the radius)"
+    )]
+    ObservationAnnulus {
+        /// The scene file.
+        file: PathBuf,
+        /// The first target for which the containment fails.
+        target: usize,
+        /// Its radius.
+        radius: f64,
+        /// The given inner observation radius.
+        observe_min: f64,
+        /// The given outer observation radius.
+        observe_max: f64,
+        /// The largest inner radius that satisfies eq. (6).
+        needed_min: f64,
+        /// The smallest outer radius that satisfies eq. (6).
+        needed_max: f64,
+    },
+    /// The raster over the targets' base task spaces would be larger than
+    /// the memory budget `planning.max_raster_cells`.
+    #[error(
+        "{file}: planning.resolution = {resolution} needs a raster of {cells} cells, more than \
+         planning.max_raster_cells = {limit}: use a coarser resolution or raise the budget"
+    )]
+    RasterTooLarge {
+        /// The scene file.
+        file: PathBuf,
+        /// The resolution asked for.
+        resolution: f64,
+        /// How many cells it would need.
+        cells: u64,
+        /// The budget.
+        limit: u64,
+    },
+}
+
+/// A scene that is valid but cannot be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// Even with every region selected, a target's success probability stays
+    /// below delta: no plan exists under this partition.
+    #[error(
+        "infeasible scene: target {target} reaches at best probability {best:.4} with every region \
+         selected, below delta = {delta} (partition: {refinement}); try the `levels` partition \
+         or a lower delta"
+    )]
+    Infeasible {
+        /// The target.
+        target: usize,
+        /// `1 - prod_j (1 - P_ij)` over all regions.
+        best: f64,
+        /// The threshold asked for.
+        delta: f64,
+        /// The partition refinement that was used.
+        refinement: String,
+    },
+    /// A target has no base task space cell at all (every cell was outside
+    /// the base area or dropped as a sliver).
+    #[error("target {target} has no region left to be reached from (refinement: {refinement})")]
+    NoRegion {
+        /// The target.
+        target: usize,
+        /// The partition refinement that was used.
+        refinement: String,
+    },
+    /// The instance handed to the solver was rejected (a bug of this crate
+    /// if it ever happens: every value it builds is checked).
+    #[error("the planning instance is invalid: {0}")]
+    Model(#[from] covertour::ModelError),
+    /// The solver settings were rejected.
+    #[error("invalid solver settings: {0}")]
+    Settings(#[from] covertour::settings::SettingsError),
+    /// The solver stopped at a limit without a plan.
+    #[error("the solver stopped ({status:?}) without finding a plan")]
+    NoSolution {
+        /// The solver's status.
+        status: covertour::Status,
+    },
+}

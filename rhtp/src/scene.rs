@@ -1,0 +1,620 @@
+//! Scene files (`.rhtp`): a field, a robot, planning parameters and the
+//! targets' regions of interest, as human-editable TOML.
+//!
+//! [`Scene::from_file`] and [`Scene::from_toml`] parse with `serde` and the
+//! `toml` crate (unknown keys are errors) and then validate every value; the
+//! result is a [`Scene`] whose numbers are all usable. Defaults of the robot
+//! (see [`DEFAULT_REACH_MIN`], [`DEFAULT_REACH_MAX`], [`DEFAULT_END_OFFSET`])
+//! are the project's choice for a Unitree Z1 arm on a Spot base and are
+//! justified in the README.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+use crate::geometry::Point;
+
+/// Default inner radius of the manipulation annulus, metres: the arm cannot
+/// flame under the body of the base (half of Spot's width plus clearance).
+pub const DEFAULT_REACH_MIN: f64 = 0.30;
+/// Default outer radius of the manipulation annulus, metres: the Z1 arm's
+/// 0.74 m reach less a margin for the nozzle's angle above the ground.
+pub const DEFAULT_REACH_MAX: f64 = 0.65;
+/// Default distance of the start and goal from the field's left and right
+/// edges, on the field's middle line, metres.
+pub const DEFAULT_END_OFFSET: f64 = 0.5;
+/// Absolute tolerance (metres) of the containment check of eq. (6), so
+/// that an annulus written with the exact decimal radii is accepted.
+pub const GEOMETRY_TOLERANCE: f64 = 1e-9;
+/// Default energy ratio gamma between the variable and the fixed cost of a
+/// base move (the paper's hardware value).
+pub const DEFAULT_GAMMA: f64 = 1.12;
+/// Default required success probability per target (the paper's value).
+pub const DEFAULT_DELTA: f64 = 0.7;
+/// Default raster cell size, metres.
+pub const DEFAULT_RESOLUTION: f64 = 0.01;
+/// Default area below which a partition region is a raster sliver and is
+/// dropped, square metres (2 cm x 2 cm).
+pub const DEFAULT_MIN_REGION_AREA: f64 = 4e-4;
+/// Default memory budget of the raster, in cells (each cell costs 4 bytes
+/// of region label while planning: 16 MiB at the default).
+pub const DEFAULT_MAX_RASTER_CELLS: u64 = 4_000_000;
+
+/// How the base task space is partitioned (see [`crate::partition`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Refinement {
+    /// The paper's Def. 3 exactly: regions are the cells with one parent set
+    /// of supports. Often infeasible: averaging over a whole support dilutes
+    /// the high-probability ring below delta.
+    Paper,
+    /// Def. 3 with every region split further by the level sets
+    /// `p_i >= level` for each level of `planning.levels` (default: delta).
+    #[default]
+    Levels,
+}
+
+impl Refinement {
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Refinement::Paper => "paper",
+            Refinement::Levels => "levels",
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    name: String,
+    field: FieldFile,
+    #[serde(default)]
+    robot: RobotFile,
+    #[serde(default)]
+    planning: PlanningFile,
+    #[serde(default)]
+    targets: Vec<TargetFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FieldFile {
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RobotFile {
+    start: Option<[f64; 2]>,
+    goal: Option<[f64; 2]>,
+    reach_min: Option<f64>,
+    reach_max: Option<f64>,
+    observe_min: Option<f64>,
+    observe_max: Option<f64>,
+    base_min: Option<[f64; 2]>,
+    base_max: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PlanningFile {
+    gamma: Option<f64>,
+    delta: Option<f64>,
+    resolution: Option<f64>,
+    partition: Option<Refinement>,
+    levels: Option<Vec<f64>>,
+    min_region_area: Option<f64>,
+    max_raster_cells: Option<u64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetFile {
+    center: [f64; 2],
+    radius: f64,
+    covariance: Option<[[f64; 2]; 2]>,
+    label: Option<String>,
+}
+
+/// The robot: where it starts and ends, and its reach.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Robot {
+    /// The start pose `x_s`.
+    pub start: Point,
+    /// The goal pose `x_g`.
+    pub goal: Point,
+    /// Inner radius of the manipulation annulus `R_m`.
+    pub reach_min: f64,
+    /// Outer radius of the manipulation annulus `R_m`.
+    pub reach_max: f64,
+    /// The observation annulus around a target's centre, if the scene gives
+    /// one (checked against eq. (6)); `None` means the support `S_i`.
+    pub observe: Option<(f64, f64)>,
+    /// Where the base may stand (lower and upper corner); `None`: anywhere.
+    pub base_area: Option<(Point, Point)>,
+}
+
+/// Planning parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Planning {
+    /// Energy ratio gamma of eq. (2). Default [`DEFAULT_GAMMA`].
+    pub gamma: f64,
+    /// Required success probability per target. Default [`DEFAULT_DELTA`].
+    pub delta: f64,
+    /// Raster cell size, metres. Default [`DEFAULT_RESOLUTION`].
+    pub resolution: f64,
+    /// The partition rule. Default [`Refinement::Levels`].
+    pub refinement: Refinement,
+    /// Level-set thresholds of [`Refinement::Levels`], increasing, each in
+    /// `(0, 1]`. Default: `[delta]`.
+    pub levels: Vec<f64>,
+    /// Regions smaller than this (square metres) are dropped as raster
+    /// slivers. Default [`DEFAULT_MIN_REGION_AREA`].
+    pub min_region_area: f64,
+    /// Memory budget of the raster in cells. Default
+    /// [`DEFAULT_MAX_RASTER_CELLS`].
+    pub max_raster_cells: u64,
+}
+
+/// One target's region of interest (TROI) and its MPOI prior.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TargetRegion {
+    /// Centre `X_i^c`.
+    pub center: Point,
+    /// Truncation radius `r_i`.
+    pub radius: f64,
+    /// Covariance of the (untruncated) normal prior. Default: the paper's
+    /// `Sigma_i = r_i I`.
+    pub covariance: [[f64; 2]; 2],
+    /// Optional name.
+    pub label: Option<String>,
+}
+
+/// The field rectangle `W^g` (where the targets are).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Field {
+    /// Lower corner.
+    pub min: Point,
+    /// Upper corner.
+    pub max: Point,
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scene {
+    /// Name of the scene.
+    pub name: String,
+    /// The field.
+    pub field: Field,
+    /// The robot.
+    pub robot: Robot,
+    /// Planning parameters.
+    pub planning: Planning,
+    /// The targets.
+    pub targets: Vec<TargetRegion>,
+}
+
+struct Checker<'a> {
+    file: &'a Path,
+}
+
+impl Checker<'_> {
+    fn invalid(&self, field: &str, value: impl std::fmt::Display, expected: &str) -> SceneError {
+        SceneError::InvalidValue {
+            file: self.file.to_path_buf(),
+            field: field.to_string(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
+    fn finite(&self, field: &str, value: f64) -> Result<f64, SceneError> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(self.invalid(field, value, "a finite number"))
+        }
+    }
+
+    fn point(&self, field: &str, value: [f64; 2]) -> Result<Point, SceneError> {
+        if value.iter().all(|coordinate| coordinate.is_finite()) {
+            Ok(Point::new(value[0], value[1]))
+        } else {
+            Err(self.invalid(field, format!("{value:?}"), "two finite coordinates"))
+        }
+    }
+
+    fn positive(&self, field: &str, value: f64) -> Result<f64, SceneError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(self.invalid(field, value, "a finite number > 0"))
+        }
+    }
+
+    fn rectangle(
+        &self,
+        field_min: &str,
+        field_max: &str,
+        min: [f64; 2],
+        max: [f64; 2],
+    ) -> Result<(Point, Point), SceneError> {
+        let low = self.point(field_min, min)?;
+        let high = self.point(field_max, max)?;
+        if high.x <= low.x || high.y <= low.y {
+            return Err(self.invalid(
+                field_max,
+                format!("{max:?}"),
+                &format!("a corner above and right of {field_min} = {min:?}"),
+            ));
+        }
+        Ok((low, high))
+    }
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    ///
+    /// # Errors
+    /// A [`SceneError`] naming the file, the field and the value.
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Scene::from_toml(&text, path)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors.
+    ///
+    /// # Errors
+    /// A [`SceneError`] naming the file, the field and the value.
+    pub fn from_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
+        let parsed: SceneFile = toml::from_str(text).map_err(|error| SceneError::Parse {
+            file: file.to_path_buf(),
+            message: error.to_string().trim_end().replace('\n', " "),
+        })?;
+        Scene::validate(parsed, file)
+    }
+
+    fn validate(parsed: SceneFile, file: &Path) -> Result<Scene, SceneError> {
+        let check = Checker { file };
+        let (field_min, field_max) =
+            check.rectangle("field.min", "field.max", parsed.field.min, parsed.field.max)?;
+        let field = Field {
+            min: field_min,
+            max: field_max,
+        };
+        let middle = 0.5 * (field_min.y + field_max.y);
+        let robot_file = parsed.robot;
+        let start = match robot_file.start {
+            Some(start) => check.point("robot.start", start)?,
+            None => Point::new(field_min.x - DEFAULT_END_OFFSET, middle),
+        };
+        let goal = match robot_file.goal {
+            Some(goal) => check.point("robot.goal", goal)?,
+            None => Point::new(field_max.x + DEFAULT_END_OFFSET, middle),
+        };
+        let reach_min = robot_file.reach_min.unwrap_or(DEFAULT_REACH_MIN);
+        if !reach_min.is_finite() || reach_min < 0.0 {
+            return Err(check.invalid("robot.reach_min", reach_min, "a finite number >= 0"));
+        }
+        let reach_max = check.positive(
+            "robot.reach_max",
+            robot_file.reach_max.unwrap_or(DEFAULT_REACH_MAX),
+        )?;
+        if reach_min >= reach_max {
+            return Err(check.invalid(
+                "robot.reach_min",
+                reach_min,
+                &format!("less than robot.reach_max = {reach_max}"),
+            ));
+        }
+        let base_area = match (robot_file.base_min, robot_file.base_max) {
+            (None, None) => None,
+            (Some(min), Some(max)) => {
+                Some(check.rectangle("robot.base_min", "robot.base_max", min, max)?)
+            }
+            (Some(min), None) => {
+                return Err(check.invalid(
+                    "robot.base_min",
+                    format!("{min:?}"),
+                    "robot.base_max beside it (a base area needs both corners)",
+                ))
+            }
+            (None, Some(max)) => {
+                return Err(check.invalid(
+                    "robot.base_max",
+                    format!("{max:?}"),
+                    "robot.base_min beside it (a base area needs both corners)",
+                ))
+            }
+        };
+
+        let planning_file = parsed.planning;
+        let gamma = check.positive(
+            "planning.gamma",
+            planning_file.gamma.unwrap_or(DEFAULT_GAMMA),
+        )?;
+        let delta = planning_file.delta.unwrap_or(DEFAULT_DELTA);
+        if !(delta > 0.0 && delta <= 1.0) {
+            return Err(check.invalid("planning.delta", delta, "a probability in (0, 1]"));
+        }
+        let resolution = check.positive(
+            "planning.resolution",
+            planning_file.resolution.unwrap_or(DEFAULT_RESOLUTION),
+        )?;
+        let levels = planning_file.levels.unwrap_or_else(|| vec![delta]);
+        if levels.is_empty() {
+            return Err(check.invalid("planning.levels", "[]", "at least one level"));
+        }
+        for (index, &level) in levels.iter().enumerate() {
+            if !(level > 0.0 && level <= 1.0) {
+                return Err(check.invalid(
+                    &format!("planning.levels[{index}]"),
+                    level,
+                    "a probability in (0, 1]",
+                ));
+            }
+            if index > 0 && level <= levels[index - 1] {
+                return Err(check.invalid(
+                    &format!("planning.levels[{index}]"),
+                    level,
+                    "levels in increasing order",
+                ));
+            }
+        }
+        let min_region_area = planning_file
+            .min_region_area
+            .unwrap_or(DEFAULT_MIN_REGION_AREA);
+        if !min_region_area.is_finite() || min_region_area < 0.0 {
+            return Err(check.invalid(
+                "planning.min_region_area",
+                min_region_area,
+                "a finite area >= 0",
+            ));
+        }
+        let max_raster_cells = planning_file
+            .max_raster_cells
+            .unwrap_or(DEFAULT_MAX_RASTER_CELLS);
+        if max_raster_cells == 0 {
+            return Err(check.invalid("planning.max_raster_cells", 0, "a budget >= 1"));
+        }
+
+        let mut targets = Vec::with_capacity(parsed.targets.len());
+        if parsed.targets.is_empty() {
+            return Err(check.invalid("targets", "[]", "at least one [[targets]] entry"));
+        }
+        for (index, target) in parsed.targets.into_iter().enumerate() {
+            let center = check.point(&format!("targets[{index}].center"), target.center)?;
+            if center.x < field_min.x
+                || center.x > field_max.x
+                || center.y < field_min.y
+                || center.y > field_max.y
+            {
+                return Err(check.invalid(
+                    &format!("targets[{index}].center"),
+                    format!("{:?}", target.center),
+                    "a point inside the field",
+                ));
+            }
+            let radius = check.positive(&format!("targets[{index}].radius"), target.radius)?;
+            let covariance = match target.covariance {
+                None => [[radius, 0.0], [0.0, radius]],
+                Some(matrix) => {
+                    let field = format!("targets[{index}].covariance");
+                    for row in &matrix {
+                        for &entry in row {
+                            check.finite(&field, entry)?;
+                        }
+                    }
+                    let symmetric = (matrix[0][1] - matrix[1][0]).abs()
+                        <= 1e-12 * (matrix[0][1].abs() + matrix[1][0].abs()).max(1.0);
+                    let determinant = matrix[0][0] * matrix[1][1] - matrix[0][1] * matrix[1][0];
+                    if !symmetric || matrix[0][0] <= 0.0 || determinant <= 0.0 {
+                        return Err(check.invalid(
+                            &field,
+                            format!("{matrix:?}"),
+                            "a symmetric positive definite 2x2 matrix",
+                        ));
+                    }
+                    matrix
+                }
+            };
+            targets.push(TargetRegion {
+                center,
+                radius,
+                covariance,
+                label: target.label,
+            });
+        }
+
+        let observe = match (robot_file.observe_min, robot_file.observe_max) {
+            (None, None) => None,
+            (observe_min, observe_max) => {
+                let widest = targets
+                    .iter()
+                    .map(|target| target.radius)
+                    .fold(0.0, f64::max);
+                let observe_min = observe_min.unwrap_or((reach_min - widest).max(0.0));
+                let observe_max = observe_max.unwrap_or(reach_max + widest);
+                check.finite("robot.observe_min", observe_min)?;
+                check.finite("robot.observe_max", observe_max)?;
+                for (index, target) in targets.iter().enumerate() {
+                    let needed_min = (reach_min - target.radius).max(0.0);
+                    let needed_max = reach_max + target.radius;
+                    if observe_min > needed_min + GEOMETRY_TOLERANCE
+                        || observe_max < needed_max - GEOMETRY_TOLERANCE
+                    {
+                        return Err(SceneError::ObservationAnnulus {
+                            file: file.to_path_buf(),
+                            target: index,
+                            radius: target.radius,
+                            observe_min,
+                            observe_max,
+                            needed_min,
+                            needed_max,
+                        });
+                    }
+                }
+                Some((observe_min, observe_max))
+            }
+        };
+
+        if let Some((base_min, base_max)) = base_area {
+            for (index, target) in targets.iter().enumerate() {
+                let support_outer = reach_max + target.radius;
+                let support_inner = (reach_min - target.radius).max(0.0);
+                if !annulus_meets_rectangle(
+                    target.center,
+                    support_inner,
+                    support_outer,
+                    base_min,
+                    base_max,
+                ) {
+                    return Err(SceneError::Unreachable {
+                        file: file.to_path_buf(),
+                        target: index,
+                        center: [target.center.x, target.center.y],
+                        base_min: [base_min.x, base_min.y],
+                        base_max: [base_max.x, base_max.y],
+                    });
+                }
+            }
+        }
+
+        let robot = Robot {
+            start,
+            goal,
+            reach_min,
+            reach_max,
+            observe,
+            base_area,
+        };
+        let planning = Planning {
+            gamma,
+            delta,
+            resolution,
+            refinement: planning_file.partition.unwrap_or_default(),
+            levels,
+            min_region_area,
+            max_raster_cells,
+        };
+        let scene = Scene {
+            name: parsed.name,
+            field,
+            robot,
+            planning,
+            targets,
+        };
+        let cells = crate::partition::Raster::covering(&scene).cell_count();
+        if cells > scene.planning.max_raster_cells {
+            return Err(SceneError::RasterTooLarge {
+                file: file.to_path_buf(),
+                resolution: scene.planning.resolution,
+                cells,
+                limit: scene.planning.max_raster_cells,
+            });
+        }
+        Ok(scene)
+    }
+
+    /// The same scene with another partition rule.
+    pub fn with_refinement(mut self, refinement: Refinement) -> Scene {
+        self.planning.refinement = refinement;
+        self
+    }
+
+    /// Writes the scene as TOML in the file schema (every default spelled
+    /// out), so that generated scenes can be shipped and re-read.
+    pub fn to_toml(&self) -> String {
+        let mut text = String::new();
+        let pair = |point: Point| format!("[{}, {}]", point.x, point.y);
+        text.push_str(&format!("name = {:?}\n\n[field]\n", self.name));
+        text.push_str(&format!(
+            "min = {}\nmax = {}\n\n[robot]\n",
+            pair(self.field.min),
+            pair(self.field.max)
+        ));
+        text.push_str(&format!(
+            "start = {}\ngoal = {}\nreach_min = {}\nreach_max = {}\n",
+            pair(self.robot.start),
+            pair(self.robot.goal),
+            self.robot.reach_min,
+            self.robot.reach_max
+        ));
+        if let Some((observe_min, observe_max)) = self.robot.observe {
+            text.push_str(&format!(
+                "observe_min = {observe_min}\nobserve_max = {observe_max}\n"
+            ));
+        }
+        if let Some((base_min, base_max)) = self.robot.base_area {
+            text.push_str(&format!(
+                "base_min = {}\nbase_max = {}\n",
+                pair(base_min),
+                pair(base_max)
+            ));
+        }
+        let planning = &self.planning;
+        text.push_str(&format!(
+            "\n[planning]\ngamma = {}\ndelta = {}\nresolution = {}\npartition = {:?}\n",
+            planning.gamma,
+            planning.delta,
+            planning.resolution,
+            planning.refinement.name()
+        ));
+        if planning.levels != [planning.delta] {
+            text.push_str(&format!("levels = {:?}\n", planning.levels));
+        }
+        if planning.min_region_area != DEFAULT_MIN_REGION_AREA {
+            text.push_str(&format!("min_region_area = {}\n", planning.min_region_area));
+        }
+        if planning.max_raster_cells != DEFAULT_MAX_RASTER_CELLS {
+            text.push_str(&format!(
+                "max_raster_cells = {}\n",
+                planning.max_raster_cells
+            ));
+        }
+        for target in &self.targets {
+            text.push_str(&format!(
+                "\n[[targets]]\ncenter = {}\nradius = {}\n",
+                pair(target.center),
+                target.radius
+            ));
+            let default = [[target.radius, 0.0], [0.0, target.radius]];
+            if target.covariance != default {
+                text.push_str(&format!("covariance = {:?}\n", target.covariance));
+            }
+            if let Some(label) = &target.label {
+                text.push_str(&format!("label = {label:?}\n"));
+            }
+        }
+        text
+    }
+}
+
+/// Whether the closed annulus `inner <= |x - center| <= outer` meets the
+/// rectangle `[min, max]`.
+fn annulus_meets_rectangle(center: Point, inner: f64, outer: f64, min: Point, max: Point) -> bool {
+    let nearest = Point::new(center.x.clamp(min.x, max.x), center.y.clamp(min.y, max.y));
+    let nearest_distance = nearest.distance(center);
+    let farthest_distance = [
+        Point::new(min.x, min.y),
+        Point::new(min.x, max.y),
+        Point::new(max.x, min.y),
+        Point::new(max.x, max.y),
+    ]
+    .into_iter()
+    .map(|corner| corner.distance(center))
+    .fold(0.0, f64::max);
+    nearest_distance < outer && farthest_distance > inner
+}
+
+/// The file a scene came from, for messages (used by callers that build
+/// scenes in memory).
+pub fn in_memory() -> PathBuf {
+    PathBuf::from("<memory>")
+}
