@@ -1,0 +1,166 @@
+//! The `rhtp` command: plan (text, JSON, SVG), export, bench, and one-line
+//! errors for bad scenes.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn rhtp() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rhtp"))
+}
+
+fn scene(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("instances")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let folder = std::env::temp_dir().join(format!("rhtp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&folder).unwrap();
+    folder.join(name)
+}
+
+#[test]
+fn plan_prints_a_json_plan_that_covers_every_target() {
+    let output = rhtp()
+        .args(["plan", &scene("scene-4.rhtp"), "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan["status"], "Optimal");
+    let stops = plan["stops"].as_array().unwrap();
+    assert!(!stops.is_empty());
+    let success = plan["success"].as_array().unwrap();
+    assert_eq!(success.len(), 4);
+    for entry in success {
+        assert!(entry[1].as_f64().unwrap() >= 0.7 - 1e-9, "{entry}");
+    }
+    // Energy of eq. (2): one per move (stops + 1) plus gamma times the length.
+    let energy = plan["energy"].as_f64().unwrap();
+    let length = plan["path_length"].as_f64().unwrap();
+    let expected = (stops.len() + 1) as f64 + 1.12 * length;
+    assert!((energy - expected).abs() < 1e-9, "{energy} vs {expected}");
+}
+
+#[test]
+fn plan_prints_stages_and_draws_svg() {
+    let svg = scratch("scene.svg");
+    let output = rhtp()
+        .args(["plan", &scene("paper-example-4.rhtp"), "--svg"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).unwrap();
+    for part in [
+        "stop 1",
+        "energy by eq. (2)",
+        "ptrm",
+        "partition",
+        "solve",
+        "poses",
+    ] {
+        assert!(text.contains(part), "{part:?} missing from:\n{text}");
+    }
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg") && drawing.trim_end().ends_with("</svg>"));
+    assert!(drawing.contains("polyline"), "the path is drawn");
+}
+
+#[test]
+fn export_writes_an_instance_the_solver_reads_with_the_same_optimum() {
+    let instance = scratch("scene-4.json");
+    let status = rhtp()
+        .args(["export", &scene("scene-4.rhtp"), "-o"])
+        .arg(&instance)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let solved = Command::new(env!("CARGO_BIN_EXE_covertour"))
+        .arg("solve")
+        .arg(&instance)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(solved.status.success());
+    let solution: serde_json::Value = serde_json::from_slice(&solved.stdout).unwrap();
+    let planned = rhtp()
+        .args(["plan", &scene("scene-4.rhtp"), "--json"])
+        .output()
+        .unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&planned.stdout).unwrap();
+    let (first, second) = (
+        solution["objective"].as_f64().unwrap(),
+        plan["objective"].as_f64().unwrap(),
+    );
+    assert!((first - second).abs() < 1e-9, "{first} vs {second}");
+}
+
+#[test]
+fn bench_prints_a_table_with_stage_times() {
+    let output = rhtp()
+        .args(["bench", &scene("scene-4.rhtp"), "--repeat", "2"])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert!(text.contains("| scene-4 | 4 |"), "{text}");
+    assert!(text.contains("ptrm ms"));
+}
+
+#[test]
+fn a_bad_scene_is_a_one_line_error_naming_file_and_field() {
+    let path = scratch("bad.rhtp");
+    std::fs::write(
+        &path,
+        "name = \"bad\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n[[targets]]\ncenter = [0.5, 0.5]\nradius = -1.0\n",
+    )
+    .unwrap();
+    let output = rhtp().arg("plan").arg(&path).output().unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let message = String::from_utf8(output.stderr).unwrap();
+    assert_eq!(message.trim_end().lines().count(), 1, "{message}");
+    assert!(
+        message.contains("bad.rhtp")
+            && message.contains("targets[0].radius")
+            && message.contains("-1")
+    );
+}
+
+#[test]
+fn an_infeasible_scene_names_the_target() {
+    let path = scratch("single.rhtp");
+    std::fs::write(
+        &path,
+        "name = \"single\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n[planning]\nresolution = 0.02\npartition = \"paper\"\n[[targets]]\ncenter = [0.5, 0.5]\nradius = 0.2\n",
+    )
+    .unwrap();
+    let output = rhtp().arg("plan").arg(&path).output().unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let message = String::from_utf8(output.stderr).unwrap();
+    assert!(
+        message.contains("target 0") && message.contains("infeasible"),
+        "{message}"
+    );
+}
+
+#[test]
+fn the_readme_scene_example_is_a_valid_scene() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let start = readme
+        .find("```toml\n")
+        .expect("a toml block in the README")
+        + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let scene = rhtp::Scene::from_toml(&readme[start..end], Path::new("README.md")).unwrap();
+    assert_eq!(scene.name, "paper-example-4");
+    assert_eq!(scene.targets.len(), 1);
+}
