@@ -56,6 +56,7 @@ pub mod partition;
 pub mod plan;
 pub mod ptrm;
 pub mod scene;
+pub mod simulate;
 
 pub use error::{PlanError, SceneError};
 pub use geometry::Point;

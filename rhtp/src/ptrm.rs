@@ -159,6 +159,8 @@ pub struct TargetMap {
     center: Point,
     support_inner: f64,
     support_outer: f64,
+    /// Where every point of the TROI is in reach: `p = 1` exactly.
+    certain: (f64, f64),
     reach: Annulus,
     table: Table,
 }
@@ -171,6 +173,7 @@ impl TargetMap {
                 center: *point,
                 support_inner: reach.inner,
                 support_outer: reach.outer,
+                certain: (reach.inner, reach.outer),
                 reach,
                 table: Table::Indicator,
             },
@@ -212,6 +215,7 @@ impl TargetMap {
                     center: region.center,
                     support_inner,
                     support_outer,
+                    certain: (reach.inner + region.radius, reach.outer - region.radius),
                     reach,
                     table,
                 }
@@ -247,6 +251,9 @@ impl TargetMap {
                 }
             }
             _ if rho <= self.support_inner || rho >= self.support_outer => 0.0,
+            // The whole TROI is in reach: certain, exactly (so that
+            // delta = 1 can be planned for).
+            _ if rho >= self.certain.0 && rho <= self.certain.1 => 1.0,
             Table::Radial { step, values } => {
                 let position = rho / step;
                 let index = (position as usize).min(values.len() - 2);

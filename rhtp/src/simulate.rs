@@ -1,0 +1,494 @@
+//! The renewal process: plan, move, observe, flame, replan, until every
+//! target is flamed, for RHTP and for the Naive-CAPM baseline.
+//!
+//! **True MPOIs** are drawn from each target's truncated-normal prior by
+//! rejection (Box-Muller with the Cholesky factor of the covariance) from a
+//! splitmix64 stream seeded per run, so the same seed gives the same points
+//! on any machine and with any number of threads.
+//!
+//! **RHTP execution** (observe first, manipulate later): at each stop the
+//! robot observes every unfinished target whose observation annulus
+//! `R_o(T_i)` (by default the support `S_i`) contains the base; the belief of
+//! an observed target collapses to its true point; every observed target
+//! whose manipulation annulus `R_m(X_i)` contains the base is flamed. After
+//! each stop the rest of the plan is kept while its remaining stops still
+//! reach every unfinished target with probability at least delta: an
+//! observed target counts 1 for a remaining pose inside `R_m(X_i)` and 0
+//! otherwise, an unobserved one counts the region probability `P_ij` the plan
+//! was made with. Otherwise, and when the plan runs out with targets left,
+//! the robot replans from where it stands with the updated beliefs of the
+//! unfinished targets. The last leg goes to the goal.
+//!
+//! **Metrics** (the paper's): path length, stops, energy by eq. (2) (each
+//! base move costs `1 + gamma * distance`, the last move to the goal
+//! included), replans (planning iterations after the first), plus targets
+//! left unflamed and planning time.
+
+use std::time::Instant;
+
+use covertour::generate::Rng;
+use covertour::Settings;
+use serde::Serialize;
+
+use crate::error::PlanError;
+use crate::geometry::Point;
+use crate::plan::{plan, Plan, Request};
+use crate::ptrm::{reach_of, Annulus, Belief, ReachabilityMap};
+use crate::scene::{Scene, TargetRegion};
+
+/// Default limit on planning iterations of one RHTP run (see
+/// [`SimulationSettings::max_plans`]).
+pub const DEFAULT_MAX_PLANS: usize = 100;
+
+/// Tolerance of the "remaining stops still reach delta" test.
+pub const CONTINUE_TOLERANCE: f64 = 1e-9;
+
+/// Settings of a simulated run.
+#[derive(Debug, Clone)]
+pub struct SimulationSettings {
+    /// The solver's settings for every plan. Default: `Settings::default()`.
+    pub solver: Settings,
+    /// Planning iterations allowed per run before it is stopped and
+    /// reported as capped (never silently). Default [`DEFAULT_MAX_PLANS`].
+    pub max_plans: usize,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings {
+            solver: Settings::default(),
+            max_plans: DEFAULT_MAX_PLANS,
+        }
+    }
+}
+
+/// What one simulated run measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Total length of the base path, goal leg included, metres.
+    pub path_length: f64,
+    /// Base stops (the goal not counted).
+    pub stops: usize,
+    /// Energy of eq. (2): `(stops + 1) + gamma * path_length`.
+    pub energy: f64,
+    /// Planning iterations after the first.
+    pub replans: usize,
+    /// Targets never flamed (0 unless the run was capped).
+    pub unflamed: usize,
+    /// Seconds spent planning.
+    pub planning_seconds: f64,
+    /// Whether the run hit [`SimulationSettings::max_plans`].
+    pub capped: bool,
+}
+
+/// A uniform number in `[0, 1)`.
+pub fn uniform(rng: &mut Rng) -> f64 {
+    (rng.next() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A standard normal pair (Box-Muller).
+pub fn normal_pair(rng: &mut Rng) -> (f64, f64) {
+    let radius = (-2.0 * (1.0 - uniform(rng)).ln()).sqrt();
+    let angle = 2.0 * std::f64::consts::PI * uniform(rng);
+    (radius * angle.cos(), radius * angle.sin())
+}
+
+/// One draw of a target's MPOI from its truncated-normal prior.
+pub fn sample_mpoi(region: &TargetRegion, rng: &mut Rng) -> Point {
+    let [[xx, xy], [_, yy]] = region.covariance;
+    let first_scale = xx.sqrt();
+    let mixing = xy / first_scale;
+    let second_scale = (yy - mixing * mixing).sqrt();
+    loop {
+        let (first, second) = normal_pair(rng);
+        let point = Point::new(
+            region.center.x + first_scale * first,
+            region.center.y + mixing * first + second_scale * second,
+        );
+        if point.distance(region.center) <= region.radius {
+            return point;
+        }
+    }
+}
+
+/// The true MPOIs of one run.
+pub fn sample_mpois(scene: &Scene, seed: u64) -> Vec<Point> {
+    let mut rng = Rng::new(seed);
+    scene
+        .targets
+        .iter()
+        .map(|region| sample_mpoi(region, &mut rng))
+        .collect()
+}
+
+/// The observation annulus of a target: the scene's, or the support `S_i`.
+pub fn observation_annulus(scene: &Scene, target: usize) -> Annulus {
+    match scene.robot.observe {
+        Some((inner, outer)) => Annulus { inner, outer },
+        None => {
+            let radius = scene.targets[target].radius;
+            Annulus {
+                inner: (scene.robot.reach_min - radius).max(0.0),
+                outer: scene.robot.reach_max + radius,
+            }
+        }
+    }
+}
+
+/// The robot's state during a run, with the OFML bookkeeping.
+struct Execution<'a> {
+    scene: &'a Scene,
+    truth: &'a [Point],
+    position: Point,
+    observed: Vec<bool>,
+    flamed: Vec<bool>,
+    path_length: f64,
+    stops: usize,
+}
+
+impl Execution<'_> {
+    fn move_to(&mut self, pose: Point) {
+        self.path_length += self.position.distance(pose);
+        self.position = pose;
+        self.stops += 1;
+    }
+
+    fn flame(&mut self, target: usize) {
+        // OFML (Def. 2): no target is flamed before it is observed.
+        assert!(
+            self.observed[target],
+            "OFML violated: target {target} flamed before it was observed"
+        );
+        self.flamed[target] = true;
+    }
+
+    /// Observe and flame at the current stop (RHTP rule).
+    fn work_here(&mut self) {
+        let reach = reach_of(self.scene);
+        for target in 0..self.truth.len() {
+            if self.flamed[target] {
+                continue;
+            }
+            let here = self.position;
+            if !self.observed[target]
+                && observation_annulus(self.scene, target)
+                    .contains_distance(here.distance(self.scene.targets[target].center))
+            {
+                self.observed[target] = true;
+            }
+            if self.observed[target] && reach.contains_distance(here.distance(self.truth[target])) {
+                self.flame(target);
+            }
+        }
+    }
+
+    fn unfinished(&self) -> Vec<usize> {
+        (0..self.truth.len())
+            .filter(|&target| !self.flamed[target])
+            .collect()
+    }
+
+    fn finish(self, gamma: f64, replans: usize, planning_seconds: f64, capped: bool) -> Outcome {
+        let goal = self.scene.robot.goal;
+        let path_length = self.path_length + self.position.distance(goal);
+        Outcome {
+            path_length,
+            stops: self.stops,
+            energy: (self.stops + 1) as f64 + gamma * path_length,
+            replans,
+            unflamed: self.flamed.iter().filter(|&&flamed| !flamed).count(),
+            planning_seconds,
+            capped,
+        }
+    }
+}
+
+/// Whether the stops after `index` still reach every unfinished target with
+/// probability at least delta.
+fn rest_still_reaches(execution: &Execution<'_>, plan: &Plan, index: usize) -> bool {
+    let reach = reach_of(execution.scene);
+    let delta = execution.scene.planning.delta;
+    execution.unfinished().into_iter().all(|target| {
+        let failure: f64 = plan.stops[index + 1..]
+            .iter()
+            .map(|stop| {
+                let success = if execution.observed[target] {
+                    if reach.contains_distance(stop.pose.distance(execution.truth[target])) {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                } else {
+                    stop.targets
+                        .iter()
+                        .find(|&&(scene_target, _)| scene_target == target)
+                        .map_or(0.0, |&(_, probability)| probability)
+                };
+                1.0 - success
+            })
+            .product();
+        1.0 - failure >= delta - CONTINUE_TOLERANCE
+    })
+}
+
+/// Simulates RHTP on one draw of the MPOIs.
+///
+/// `initial` may hold the plan of the scene with nothing observed (it is
+/// the same for every draw, so experiments compute it once); otherwise it is
+/// planned here.
+///
+/// # Errors
+/// A [`PlanError`] when a (re)plan fails.
+pub fn simulate_rhtp(
+    scene: &Scene,
+    truth: &[Point],
+    initial: Option<&Plan>,
+    settings: &SimulationSettings,
+) -> Result<Outcome, PlanError> {
+    let mut execution = Execution {
+        scene,
+        truth,
+        position: scene.robot.start,
+        observed: vec![false; truth.len()],
+        flamed: vec![false; truth.len()],
+        path_length: 0.0,
+        stops: 0,
+    };
+    let mut plans = 0;
+    let mut planning_seconds = 0.0;
+    loop {
+        let unfinished = execution.unfinished();
+        if unfinished.is_empty() {
+            break;
+        }
+        if plans >= settings.max_plans {
+            return Ok(execution.finish(
+                scene.planning.gamma,
+                plans.saturating_sub(1),
+                planning_seconds,
+                true,
+            ));
+        }
+        let owned;
+        let current: &Plan = match (plans, initial) {
+            (0, Some(plan)) => plan,
+            _ => {
+                let clock = Instant::now();
+                let beliefs: Vec<Belief> = unfinished
+                    .iter()
+                    .map(|&target| {
+                        if execution.observed[target] {
+                            Belief::Observed(truth[target])
+                        } else {
+                            Belief::Prior(scene.targets[target].clone())
+                        }
+                    })
+                    .collect();
+                let map = ReachabilityMap::new(scene, &beliefs);
+                let request = Request {
+                    scene,
+                    map: &map,
+                    targets: unfinished.clone(),
+                    start: execution.position,
+                };
+                owned = plan(&request, &settings.solver, 0.0)?;
+                planning_seconds += clock.elapsed().as_secs_f64();
+                &owned
+            }
+        };
+        plans += 1;
+        for (index, stop) in current.stops.iter().enumerate() {
+            execution.move_to(stop.pose);
+            execution.work_here();
+            if execution.unfinished().is_empty() || !rest_still_reaches(&execution, current, index)
+            {
+                break;
+            }
+        }
+    }
+    Ok(execution.finish(
+        scene.planning.gamma,
+        plans.saturating_sub(1),
+        planning_seconds,
+        false,
+    ))
+}
+
+/// The nearest point of the annulus `R_m(point)` to `from`.
+pub fn nearest_in_annulus(from: Point, point: Point, reach: Annulus) -> Point {
+    let distance = from.distance(point);
+    if reach.contains_distance(distance) {
+        return from;
+    }
+    let (dx, dy) = if distance > 0.0 {
+        ((from.x - point.x) / distance, (from.y - point.y) / distance)
+    } else {
+        (1.0, 0.0)
+    };
+    let radius = distance.clamp(reach.inner, reach.outer);
+    Point::new(point.x + radius * dx, point.y + radius * dy)
+}
+
+/// Draws of each target's prior used to evaluate Naive-CAPM's expected
+/// energy (fixed, seeded: the baseline is deterministic).
+pub const NAIVE_PRIOR_SAMPLES: usize = 4096;
+/// Radii per target at which Naive-CAPM's expected cost is tabulated.
+pub const NAIVE_RADIUS_STEPS: usize = 512;
+/// Angles per radius of the polar pose grid of an anisotropic prior.
+pub const NAIVE_ANGLE_STEPS: usize = 64;
+
+/// Naive-CAPM, the paper's baseline, made precise: targets are handled one
+/// at a time, always the unflamed one whose TROI centre is closest to the
+/// robot (ties to the lowest index). For it the robot goes to the single
+/// base pose `x_b` minimising the expected energy of that target alone,
+///
+/// ```text
+/// 1 + gamma |x - x_b| + P(miss) + gamma E[ dist(x_b, R_m(X)) ; miss ],
+/// ```
+///
+/// where a miss is `X` outside reach of `x_b` (then one more stop goes to the
+/// nearest pose of `R_m(X)`); it observes that target only, flames it if in
+/// reach, otherwise makes that one extra stop and flames it. One planning
+/// iteration per target. The expectation is taken over
+/// [`NAIVE_PRIOR_SAMPLES`] fixed draws of the prior; candidate poses lie on
+/// the ray from the TROI centre towards the robot (optimal by symmetry for
+/// an isotropic prior), at [`NAIVE_RADIUS_STEPS`] radii, or for an
+/// anisotropic prior on a polar grid of [`NAIVE_ANGLE_STEPS`] angles.
+#[derive(Debug, Clone)]
+pub struct NaiveCapm {
+    targets: Vec<NaiveTarget>,
+}
+
+#[derive(Debug, Clone)]
+struct NaiveTarget {
+    center: Point,
+    /// Candidate offsets from the centre and the expected cost of a miss
+    /// there (`P(miss) + gamma E[extra; miss]`).
+    candidates: Vec<(Point, f64)>,
+    isotropic: bool,
+}
+
+impl NaiveCapm {
+    /// Precomputes the expected miss costs of every target of a scene.
+    pub fn new(scene: &Scene) -> NaiveCapm {
+        let reach = reach_of(scene);
+        let gamma = scene.planning.gamma;
+        let targets = scene
+            .targets
+            .iter()
+            .enumerate()
+            .map(|(index, region)| {
+                let mut rng = Rng::new(0x5eed_0000 + index as u64);
+                let samples: Vec<Point> = (0..NAIVE_PRIOR_SAMPLES)
+                    .map(|_| sample_mpoi(region, &mut rng))
+                    .collect();
+                let [[xx, xy], [_, yy]] = region.covariance;
+                let isotropic = xy == 0.0 && xx == yy;
+                let outer = reach.outer + region.radius;
+                let angles = if isotropic { 1 } else { NAIVE_ANGLE_STEPS };
+                let mut candidates = Vec::with_capacity(NAIVE_RADIUS_STEPS * angles);
+                for step in 0..NAIVE_RADIUS_STEPS {
+                    let radius = outer * step as f64 / (NAIVE_RADIUS_STEPS - 1) as f64;
+                    for angle_step in 0..angles {
+                        let angle = 2.0 * std::f64::consts::PI * angle_step as f64 / angles as f64;
+                        let offset = Point::new(radius * angle.cos(), radius * angle.sin());
+                        let base =
+                            Point::new(region.center.x + offset.x, region.center.y + offset.y);
+                        let miss_cost: f64 = samples
+                            .iter()
+                            .map(|&point| {
+                                let distance = base.distance(point);
+                                if reach.contains_distance(distance) {
+                                    0.0
+                                } else {
+                                    1.0 + gamma
+                                        * nearest_in_annulus(base, point, reach).distance(base)
+                                }
+                            })
+                            .sum::<f64>()
+                            / samples.len() as f64;
+                        candidates.push((offset, miss_cost));
+                    }
+                }
+                NaiveTarget {
+                    center: region.center,
+                    candidates,
+                    isotropic,
+                }
+            })
+            .collect();
+        NaiveCapm { targets }
+    }
+
+    /// The pose Naive-CAPM goes to for `target` from `from`, and its
+    /// expected energy for that target.
+    pub fn pose(&self, target: usize, from: Point, gamma: f64) -> (Point, f64) {
+        let entry = &self.targets[target];
+        let towards = from.distance(entry.center);
+        let direction = if towards > 0.0 {
+            (
+                (from.x - entry.center.x) / towards,
+                (from.y - entry.center.y) / towards,
+            )
+        } else {
+            (1.0, 0.0)
+        };
+        let mut best = (entry.center, f64::INFINITY);
+        for &(offset, miss_cost) in &entry.candidates {
+            let base = if entry.isotropic {
+                // The offset's radius along the ray towards the robot.
+                let radius = offset.x;
+                Point::new(
+                    entry.center.x + radius * direction.0,
+                    entry.center.y + radius * direction.1,
+                )
+            } else {
+                Point::new(entry.center.x + offset.x, entry.center.y + offset.y)
+            };
+            let expected = 1.0 + gamma * from.distance(base) + miss_cost;
+            if expected < best.1 {
+                best = (base, expected);
+            }
+        }
+        best
+    }
+}
+
+/// Simulates Naive-CAPM on one draw of the MPOIs.
+pub fn simulate_naive(scene: &Scene, truth: &[Point], naive: &NaiveCapm) -> Outcome {
+    let mut planning_seconds = 0.0;
+    let reach = reach_of(scene);
+    let gamma = scene.planning.gamma;
+    let mut execution = Execution {
+        scene,
+        truth,
+        position: scene.robot.start,
+        observed: vec![false; truth.len()],
+        flamed: vec![false; truth.len()],
+        path_length: 0.0,
+        stops: 0,
+    };
+    let mut iterations: usize = 0;
+    loop {
+        let here = execution.position;
+        let Some(target) = execution.unfinished().into_iter().min_by(|&a, &b| {
+            here.distance(scene.targets[a].center)
+                .total_cmp(&here.distance(scene.targets[b].center))
+                .then(a.cmp(&b))
+        }) else {
+            break;
+        };
+        let decision = Instant::now();
+        let (pose, _) = naive.pose(target, here, gamma);
+        planning_seconds += decision.elapsed().as_secs_f64();
+        iterations += 1;
+        execution.move_to(pose);
+        execution.observed[target] = true;
+        if !reach.contains_distance(pose.distance(truth[target])) {
+            let second = nearest_in_annulus(pose, truth[target], reach);
+            execution.move_to(second);
+        }
+        execution.flame(target);
+    }
+    execution.finish(gamma, iterations.saturating_sub(1), planning_seconds, false)
+}
