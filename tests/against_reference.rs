@@ -53,10 +53,13 @@ fn strategies() -> Vec<Settings> {
             Branching::Pseudocost,
             Branching::Reliability,
         ] {
+            // The enumeration is off so that the branch-and-cut itself is
+            // what is compared (it would prove most small instances alone).
             all.push(
                 Settings::default()
                     .with_node_selection(selection)
-                    .with_branching(branching),
+                    .with_branching(branching)
+                    .with_enumeration_budget(0),
             );
         }
     }
@@ -82,8 +85,9 @@ proptest! {
     ) {
         let instance = random_instance(count, kind, seed);
         for settings in [
-            Settings::default().with_cut_policy(CutPolicy::RootOnly),
-            Settings::default().with_fractional_separation(false),
+            Settings::default(),
+            Settings::default().with_cut_policy(CutPolicy::RootOnly).with_enumeration_budget(0),
+            Settings::default().with_fractional_separation(false).with_enumeration_budget(0),
             Settings::default().with_heuristics(false),
             Settings::default().with_heuristics(false).with_branching(Branching::MostFractional)
                 .with_node_selection(NodeSelection::DepthFirst),
@@ -102,11 +106,45 @@ proptest! {
     ) {
         let instance = random_instance(count, kind, seed);
         for settings in [
-            Settings::default().with_backend(Backend::InteriorPoint),
+            Settings::default().with_backend(Backend::InteriorPoint).with_enumeration_budget(0),
             Settings::default().with_backend(Backend::InteriorPoint).with_heuristics(false)
                 .with_branching(Branching::MostFractional),
         ] {
             check(&instance, &settings)?;
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The cardinality-bounded enumeration, started from any incumbent
+    /// value at or above the optimum, proves the reference optimum (or
+    /// finds a route as good) whenever it completes; a tiny budget never
+    /// yields a false proof.
+    #[test]
+    fn enumeration_agrees_from_any_incumbent(
+        count in 1usize..=10, kind in 0u8..3, seed in any::<u64>(), slack in 0.0f64..30.0,
+        budget in prop_oneof![Just(20u64), Just(5_000_000u64)],
+    ) {
+        let instance = random_instance(count, kind, seed);
+        let reference = solve_exact(&instance, &ExactLimits::default()).expect("small instance");
+        let Some(optimum) = reference.objective else { return Ok(()); };
+        let incumbent = optimum + slack;
+        let tolerance = 1e-9;
+        if let Some(found) = covertour::enumerate::enumerate_routes(&instance, incumbent, tolerance, budget) {
+            if let Some((route, objective)) = &found.improved {
+                prop_assert!(instance.check_route(route).is_ok(), "illegal route {route:?}");
+                prop_assert!((instance.objective_of(route) - objective).abs() < 1e-12);
+                prop_assert!(*objective >= optimum - OBJECTIVE_TOLERANCE);
+            }
+            if found.proven {
+                let best = found.improved.as_ref().map_or(incumbent, |entry| entry.1);
+                prop_assert!(
+                    (best - optimum).abs() <= OBJECTIVE_TOLERANCE || (slack <= tolerance && found.improved.is_none()),
+                    "proved {best} but the optimum is {optimum} (incumbent {incumbent})"
+                );
+            }
         }
     }
 }

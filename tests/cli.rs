@@ -48,6 +48,7 @@ fn limits_are_a_status_not_an_error() {
             "--json",
             "--node-limit",
             "0",
+            "--no-enumeration",
         ])
         .output()
         .unwrap();

@@ -50,6 +50,7 @@
 
 pub mod draw;
 pub mod error;
+pub mod experiment;
 pub mod geometry;
 pub mod nearest;
 pub mod partition;

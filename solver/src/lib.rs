@@ -56,6 +56,7 @@
 
 pub mod branch;
 pub mod cuts;
+pub mod enumerate;
 pub mod error;
 pub mod exact;
 pub mod formulation;

@@ -216,6 +216,8 @@ impl<'a> Search<'a> {
         let is_tour = !matches!(instance.route(), RouteKind::Path { .. });
         let (status, bound) = if is_tour && instance.node_count() < 3 {
             (self.exhausted_status(), self.upper())
+        } else if self.enumerate() {
+            (Status::Optimal, self.upper())
         } else {
             self.branch_and_cut()
         };
@@ -246,6 +248,43 @@ impl<'a> Search<'a> {
             )
         });
         solution
+    }
+
+    /// Tries the cardinality-bounded enumeration; true when it ran to the
+    /// end, which proves the incumbent optimal.
+    fn enumerate(&mut self) -> bool {
+        let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
+            return false;
+        };
+        let tolerance = PRUNE_TOLERANCE * upper.abs().max(1.0);
+        let Some(found) = crate::enumerate::enumerate_routes(
+            self.instance,
+            upper,
+            tolerance,
+            self.settings.enumeration_budget,
+        ) else {
+            return false;
+        };
+        self.stats.enumerated_subsets = found.subsets;
+        if let Some((route, _)) = found.improved {
+            self.offer(route, "enumeration");
+        }
+        self.log(|| {
+            format!(
+                "enumeration: {} subsets, {} routes: {}",
+                found.subsets,
+                found.routes,
+                if found.proven {
+                    "the incumbent is optimal"
+                } else {
+                    "budget spent, no proof"
+                }
+            )
+        });
+        if found.proven {
+            self.stats.root_bound = self.upper();
+        }
+        found.proven
     }
 
     fn exhausted_status(&self) -> Status {

@@ -115,6 +115,17 @@ pub struct Settings {
     pub heuristic_frequency: u64,
     /// Log to standard error. Default: [`Verbosity::Quiet`].
     pub verbosity: Verbosity,
+    /// Route evaluations allowed for the cardinality-bounded enumeration
+    /// tried after the first heuristics ([`crate::enumerate`]); 0 disables
+    /// it. It runs only when the bound on the number of optional nodes a
+    /// better route can have makes the count fit. Default: 5,000,000
+    /// (about a second at most).
+    #[serde(default = "default_enumeration_budget")]
+    pub enumeration_budget: u64,
+}
+
+fn default_enumeration_budget() -> u64 {
+    5_000_000
 }
 
 impl Default for Settings {
@@ -136,6 +147,7 @@ impl Default for Settings {
             strong_candidates: 8,
             heuristic_frequency: 10,
             verbosity: Verbosity::Quiet,
+            enumeration_budget: default_enumeration_budget(),
         }
     }
 }
@@ -186,7 +198,13 @@ impl Settings {
         self.heuristics = enabled;
         self
     }
-    /// Sets the verbosity.
+    /// Sets [`Settings::enumeration_budget`] (0 disables the enumeration).
+    pub fn with_enumeration_budget(mut self, budget: u64) -> Self {
+        self.enumeration_budget = budget;
+        self
+    }
+
+    /// Sets [`Settings::verbosity`].
     pub fn with_verbosity(mut self, verbosity: Verbosity) -> Self {
         self.verbosity = verbosity;
         self

@@ -45,6 +45,10 @@ pub struct Stats {
     pub primal_integral: f64,
     /// Nodes fixed by reduced-cost fixing.
     pub reduced_cost_fixings: u64,
+    /// Subsets visited by the cardinality-bounded enumeration (0 when it
+    /// did not run).
+    #[serde(default)]
+    pub enumerated_subsets: u64,
 }
 
 /// The result of a solve.

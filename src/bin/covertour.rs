@@ -97,6 +97,9 @@ struct SolveOptions {
     /// Do not run primal heuristics.
     #[arg(long)]
     no_heuristics: bool,
+    /// Do not try the cardinality-bounded enumeration before branch-and-cut.
+    #[arg(long)]
+    no_enumeration: bool,
 }
 
 impl SolveOptions {
@@ -123,6 +126,9 @@ impl SolveOptions {
             })
             .with_fractional_separation(!self.no_fractional_cuts)
             .with_heuristics(!self.no_heuristics);
+        if self.no_enumeration {
+            settings = settings.with_enumeration_budget(0);
+        }
         if let Some(seconds) = self.time_limit {
             let limit = Duration::try_from_secs_f64(seconds)
                 .with_context(|| format!("--time-limit {seconds} is not a valid duration"))?;

@@ -1,0 +1,525 @@
+//! The paper's Section V experiments: an instance set like its own, RHTP
+//! against Naive-CAPM on common random numbers, summaries and plots.
+//!
+//! **Instance set.** The paper's field images are not public, so scenes are
+//! generated: a 1 m x 1 m field with `n` weeds for densities 1 to 7 per
+//! square metre, 50 scenes in all with 15 at density 5 (5 scenes at density
+//! 1, 6 at each other density). Weeds follow a Thomas cluster process along
+//! the crop row: `ceil(n / 3)` patch centres, uniform along the row and
+//! normal (sd [`ROW_SPREAD`]) across it, each weed at a normal offset (sd
+//! [`PATCH_SPREAD`]) from a uniformly chosen centre, redrawn until it falls
+//! inside the field. Weeds grow in patches (seed rain and soil seed banks
+//! are clumped), which is what a Thomas process models, and the row
+//! concentrates them around the planting line. Every TROI of the density
+//! sweep has radius [`DENSITY_SWEEP_RADIUS`]; the radius sweep takes the 15
+//! density-5 scenes at radii 0.15, 0.20, 0.25 and 0.30 m.
+//!
+//! **Runs.** For every scene and sample the true MPOIs are drawn once from a
+//! seed that depends only on the experiment seed, the scene index and the
+//! sample index, and both planners run on that same draw. Results do not
+//! depend on the number of threads.
+
+use std::io::Write;
+use std::path::Path;
+
+use covertour::generate::Rng;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::geometry::Point;
+use crate::plan::{plan_scene, Plan};
+use crate::scene::{Field, Planning, Refinement, Robot, Scene, TargetRegion};
+use crate::simulate::{
+    normal_pair, sample_mpois, simulate_naive, simulate_rhtp, uniform, NaiveCapm,
+    SimulationSettings,
+};
+
+/// Spread of patch centres across the row, metres.
+pub const ROW_SPREAD: f64 = 0.15;
+/// Spread of weeds around their patch centre, metres.
+pub const PATCH_SPREAD: f64 = 0.10;
+/// TROI radius of the density sweep, metres.
+pub const DENSITY_SWEEP_RADIUS: f64 = 0.20;
+/// TROI radii of the radius sweep, metres.
+pub const RADIUS_SWEEP: [f64; 4] = [0.15, 0.20, 0.25, 0.30];
+/// Raster resolution of the experiment scenes, metres: twice the planner's
+/// default, for speed (the convergence test bounds the difference).
+pub const EXPERIMENT_RESOLUTION: f64 = 0.02;
+/// Scenes per density, densities 1 to 7.
+pub const SCENES_PER_DENSITY: [usize; 7] = [5, 6, 6, 6, 15, 6, 6];
+
+/// splitmix64 finaliser, to derive independent seeds.
+fn mix(value: u64) -> u64 {
+    let mut z = value.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of one run.
+pub fn run_seed(experiment_seed: u64, scene: usize, sample: usize) -> u64 {
+    mix(mix(experiment_seed ^ mix(scene as u64)) ^ sample as u64)
+}
+
+/// A generated scene: `count` weeds in a 1 m x 1 m field (Thomas process
+/// along the row), TROI radius `radius`, the project's robot defaults.
+pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene {
+    let mut rng = Rng::new(mix(seed));
+    let field = Field {
+        min: Point::new(0.0, 0.0),
+        max: Point::new(1.0, 1.0),
+    };
+    let inside =
+        |point: Point| point.x >= 0.0 && point.x <= 1.0 && point.y >= 0.0 && point.y <= 1.0;
+    let patches: Vec<Point> = (0..count.div_ceil(3).max(1))
+        .map(|_| loop {
+            let across = normal_pair(&mut rng).0;
+            let point = Point::new(uniform(&mut rng), 0.5 + ROW_SPREAD * across);
+            if inside(point) {
+                break point;
+            }
+        })
+        .collect();
+    let targets = (0..count)
+        .map(|_| {
+            let patch = patches[rng.below(patches.len())];
+            let center = loop {
+                let (dx, dy) = normal_pair(&mut rng);
+                let point = Point::new(
+                    round_mm(patch.x + PATCH_SPREAD * dx),
+                    round_mm(patch.y + PATCH_SPREAD * dy),
+                );
+                if inside(point) {
+                    break point;
+                }
+            };
+            TargetRegion {
+                center,
+                radius,
+                covariance: [[radius, 0.0], [0.0, radius]],
+                label: None,
+            }
+        })
+        .collect();
+    let delta = crate::scene::DEFAULT_DELTA;
+    Scene {
+        name: name.to_string(),
+        field,
+        robot: Robot {
+            start: Point::new(-crate::scene::DEFAULT_END_OFFSET, 0.5),
+            goal: Point::new(1.0 + crate::scene::DEFAULT_END_OFFSET, 0.5),
+            reach_min: crate::scene::DEFAULT_REACH_MIN,
+            reach_max: crate::scene::DEFAULT_REACH_MAX,
+            observe: None,
+            base_area: None,
+        },
+        planning: Planning {
+            gamma: crate::scene::DEFAULT_GAMMA,
+            delta,
+            resolution: EXPERIMENT_RESOLUTION,
+            refinement: Refinement::Levels,
+            levels: vec![delta],
+            min_region_area: crate::scene::DEFAULT_MIN_REGION_AREA,
+            max_raster_cells: crate::scene::DEFAULT_MAX_RASTER_CELLS,
+        },
+        targets,
+    }
+}
+
+fn round_mm(value: f64) -> f64 {
+    (value * 1000.0).round() / 1000.0
+}
+
+/// The 50 scenes of the density sweep: `(file stem, density, scene)`.
+pub fn density_scenes() -> Vec<(String, usize, Scene)> {
+    let mut scenes = Vec::new();
+    for (index, &count) in SCENES_PER_DENSITY.iter().enumerate() {
+        let density = index + 1;
+        for replicate in 0..count {
+            let name = format!("density-{density}-{:02}", replicate + 1);
+            let seed = (density * 100 + replicate) as u64;
+            let scene = generate_scene(&name, density, DENSITY_SWEEP_RADIUS, seed);
+            scenes.push((name, density, scene));
+        }
+    }
+    scenes
+}
+
+/// One planner's run on one draw.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRecord {
+    /// Scene name.
+    pub scene: String,
+    /// Weeds per square metre.
+    pub density: usize,
+    /// TROI radius, metres.
+    pub radius: f64,
+    /// Partition refinement of RHTP.
+    pub partition: String,
+    /// Sample index.
+    pub sample: usize,
+    /// `rhtp` or `naive-capm`.
+    pub planner: String,
+    /// `ok`, `capped`, or `infeasible` (RHTP could not plan the scene).
+    pub status: String,
+    /// Path length, metres.
+    pub path_length: f64,
+    /// Base stops.
+    pub stops: usize,
+    /// Energy of eq. (2).
+    pub energy: f64,
+    /// Planning iterations after the first.
+    pub replans: usize,
+    /// Targets left unflamed.
+    pub unflamed: usize,
+    /// Planning seconds (excluded from reproducibility checks).
+    pub planning_seconds: f64,
+}
+
+/// A scene of an experiment with its sweep coordinates.
+#[derive(Debug, Clone)]
+pub struct ExperimentScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Its density.
+    pub density: usize,
+}
+
+/// Runs both planners on `samples` draws of every scene. `progress` is
+/// called once per finished (scene, sample) pair.
+pub fn run(
+    scenes: &[ExperimentScene],
+    samples: usize,
+    seed: u64,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunRecord> {
+    struct Prepared {
+        initial: Result<Plan, String>,
+        naive: NaiveCapm,
+    }
+    let prepared: Vec<Prepared> = scenes
+        .par_iter()
+        .map(|entry| Prepared {
+            initial: plan_scene(&entry.scene, &settings.solver).map_err(|error| error.to_string()),
+            naive: NaiveCapm::new(&entry.scene),
+        })
+        .collect();
+    let pairs: Vec<(usize, usize)> = (0..scenes.len())
+        .flat_map(|scene| (0..samples).map(move |sample| (scene, sample)))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|&(index, sample)| {
+            let entry = &scenes[index];
+            let scene = &entry.scene;
+            let truth = sample_mpois(scene, run_seed(seed, index, sample));
+            let record =
+                |planner: &str, status: &str, outcome: Option<&crate::simulate::Outcome>| {
+                    RunRecord {
+                        scene: scene.name.clone(),
+                        density: entry.density,
+                        radius: scene.targets[0].radius,
+                        partition: scene.planning.refinement.name().to_string(),
+                        sample,
+                        planner: planner.to_string(),
+                        status: status.to_string(),
+                        path_length: outcome.map_or(f64::NAN, |o| o.path_length),
+                        stops: outcome.map_or(0, |o| o.stops),
+                        energy: outcome.map_or(f64::NAN, |o| o.energy),
+                        replans: outcome.map_or(0, |o| o.replans),
+                        unflamed: outcome.map_or(scene.targets.len(), |o| o.unflamed),
+                        planning_seconds: outcome.map_or(0.0, |o| o.planning_seconds),
+                    }
+                };
+            let rhtp = match &prepared[index].initial {
+                Ok(initial) => match simulate_rhtp(scene, &truth, Some(initial), settings) {
+                    Ok(outcome) => {
+                        let status = if outcome.capped { "capped" } else { "ok" };
+                        record("rhtp", status, Some(&outcome))
+                    }
+                    Err(_) => record("rhtp", "infeasible", None),
+                },
+                Err(_) => record("rhtp", "infeasible", None),
+            };
+            let naive = simulate_naive(scene, &truth, &prepared[index].naive);
+            progress();
+            [rhtp, record("naive-capm", "ok", Some(&naive))]
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// Mean and half-width of the 95% normal interval of one metric.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Estimate {
+    /// Sample mean.
+    pub mean: f64,
+    /// `1.96 * sd / sqrt(n)`.
+    pub half_width: f64,
+}
+
+fn estimate(values: &[f64]) -> Estimate {
+    let count = values.len() as f64;
+    if values.is_empty() {
+        return Estimate {
+            mean: f64::NAN,
+            half_width: f64::NAN,
+        };
+    }
+    let mean = values.iter().sum::<f64>() / count;
+    let variance = if values.len() > 1 {
+        values
+            .iter()
+            .map(|value| (value - mean).powi(2))
+            .sum::<f64>()
+            / (count - 1.0)
+    } else {
+        0.0
+    };
+    Estimate {
+        mean,
+        half_width: 1.96 * (variance / count).sqrt(),
+    }
+}
+
+/// One point of a figure: a sweep value and a planner.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryRow {
+    /// The sweep value (density or radius).
+    pub x: f64,
+    /// The planner.
+    pub planner: String,
+    /// Runs that finished (status `ok`).
+    pub runs: usize,
+    /// Runs on scenes the planner could not plan, or capped.
+    pub failed: usize,
+    /// Path length.
+    pub path_length: Estimate,
+    /// Stops.
+    pub stops: Estimate,
+    /// Energy.
+    pub energy: Estimate,
+    /// Replans.
+    pub replans: Estimate,
+}
+
+/// Groups the records by sweep value and planner.
+pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<SummaryRow> {
+    let mut keys: Vec<(f64, String)> = records
+        .iter()
+        .map(|record| (sweep(record), record.planner.clone()))
+        .collect();
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+    keys.dedup();
+    keys.into_iter()
+        .map(|(x, planner)| {
+            let group: Vec<&RunRecord> = records
+                .iter()
+                .filter(|record| sweep(record) == x && record.planner == planner)
+                .collect();
+            let ok: Vec<&&RunRecord> = group
+                .iter()
+                .filter(|record| record.status == "ok")
+                .collect();
+            let metric = |value: fn(&RunRecord) -> f64| {
+                estimate(&ok.iter().map(|record| value(record)).collect::<Vec<f64>>())
+            };
+            SummaryRow {
+                x,
+                planner,
+                runs: ok.len(),
+                failed: group.len() - ok.len(),
+                path_length: metric(|record| record.path_length),
+                stops: metric(|record| record.stops as f64),
+                energy: metric(|record| record.energy),
+                replans: metric(|record| record.replans as f64),
+            }
+        })
+        .collect()
+}
+
+/// Writes text to a file atomically (a temporary file beside it, then a
+/// rename), so that a killed run never leaves a half-written file.
+///
+/// # Errors
+/// The I/O error, if any.
+pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let temporary = path.with_extension(format!(
+        "{}.partial",
+        path.extension()
+            .and_then(|extension| extension.to_str())
+            .unwrap_or("out")
+    ));
+    {
+        let mut file = std::fs::File::create(&temporary)?;
+        file.write_all(text.as_bytes())?;
+        file.sync_all()?;
+    }
+    std::fs::rename(&temporary, path)
+}
+
+/// The CSV of every run (header and one line per record).
+pub fn records_csv(records: &[RunRecord]) -> String {
+    let mut text = String::from(
+        "scene,density,radius,partition,sample,planner,status,path_length,stops,energy,replans,unflamed,planning_seconds\n",
+    );
+    for record in records {
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            record.scene,
+            record.density,
+            record.radius,
+            record.partition,
+            record.sample,
+            record.planner,
+            record.status,
+            record.path_length,
+            record.stops,
+            record.energy,
+            record.replans,
+            record.unflamed,
+            record.planning_seconds
+        ));
+    }
+    text
+}
+
+/// The summary as CSV.
+pub fn summary_csv(rows: &[SummaryRow], sweep_name: &str) -> String {
+    let mut text = format!(
+        "{sweep_name},planner,runs,failed,path_length,path_length_ci,stops,stops_ci,energy,energy_ci,replans,replans_ci\n"
+    );
+    for row in rows {
+        text.push_str(&format!(
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
+            row.x,
+            row.planner,
+            row.runs,
+            row.failed,
+            row.path_length.mean,
+            row.path_length.half_width,
+            row.stops.mean,
+            row.stops.half_width,
+            row.energy.mean,
+            row.energy.half_width,
+            row.replans.mean,
+            row.replans.half_width
+        ));
+    }
+    text
+}
+
+/// The summary as a markdown table.
+pub fn summary_markdown(rows: &[SummaryRow], sweep_name: &str) -> String {
+    let mut text = format!(
+        "| {sweep_name} | planner | runs | failed | path length (m) | stops | energy | replans |\n|---:|---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    let cell = |estimate: Estimate| format!("{:.3} ± {:.3}", estimate.mean, estimate.half_width);
+    for row in rows {
+        text.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            row.x,
+            row.planner,
+            row.runs,
+            row.failed,
+            cell(row.path_length),
+            cell(row.stops),
+            cell(row.energy),
+            cell(row.replans)
+        ));
+    }
+    text
+}
+
+/// Draws the four metrics against the sweep value, one line per planner
+/// with 95% error bars, as an SVG (in the manner of the paper's Fig. 5-6).
+pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 720)).into_drawing_area();
+        root.fill(&WHITE).map_err(|error| error.to_string())?;
+        let (top, body) = root.split_vertically(40);
+        top.titled(title, ("sans-serif", 22))
+            .map_err(|error| error.to_string())?;
+        let panels = body.split_evenly((2, 2));
+        type Metric = fn(&SummaryRow) -> Estimate;
+        let metrics: [(&str, Metric); 4] = [
+            ("path length (m)", |row| row.path_length),
+            ("stops", |row| row.stops),
+            ("energy, eq. (2)", |row| row.energy),
+            ("replans", |row| row.replans),
+        ];
+        let xs: Vec<f64> = rows.iter().map(|row| row.x).collect();
+        let (x_low, x_high) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &x| {
+                (low.min(x), high.max(x))
+            });
+        let pad = ((x_high - x_low) * 0.08).max(0.01);
+        for (panel, (label, metric)) in panels.iter().zip(metrics) {
+            let high = rows
+                .iter()
+                .map(|row| metric(row).mean + metric(row).half_width)
+                .filter(|value| value.is_finite())
+                .fold(0.0, f64::max)
+                * 1.1
+                + 1e-9;
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(48)
+                .build_cartesian_2d((x_low - pad)..(x_high + pad), 0.0..high)
+                .map_err(|error| error.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc(sweep_label)
+                .y_desc(label)
+                .draw()
+                .map_err(|error| error.to_string())?;
+            for (planner, colour) in [("rhtp", BLUE), ("naive-capm", RED)] {
+                let series: Vec<(f64, Estimate)> = rows
+                    .iter()
+                    .filter(|row| row.planner == planner && metric(row).mean.is_finite())
+                    .map(|row| (row.x, metric(row)))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(
+                        series.iter().map(|&(x, estimate)| (x, estimate.mean)),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|error| error.to_string())?
+                    .label(if planner == "rhtp" {
+                        "RHTP"
+                    } else {
+                        "Naive-CAPM"
+                    })
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+                chart
+                    .draw_series(series.iter().map(|&(x, estimate)| {
+                        ErrorBar::new_vertical(
+                            x,
+                            estimate.mean - estimate.half_width,
+                            estimate.mean,
+                            estimate.mean + estimate.half_width,
+                            colour.filled(),
+                            6,
+                        )
+                    }))
+                    .map_err(|error| error.to_string())?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|error| error.to_string())?;
+        }
+        root.present().map_err(|error| error.to_string())?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,510 @@
+//! Cardinality-bounded enumeration: an exact method for instances whose
+//! good routes visit few optional nodes (RHTP plans stop two to four times).
+//!
+//! Given an incumbent of objective `U`, a route with `k` optional nodes costs
+//! at least the fixed cost of the required nodes plus the `k` cheapest
+//! optional costs, so when those costs are positive only routes with at most
+//! `K(U)` optional nodes can beat `U`. The enumeration deepens level by
+//! level, `k = 0, 1, 2, ...`, recomputing `K` from the best route found so
+//! far; at each level a depth-first search over node indices visits the
+//! subsets of exactly `k` optional nodes, pruned by
+//!
+//! - cost: `fixed + chosen costs + remaining cheapest costs + gamma * sum of
+//!   each route node's cheapest incident edge` (each node after the first is
+//!   entered by a distinct edge of any route with two or more nodes);
+//! - coverage: a probability target whose accumulated (capped, log-space)
+//!   coverage plus the best `r` coefficients it could still receive stays
+//!   below its requirement, with `r` the nodes still to choose; an
+//!   exactly-one target with two chosen members.
+//!
+//! A complete subset is confirmed by [`Instance::selection_feasible`] and
+//! closed into its best route by enumerating the orders (pruned by the
+//! partial cost); every route is costed by [`Instance::objective_of`], so the
+//! small-route conventions hold exactly. The pruning tests are conservative
+//! (a slack of [`PRUNING_SLACK`] on coverage), so no feasible subset is
+//! skipped. A work budget bounds the effort; when it runs out the best route
+//! found is still returned, without a proof.
+
+use crate::model::{Demand, Instance, RouteKind, COVERAGE_TOLERANCE};
+
+/// Largest number of nodes on an enumerated route (required nodes plus the
+/// optional ones).
+pub const MAX_ENUMERATED_ROUTE_NODES: usize = 10;
+
+/// Relative slack of the coverage pruning test on top of
+/// [`COVERAGE_TOLERANCE`], so that summation order never prunes a subset
+/// the exact check would accept.
+pub const PRUNING_SLACK: f64 = 1e-9;
+
+/// What an enumeration found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Enumeration {
+    /// The best route better than the incumbent, if one was found.
+    pub improved: Option<(Vec<usize>, f64)>,
+    /// Whether every route that could beat the best objective was visited:
+    /// the better of the incumbent and `improved` is then optimal.
+    pub proven: bool,
+    /// Subsets of optional nodes visited.
+    pub subsets: u64,
+    /// Routes costed.
+    pub routes: u64,
+}
+
+struct Walker<'a> {
+    instance: &'a Instance,
+    optional: Vec<usize>,
+    /// Per node: `(target, capped log-coefficient)` of its probability
+    /// targets, and the exactly-one targets it belongs to.
+    terms: Vec<Vec<(usize, f64)>>,
+    clusters: Vec<Vec<usize>>,
+    /// Per probability target: prefix sums of its optional coefficients in
+    /// decreasing order (`best[t][r]` = the `r` largest).
+    best_sums: Vec<Vec<f64>>,
+    coverage: Vec<f64>,
+    saved: Vec<f64>,
+    members: Vec<u32>,
+    cheapest_edge: Vec<f64>,
+    /// Prefix sums of optional costs in increasing order.
+    cheapest_costs: Vec<f64>,
+    required_inner: Vec<usize>,
+    fixed_cost: f64,
+    required_bound: f64,
+    required_count: usize,
+    threshold: f64,
+    best: Option<(Vec<usize>, f64)>,
+    selected: Vec<bool>,
+    chosen: Vec<usize>,
+    subsets: u64,
+    routes: u64,
+    work_left: u64,
+}
+
+impl Walker<'_> {
+    fn out_of_work(&self) -> bool {
+        self.work_left == 0
+    }
+
+    fn spend(&mut self) {
+        self.work_left = self.work_left.saturating_sub(1);
+    }
+
+    fn coverage_possible(&self, remaining: usize) -> bool {
+        for (target, sums) in self.best_sums.iter().enumerate() {
+            if sums.is_empty() {
+                continue; // exactly-one target
+            }
+            let requirement = self.instance.requirement(target);
+            let reachable = self.coverage[target] + sums[remaining.min(sums.len() - 1)];
+            if requirement.is_infinite() {
+                if !reachable.is_infinite() {
+                    return false;
+                }
+            } else if reachable
+                < requirement - (COVERAGE_TOLERANCE + PRUNING_SLACK) * requirement.max(1.0)
+            {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn lower_bound(&self, chosen_cost: f64, chosen_edges: f64, remaining: usize) -> f64 {
+        let nodes = self.required_count + self.chosen.len() + remaining;
+        let travel = if nodes >= 2 {
+            self.required_bound + chosen_edges
+        } else {
+            0.0
+        };
+        self.fixed_cost
+            + chosen_cost
+            + self.cheapest_costs[remaining]
+            + self.instance.travel_weight() * travel
+    }
+
+    /// Visits the subsets of `size` optional nodes extending `chosen` with
+    /// nodes from position `next` on.
+    fn walk(&mut self, next: usize, size: usize, chosen_cost: f64, chosen_edges: f64) {
+        if self.out_of_work() {
+            return;
+        }
+        self.spend();
+        let remaining = size - self.chosen.len();
+        if self.lower_bound(chosen_cost, chosen_edges, remaining) >= self.threshold
+            || !self.coverage_possible(remaining)
+        {
+            return;
+        }
+        if remaining == 0 {
+            self.subsets += 1;
+            if self.instance.selection_feasible(&self.selected) {
+                self.close_route();
+            }
+            return;
+        }
+        let last_start = self.optional.len() - remaining;
+        for position in next..=last_start {
+            let node = self.optional[position];
+            if self.clusters[node]
+                .iter()
+                .any(|&target| self.members[target] >= 1)
+            {
+                continue;
+            }
+            self.add(node);
+            let cost = self.instance.nodes()[node].cost;
+            self.walk(
+                position + 1,
+                size,
+                chosen_cost + cost,
+                chosen_edges + self.cheapest_edge[node],
+            );
+            self.remove(node);
+            if self.out_of_work() {
+                return;
+            }
+        }
+    }
+
+    fn add(&mut self, node: usize) {
+        self.selected[node] = true;
+        self.chosen.push(node);
+        for &(target, coefficient) in &self.terms[node] {
+            self.saved.push(self.coverage[target]);
+            self.coverage[target] += coefficient;
+        }
+        for &target in &self.clusters[node] {
+            self.members[target] += 1;
+        }
+    }
+
+    /// Undoes [`Walker::add`] exactly (the saved sums are restored, so no
+    /// floating-point drift accumulates).
+    fn remove(&mut self, node: usize) {
+        self.selected[node] = false;
+        self.chosen.pop();
+        for index in (0..self.terms[node].len()).rev() {
+            let target = self.terms[node][index].0;
+            self.coverage[target] = self.saved.pop().unwrap_or(0.0);
+        }
+        for &target in &self.clusters[node] {
+            self.members[target] -= 1;
+        }
+    }
+
+    fn base_coverage(&self, target: usize) -> f64 {
+        self.instance
+            .log_cover(target)
+            .iter()
+            .filter(|&&(node, _)| self.selected[node])
+            .map(|&(_, coefficient)| coefficient)
+            .sum()
+    }
+
+    /// The best order of the required and chosen nodes, if better than the
+    /// threshold.
+    fn close_route(&mut self) {
+        let mut inner: Vec<usize> = self.required_inner.clone();
+        inner.extend(self.chosen.iter().copied());
+        let (prefix, suffix): (Vec<usize>, Option<usize>) = match self.instance.route() {
+            RouteKind::Path { start, end } => (vec![start], Some(end)),
+            RouteKind::DepotTour { depot } => (vec![depot], None),
+            RouteKind::FreeTour => {
+                if inner.is_empty() {
+                    return;
+                }
+                inner.sort_unstable();
+                let first = inner.remove(0);
+                (vec![first], None)
+            }
+        };
+        let node_cost: f64 = prefix
+            .iter()
+            .chain(&inner)
+            .chain(suffix.iter())
+            .map(|&node| self.instance.nodes()[node].cost)
+            .sum();
+        let mut sequence = prefix;
+        let mut used = vec![false; inner.len()];
+        self.order(&mut sequence, &inner, &mut used, suffix, node_cost, 0.0);
+    }
+
+    fn order(
+        &mut self,
+        sequence: &mut Vec<usize>,
+        inner: &[usize],
+        used: &mut [bool],
+        suffix: Option<usize>,
+        node_cost: f64,
+        open_travel: f64,
+    ) {
+        if sequence.len() == inner.len() + 1 {
+            if let Some(end) = suffix {
+                sequence.push(end);
+            }
+            self.routes += 1;
+            self.spend();
+            let objective = self.instance.objective_of(sequence);
+            if objective < self.threshold {
+                self.threshold = objective;
+                self.best = Some((sequence.clone(), objective));
+            }
+            if suffix.is_some() {
+                sequence.pop();
+            }
+            return;
+        }
+        // Partial cost: every node's cost plus the travel of the open part
+        // never exceeds the closed route's objective (distances are
+        // non-negative), so it prunes orders safely.
+        if node_cost + self.instance.travel_weight() * open_travel >= self.threshold {
+            return;
+        }
+        let last = sequence[sequence.len() - 1];
+        for index in 0..inner.len() {
+            if used[index] {
+                continue;
+            }
+            used[index] = true;
+            let step = self.instance.distance(last, inner[index]);
+            sequence.push(inner[index]);
+            self.order(sequence, inner, used, suffix, node_cost, open_travel + step);
+            sequence.pop();
+            used[index] = false;
+        }
+    }
+}
+
+/// Enumerates, level by level, every route that could beat an incumbent of
+/// objective `incumbent` by more than `tolerance`, within `budget` units of
+/// work (one per search-tree node and per route costed).
+///
+/// Returns `None` when the enumeration does not apply (no bound on the
+/// number of optional nodes below [`MAX_ENUMERATED_ROUTE_NODES`]). With
+/// `proven` set, the better of the incumbent and `improved` is optimal up to
+/// `tolerance`.
+pub fn enumerate_routes(
+    instance: &Instance,
+    incumbent: f64,
+    tolerance: f64,
+    budget: u64,
+) -> Option<Enumeration> {
+    if !incumbent.is_finite() || budget == 0 {
+        return None;
+    }
+    let count = instance.node_count();
+    let required: Vec<usize> = (0..count)
+        .filter(|&node| instance.is_required(node))
+        .collect();
+    let fixed_cost: f64 = required
+        .iter()
+        .map(|&node| instance.nodes()[node].cost)
+        .sum();
+    let mut optional: Vec<usize> = (0..count)
+        .filter(|&node| !instance.is_required(node))
+        .collect();
+    let mut costs: Vec<f64> = optional
+        .iter()
+        .map(|&node| instance.nodes()[node].cost)
+        .collect();
+    costs.sort_by(f64::total_cmp);
+    let mut cheapest_costs = vec![0.0];
+    for &cost in &costs {
+        cheapest_costs.push(cheapest_costs[cheapest_costs.len() - 1] + cost);
+    }
+    // The largest number of optional nodes a route below `threshold` can have.
+    fn max_size(fixed_cost: f64, cheapest_costs: &[f64], threshold: f64) -> Option<usize> {
+        (0..cheapest_costs.len())
+            .take_while(|&size| fixed_cost + cheapest_costs[size] < threshold)
+            .last()
+    }
+    let cutoff = incumbent - tolerance;
+    let Some(first_limit) = max_size(fixed_cost, &cheapest_costs, cutoff) else {
+        // The required nodes alone cost the incumbent: nothing can beat it.
+        return Some(Enumeration {
+            improved: None,
+            proven: true,
+            subsets: 0,
+            routes: 0,
+        });
+    };
+    if required.len() + first_limit > MAX_ENUMERATED_ROUTE_NODES {
+        return None;
+    }
+
+    let cheapest_edge: Vec<f64> = (0..count)
+        .map(|node| {
+            (0..count)
+                .filter(|&other| other != node)
+                .map(|other| instance.distance(node, other))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .map(|value| if value.is_finite() { value } else { 0.0 })
+        .collect();
+    let ends: Vec<usize> = match instance.route() {
+        RouteKind::Path { start, end } => vec![start, end],
+        RouteKind::DepotTour { depot } => vec![depot],
+        RouteKind::FreeTour => Vec::new(),
+    };
+    let required_inner: Vec<usize> = required
+        .iter()
+        .copied()
+        .filter(|node| !ends.contains(node))
+        .collect();
+    // Every route node but the first is entered by its own edge; the ends of
+    // a path and the depot count through their own cheapest edge where they
+    // are entered (the end of a path, the depot closing a tour).
+    let required_bound: f64 = required_inner
+        .iter()
+        .map(|&node| cheapest_edge[node])
+        .sum::<f64>()
+        + match instance.route() {
+            RouteKind::Path { end, .. } => cheapest_edge[end],
+            RouteKind::DepotTour { depot } => cheapest_edge[depot],
+            RouteKind::FreeTour => 0.0,
+        };
+    let free_tour = matches!(instance.route(), RouteKind::FreeTour);
+
+    let mut terms: Vec<Vec<(usize, f64)>> = vec![Vec::new(); count];
+    let mut clusters: Vec<Vec<usize>> = vec![Vec::new(); count];
+    let mut best_sums: Vec<Vec<f64>> = Vec::with_capacity(instance.targets().len());
+    for (target, entry) in instance.targets().iter().enumerate() {
+        match entry.demand {
+            Demand::ExactlyOne => {
+                for &(node, _) in instance.log_cover(target) {
+                    clusters[node].push(target);
+                }
+                best_sums.push(Vec::new());
+            }
+            Demand::Probability(_) => {
+                let mut coefficients = Vec::new();
+                for &(node, coefficient) in instance.log_cover(target) {
+                    terms[node].push((target, coefficient));
+                    if !instance.is_required(node) {
+                        coefficients.push(coefficient);
+                    }
+                }
+                coefficients.sort_by(|a, b| b.total_cmp(a));
+                let mut sums = vec![0.0];
+                for coefficient in coefficients {
+                    sums.push(sums[sums.len() - 1] + coefficient);
+                }
+                best_sums.push(sums);
+            }
+        }
+    }
+    // Visit cheap nodes first, so that good routes are found early.
+    optional.sort_by(|&a, &b| {
+        instance.nodes()[a]
+            .cost
+            .total_cmp(&instance.nodes()[b].cost)
+            .then(a.cmp(&b))
+    });
+    let mut selected = vec![false; count];
+    let mut members = vec![0u32; instance.targets().len()];
+    for &node in &required {
+        selected[node] = true;
+        for &target in &clusters[node] {
+            members[target] += 1;
+        }
+    }
+    let mut walker = Walker {
+        instance,
+        optional,
+        terms,
+        clusters,
+        best_sums,
+        coverage: vec![0.0; instance.targets().len()],
+        saved: Vec::new(),
+        members,
+        cheapest_edge,
+        cheapest_costs,
+        required_inner,
+        fixed_cost,
+        required_bound: if free_tour { 0.0 } else { required_bound },
+        required_count: required.len(),
+        threshold: cutoff,
+        best: None,
+        selected,
+        chosen: Vec::new(),
+        subsets: 0,
+        routes: 0,
+        work_left: budget,
+    };
+    for target in 0..instance.targets().len() {
+        walker.coverage[target] = walker.base_coverage(target);
+    }
+    let mut size = 0;
+    while let Some(limit) = max_size(fixed_cost, &walker.cheapest_costs, walker.threshold) {
+        if size > limit || size > walker.optional.len() {
+            break;
+        }
+        if walker.required_count + size > MAX_ENUMERATED_ROUTE_NODES {
+            return Some(Enumeration {
+                improved: walker.best,
+                proven: false,
+                subsets: walker.subsets,
+                routes: walker.routes,
+            });
+        }
+        walker.walk(0, size, 0.0, 0.0);
+        if walker.out_of_work() {
+            return Some(Enumeration {
+                improved: walker.best,
+                proven: false,
+                subsets: walker.subsets,
+                routes: walker.routes,
+            });
+        }
+        size += 1;
+    }
+    Some(Enumeration {
+        improved: walker.best,
+        proven: true,
+        subsets: walker.subsets,
+        routes: walker.routes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exact::{solve_exact, ExactLimits};
+    use crate::generate::random_instance;
+
+    /// Over many random instances of every kind, a completed enumeration
+    /// from an incumbent above the optimum ends at the optimum; the test
+    /// also checks that proofs actually happen (it is not vacuous).
+    #[test]
+    fn proofs_agree_with_the_reference_and_happen() {
+        let mut proofs = 0;
+        let mut improvements = 0;
+        for seed in 0..1500u64 {
+            let count = 1 + (seed % 10) as usize;
+            let kind = (seed % 3) as u8;
+            let instance = random_instance(count, kind, seed);
+            let reference = solve_exact(&instance, &ExactLimits::default()).unwrap();
+            let Some(optimum) = reference.objective else {
+                continue;
+            };
+            let incumbent = optimum + (seed % 7) as f64 * 2.5 + 0.5;
+            let Some(found) = enumerate_routes(&instance, incumbent, 1e-9, 5_000_000) else {
+                continue;
+            };
+            if let Some((route, objective)) = &found.improved {
+                assert!(instance.check_route(route).is_ok());
+                assert!(*objective >= optimum - 1e-9);
+                improvements += 1;
+            }
+            if found.proven {
+                proofs += 1;
+                let best = found.improved.as_ref().map_or(incumbent, |entry| entry.1);
+                assert!(
+                    (best - optimum).abs() <= 1e-6,
+                    "seed {seed}: proved {best}, optimum {optimum}"
+                );
+            }
+        }
+        assert!(proofs > 300, "only {proofs} proofs");
+        assert!(improvements > 300, "only {improvements} improvements");
+    }
+}
