@@ -161,7 +161,8 @@ pub struct RunRecord {
     pub sample: usize,
     /// `rhtp` or `naive-capm`.
     pub planner: String,
-    /// `ok`, `capped`, or `infeasible` (RHTP could not plan the scene).
+    /// `ok`, `capped`, `infeasible` (RHTP could not plan the scene) or
+    /// `replan-infeasible` (a replan during the run found no plan).
     pub status: String,
     /// Path length, metres.
     pub path_length: f64,
@@ -239,7 +240,7 @@ pub fn run(
                         let status = if outcome.capped { "capped" } else { "ok" };
                         record("rhtp", status, Some(&outcome))
                     }
-                    Err(_) => record("rhtp", "infeasible", None),
+                    Err(_) => record("rhtp", "replan-infeasible", None),
                 },
                 Err(_) => record("rhtp", "infeasible", None),
             };
@@ -418,7 +419,13 @@ pub fn summary_markdown(rows: &[SummaryRow], sweep_name: &str) -> String {
     let mut text = format!(
         "| {sweep_name} | planner | runs | failed | path length (m) | stops | energy | replans |\n|---:|---|---:|---:|---:|---:|---:|---:|\n"
     );
-    let cell = |estimate: Estimate| format!("{:.3} ± {:.3}", estimate.mean, estimate.half_width);
+    let cell = |estimate: Estimate| {
+        if estimate.mean.is_finite() {
+            format!("{:.3} ± {:.3}", estimate.mean, estimate.half_width)
+        } else {
+            "n/a".to_string()
+        }
+    };
     for row in rows {
         text.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
@@ -461,6 +468,11 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
             });
         let pad = ((x_high - x_low) * 0.08).max(0.01);
         for (panel, (label, metric)) in panels.iter().zip(metrics) {
+            let low = rows
+                .iter()
+                .map(|row| metric(row).mean - metric(row).half_width)
+                .filter(|value| value.is_finite())
+                .fold(f64::INFINITY, f64::min);
             let high = rows
                 .iter()
                 .map(|row| metric(row).mean + metric(row).half_width)
@@ -472,7 +484,16 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                 .margin(12)
                 .x_label_area_size(36)
                 .y_label_area_size(48)
-                .build_cartesian_2d((x_low - pad)..(x_high + pad), 0.0..high)
+                .build_cartesian_2d((x_low - pad)..(x_high + pad), {
+                    // Start at zero unless the values sit in a narrow band
+                    // far from it (path lengths), which would flatten them.
+                    let low = if low.is_finite() && low > 0.5 * high {
+                        0.95 * low
+                    } else {
+                        0.0
+                    };
+                    low..high
+                })
                 .map_err(|error| error.to_string())?;
             chart
                 .configure_mesh()
