@@ -17,9 +17,10 @@
 //!   below its requirement, with `r` the nodes still to choose; an
 //!   exactly-one target with two chosen members.
 //!
-//! A complete subset is confirmed by [`Instance::selection_feasible`] and
-//! closed into its best route by enumerating the orders (pruned by the
-//! partial cost); every route is costed by [`Instance::objective_of`], so the
+//! A complete subset is closed into its best route by enumerating the
+//! orders (pruned by the partial cost), and confirmed by
+//! [`Instance::selection_feasible`] before any of its routes becomes the
+//! best; every route is costed by [`Instance::objective_of`], so the
 //! small-route conventions hold exactly. The pruning tests are conservative
 //! (a slack of [`PRUNING_SLACK`] on coverage), so no feasible subset is
 //! skipped. A work budget bounds the effort; when it runs out the best route
@@ -77,6 +78,8 @@ struct Walker<'a> {
     subsets: u64,
     routes: u64,
     work_left: u64,
+    /// The exact coverage check of the current complete subset, once made.
+    leaf_feasible: Option<bool>,
 }
 
 impl Walker<'_> {
@@ -135,10 +138,12 @@ impl Walker<'_> {
             return;
         }
         if remaining == 0 {
+            // The coverage test above passed with nothing left to add; the
+            // exact check runs only if one of this subset's routes would
+            // become the best (see `order`).
             self.subsets += 1;
-            if self.instance.selection_feasible(&self.selected) {
-                self.close_route();
-            }
+            self.leaf_feasible = None;
+            self.close_route();
             return;
         }
         let last_start = self.optional.len() - remaining;
@@ -223,6 +228,37 @@ impl Walker<'_> {
             .chain(suffix.iter())
             .map(|&node| self.instance.nodes()[node].cost)
             .sum();
+        // Every route node but the path's start has a predecessor among the
+        // route's own nodes (for a tour of three or more nodes, cyclically;
+        // two nodes travel their edge twice), so the cheapest such edge per
+        // node bounds the travel of every order of this subset.
+        let route_nodes: Vec<usize> = prefix
+            .iter()
+            .chain(&inner)
+            .chain(suffix.iter())
+            .copied()
+            .collect();
+        if route_nodes.len() >= 2 {
+            let entered = match self.instance.route() {
+                RouteKind::Path { .. } => &route_nodes[1..],
+                _ => &route_nodes[..],
+            };
+            let travel: f64 = entered
+                .iter()
+                .map(|&node| {
+                    route_nodes
+                        .iter()
+                        .filter(|&&other| other != node && Some(other) != suffix)
+                        .map(|&other| self.instance.distance(other, node))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .sum();
+            if travel.is_finite()
+                && node_cost + self.instance.travel_weight() * travel >= self.threshold
+            {
+                return;
+            }
+        }
         let mut sequence = prefix;
         let mut used = vec![false; inner.len()];
         self.order(&mut sequence, &inner, &mut used, suffix, node_cost, 0.0);
@@ -245,8 +281,14 @@ impl Walker<'_> {
             self.spend();
             let objective = self.instance.objective_of(sequence);
             if objective < self.threshold {
-                self.threshold = objective;
-                self.best = Some((sequence.clone(), objective));
+                let selected = &self.selected;
+                let feasible = *self
+                    .leaf_feasible
+                    .get_or_insert_with(|| self.instance.selection_feasible(selected));
+                if feasible {
+                    self.threshold = objective;
+                    self.best = Some((sequence.clone(), objective));
+                }
             }
             if suffix.is_some() {
                 sequence.pop();
@@ -429,6 +471,7 @@ pub fn enumerate_routes(
         subsets: 0,
         routes: 0,
         work_left: budget,
+        leaf_feasible: None,
     };
     for target in 0..instance.targets().len() {
         walker.coverage[target] = walker.base_coverage(target);
