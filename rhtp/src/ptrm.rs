@@ -36,7 +36,7 @@ pub const RADIAL_TABLE_POINTS: usize = 1024;
 /// Samples per axis of the grid table of an anisotropic prior.
 pub const GRID_TABLE_POINTS: usize = 161;
 /// Gauss-Legendre points per radial panel.
-pub const RADIAL_QUADRATURE_POINTS: usize = 24;
+pub const RADIAL_QUADRATURE_POINTS: usize = 16;
 /// Gauss-Legendre points per arc of an anisotropic prior.
 pub const ARC_QUADRATURE_POINTS: usize = 16;
 /// Two covariance entries closer than this (relative) count as equal when
@@ -221,6 +221,18 @@ impl TargetMap {
                 }
             }
         }
+    }
+
+    /// The same map moved to another centre (the tables are translation
+    /// invariant).
+    pub fn translated(&self, center: Point) -> TargetMap {
+        let mut moved = self.clone();
+        if let Table::Grid { origin, .. } = &mut moved.table {
+            origin.x += center.x - self.center.x;
+            origin.y += center.y - self.center.y;
+        }
+        moved.center = center;
+        moved
     }
 
     /// The centre of the support annulus (the TROI centre, or the observed
@@ -419,14 +431,56 @@ impl ReachabilityMap {
     }
 
     /// The map of a belief state (one belief per target of the scene).
+    ///
+    /// Priors that differ only in their centre share one table (it is
+    /// translation invariant), so a scene whose TROIs have one radius and
+    /// covariance tabulates once.
     pub fn new(scene: &Scene, beliefs: &[Belief]) -> ReachabilityMap {
         let reach = reach_of(scene);
-        ReachabilityMap {
-            targets: beliefs
-                .par_iter()
-                .map(|belief| TargetMap::new(belief, reach))
-                .collect(),
+        let shape = |belief: &Belief| match belief {
+            Belief::Prior(region) => Some([
+                region.radius.to_bits(),
+                region.covariance[0][0].to_bits(),
+                region.covariance[0][1].to_bits(),
+                region.covariance[1][0].to_bits(),
+                region.covariance[1][1].to_bits(),
+            ]),
+            Belief::Observed(_) => None,
+        };
+        let mut representatives: Vec<usize> = Vec::new();
+        for (index, belief) in beliefs.iter().enumerate() {
+            let key = shape(belief);
+            if key.is_none()
+                || !representatives
+                    .iter()
+                    .any(|&other| shape(&beliefs[other]) == key)
+            {
+                representatives.push(index);
+            }
         }
+        let built: Vec<TargetMap> = representatives
+            .par_iter()
+            .map(|&index| TargetMap::new(&beliefs[index], reach))
+            .collect();
+        let targets = beliefs
+            .iter()
+            .enumerate()
+            .map(|(index, belief)| {
+                let key = shape(belief);
+                let position = representatives
+                    .iter()
+                    .position(|&other| {
+                        other == index || (key.is_some() && shape(&beliefs[other]) == key)
+                    })
+                    .unwrap_or(0);
+                let center = match belief {
+                    Belief::Prior(region) => region.center,
+                    Belief::Observed(point) => *point,
+                };
+                built[position].translated(center)
+            })
+            .collect();
+        ReachabilityMap { targets }
     }
 
     /// The map from already built per-target maps.

@@ -80,6 +80,12 @@ struct Walker<'a> {
     work_left: u64,
     /// The exact coverage check of the current complete subset, once made.
     leaf_feasible: Option<bool>,
+    /// Scratch: targets the chosen nodes leave short (see `last_level`).
+    short: Vec<bool>,
+    /// Scratch buffers of `close_route`.
+    inner_buffer: Vec<usize>,
+    sequence_buffer: Vec<usize>,
+    used_buffer: Vec<bool>,
 }
 
 impl Walker<'_> {
@@ -146,6 +152,10 @@ impl Walker<'_> {
             self.close_route();
             return;
         }
+        if remaining == 1 {
+            self.last_level(next, chosen_cost, chosen_edges);
+            return;
+        }
         let last_start = self.optional.len() - remaining;
         for position in next..=last_start {
             let node = self.optional[position];
@@ -168,6 +178,86 @@ impl Walker<'_> {
                 return;
             }
         }
+    }
+
+    /// The coverage a probability target needs, lowered by the tolerance and
+    /// the pruning slack (infinite for delta = 1).
+    fn needed(&self, target: usize) -> f64 {
+        let requirement = self.instance.requirement(target);
+        if requirement.is_infinite() {
+            requirement
+        } else {
+            requirement - (COVERAGE_TOLERANCE + PRUNING_SLACK) * requirement.max(1.0)
+        }
+    }
+
+    /// The last node of a subset: the same tests as [`Walker::walk`] with
+    /// `remaining = 0`, made per candidate without recursing. A candidate
+    /// must on its own complete every target the chosen nodes leave short.
+    fn last_level(&mut self, next: usize, chosen_cost: f64, chosen_edges: f64) {
+        let target_count = self.best_sums.len();
+        let mut short = std::mem::take(&mut self.short);
+        short.clear();
+        short.resize(target_count, false);
+        let mut short_count = 0;
+        let mut empty_clusters = 0;
+        for target in 0..target_count {
+            if self.best_sums[target].is_empty() {
+                if self.members[target] == 0 {
+                    short[target] = true;
+                    empty_clusters += 1;
+                }
+            } else if self.coverage[target] < self.needed(target) {
+                short[target] = true;
+                short_count += 1;
+            }
+        }
+        let nodes = self.required_count + self.chosen.len() + 1;
+        for position in next..self.optional.len() {
+            if self.out_of_work() {
+                break;
+            }
+            self.spend();
+            let node = self.optional[position];
+            let cost = self.instance.nodes()[node].cost;
+            let travel = if nodes >= 2 {
+                self.required_bound + chosen_edges + self.cheapest_edge[node]
+            } else {
+                0.0
+            };
+            if self.fixed_cost + chosen_cost + cost + self.instance.travel_weight() * travel
+                >= self.threshold
+            {
+                continue;
+            }
+            let mut completed = 0;
+            for &(target, coefficient) in &self.terms[node] {
+                if short[target] && self.coverage[target] + coefficient >= self.needed(target) {
+                    completed += 1;
+                }
+            }
+            if completed < short_count {
+                continue;
+            }
+            let mut joined = 0;
+            let mut conflict = false;
+            for &target in &self.clusters[node] {
+                if self.members[target] >= 1 {
+                    conflict = true;
+                } else if short[target] {
+                    joined += 1;
+                }
+            }
+            if conflict || joined < empty_clusters {
+                continue;
+            }
+            self.add(node);
+            self.subsets += 1;
+            self.leaf_feasible = None;
+            self.close_route();
+            self.remove(node);
+        }
+        self.short = short;
     }
 
     fn add(&mut self, node: usize) {
@@ -208,60 +298,68 @@ impl Walker<'_> {
     /// The best order of the required and chosen nodes, if better than the
     /// threshold.
     fn close_route(&mut self) {
-        let mut inner: Vec<usize> = self.required_inner.clone();
-        inner.extend(self.chosen.iter().copied());
-        let (prefix, suffix): (Vec<usize>, Option<usize>) = match self.instance.route() {
-            RouteKind::Path { start, end } => (vec![start], Some(end)),
-            RouteKind::DepotTour { depot } => (vec![depot], None),
+        // Route nodes in order: first the fixed first node (path start,
+        // depot, or the smallest node of a free tour), then the nodes to
+        // order, then the path's end. Buffers are reused: this runs for
+        // every complete subset.
+        let mut inner = std::mem::take(&mut self.inner_buffer);
+        inner.clear();
+        inner.extend_from_slice(&self.required_inner);
+        inner.extend_from_slice(&self.chosen);
+        let (first, suffix) = match self.instance.route() {
+            RouteKind::Path { start, end } => (start, Some(end)),
+            RouteKind::DepotTour { depot } => (depot, None),
             RouteKind::FreeTour => {
                 if inner.is_empty() {
+                    self.inner_buffer = inner;
                     return;
                 }
-                inner.sort_unstable();
-                let first = inner.remove(0);
-                (vec![first], None)
+                let smallest = (0..inner.len())
+                    .min_by_key(|&index| inner[index])
+                    .unwrap_or(0);
+                (inner.swap_remove(smallest), None)
             }
         };
-        let node_cost: f64 = prefix
-            .iter()
-            .chain(&inner)
-            .chain(suffix.iter())
-            .map(|&node| self.instance.nodes()[node].cost)
-            .sum();
+        let nodes = self.instance.nodes();
+        let node_cost: f64 = nodes[first].cost
+            + inner.iter().map(|&node| nodes[node].cost).sum::<f64>()
+            + suffix.map_or(0.0, |end| nodes[end].cost);
         // Every route node but the path's start has a predecessor among the
-        // route's own nodes (for a tour of three or more nodes, cyclically;
-        // two nodes travel their edge twice), so the cheapest such edge per
-        // node bounds the travel of every order of this subset.
-        let route_nodes: Vec<usize> = prefix
-            .iter()
-            .chain(&inner)
-            .chain(suffix.iter())
-            .copied()
-            .collect();
-        if route_nodes.len() >= 2 {
-            let entered = match self.instance.route() {
-                RouteKind::Path { .. } => &route_nodes[1..],
-                _ => &route_nodes[..],
+        // route's own nodes other than the path's end (for a tour of three
+        // or more nodes, cyclically; two nodes travel their edge twice), so
+        // the cheapest such edge per node bounds the travel of every order.
+        let route_size = 1 + inner.len() + usize::from(suffix.is_some());
+        if route_size >= 2 {
+            let predecessors = std::iter::once(first).chain(inner.iter().copied());
+            let cheapest_from = |node: usize| {
+                predecessors
+                    .clone()
+                    .filter(|&other| other != node)
+                    .map(|other| self.instance.distance(other, node))
+                    .fold(f64::INFINITY, f64::min)
             };
-            let travel: f64 = entered
-                .iter()
-                .map(|&node| {
-                    route_nodes
-                        .iter()
-                        .filter(|&&other| other != node && Some(other) != suffix)
-                        .map(|&other| self.instance.distance(other, node))
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .sum();
+            let mut travel: f64 = inner.iter().map(|&node| cheapest_from(node)).sum();
+            match suffix {
+                Some(end) => travel += cheapest_from(end),
+                None => travel += cheapest_from(first),
+            }
             if travel.is_finite()
                 && node_cost + self.instance.travel_weight() * travel >= self.threshold
             {
+                self.inner_buffer = inner;
                 return;
             }
         }
-        let mut sequence = prefix;
-        let mut used = vec![false; inner.len()];
+        let mut sequence = std::mem::take(&mut self.sequence_buffer);
+        sequence.clear();
+        sequence.push(first);
+        let mut used = std::mem::take(&mut self.used_buffer);
+        used.clear();
+        used.resize(inner.len(), false);
         self.order(&mut sequence, &inner, &mut used, suffix, node_cost, 0.0);
+        self.inner_buffer = inner;
+        self.sequence_buffer = sequence;
+        self.used_buffer = used;
     }
 
     fn order(
@@ -472,6 +570,10 @@ pub fn enumerate_routes(
         routes: 0,
         work_left: budget,
         leaf_feasible: None,
+        short: Vec::new(),
+        inner_buffer: Vec::new(),
+        sequence_buffer: Vec::new(),
+        used_buffer: Vec::new(),
     };
     for target in 0..instance.targets().len() {
         walker.coverage[target] = walker.base_coverage(target);
