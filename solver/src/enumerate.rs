@@ -201,14 +201,14 @@ impl Walker<'_> {
         short.resize(target_count, false);
         let mut short_count = 0;
         let mut empty_clusters = 0;
-        for target in 0..target_count {
+        for (target, is_short) in short.iter_mut().enumerate() {
             if self.best_sums[target].is_empty() {
                 if self.members[target] == 0 {
-                    short[target] = true;
+                    *is_short = true;
                     empty_clusters += 1;
                 }
             } else if self.coverage[target] < self.needed(target) {
-                short[target] = true;
+                *is_short = true;
                 short_count += 1;
             }
         }
