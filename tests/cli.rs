@@ -80,3 +80,85 @@ fn bad_input_is_a_one_line_error_naming_the_file() {
         .unwrap();
     assert!(!missing.status.success());
 }
+
+fn scratch_dir(label: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("covertour-cli-{label}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn generate_is_seeded_and_export_writes_both_formats() {
+    let dir = scratch_dir("generate");
+    let mut texts = Vec::new();
+    for (name, seed) in [
+        ("first.json", "5"),
+        ("second.json", "5"),
+        ("third.json", "6"),
+    ] {
+        let file = dir.join(name);
+        let output = covertour()
+            .args([
+                "generate",
+                "--nodes",
+                "9",
+                "--targets",
+                "3",
+                "--density",
+                "0.5",
+                "--kind",
+                "tour",
+                "--seed",
+                seed,
+                "-o",
+            ])
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        texts.push(std::fs::read_to_string(&file).unwrap());
+    }
+    assert_eq!(texts[0], texts[1], "same seed, same file");
+    assert_ne!(texts[0], texts[2], "another seed, another instance");
+    let instance = covertour::io::read_instance_file(&dir.join("first.json")).unwrap();
+    assert_eq!(instance.node_count(), 9);
+    assert_eq!(instance.targets().len(), 3);
+
+    for (format, marker) in [("lp", "Subject To"), ("mps", "ENDATA")] {
+        let out = dir.join(format!("model.{format}"));
+        let output = covertour()
+            .args(["export", "--format", format])
+            .arg(dir.join("first.json"))
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains(marker), "{format}: {text}");
+        assert!(text.contains("deg0"), "{format}: degree rows");
+    }
+}
+
+#[test]
+fn generate_refuses_a_bad_density_in_one_line() {
+    let dir = scratch_dir("bad-generate");
+    let output = covertour()
+        .args(["generate", "--nodes", "5", "--density", "1.5", "-o"])
+        .arg(dir.join("x.json"))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("density = 1.5"), "{stderr}");
+    assert!(!dir.join("x.json").exists());
+}

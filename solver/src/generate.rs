@@ -1,6 +1,8 @@
 //! Seeded random instances: small probabilistic-coverage-routing problems of
 //! every route kind, for property tests and benchmarks. The same seed gives
-//! the same instance on every machine.
+//! the same instance on every machine. [`random_instance`] serves the
+//! property tests (tiny non-metric instances); [`generate`] builds instances
+//! of a chosen size and cover density for benchmarks and the command line.
 
 use crate::model::{Demand, Distances, Instance, Node, RouteKind, Target};
 
@@ -111,4 +113,247 @@ pub fn random_instance(count: usize, kind: u8, seed: u64) -> Instance {
         targets,
     )
     .expect("the generator builds valid instances")
+}
+
+/// The route kind of a generated instance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum GeneratedRoute {
+    /// A path from node 0 to the last node.
+    Path,
+    /// A tour through the depot, node 0.
+    Tour,
+    /// A tour with no fixed node.
+    Free,
+}
+
+/// What [`generate`] builds: the size of the instance, the density of its
+/// cover matrix, the route kind and the seed.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GeneratorConfig {
+    /// Number of candidate nodes (at least 1, at least 2 for a path, at most
+    /// [`crate::model::MAX_NODES`]).
+    pub nodes: usize,
+    /// Number of probability targets (may be 0).
+    pub targets: usize,
+    /// Probability, in `(0, 1]`, that a node has a positive probability of
+    /// covering a given target (the density of the cover matrix).
+    pub density: f64,
+    /// The route kind.
+    pub route: GeneratedRoute,
+    /// The seed: the same configuration gives the same instance everywhere.
+    pub seed: u64,
+}
+
+/// A generator configuration out of range.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum GenerateError {
+    /// A field of [`GeneratorConfig`] is out of its range.
+    #[error("generator {field} = {value} is invalid: expected {expected}")]
+    OutOfRange {
+        /// The field (`nodes`, `density`).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+}
+
+/// Builds a random probabilistic-coverage-routing instance.
+///
+/// Nodes sit at integer coordinates in a 100 x 100 square (plain Euclidean
+/// distances), with integer costs in `0..10`; the route's ends (node 0 and the
+/// last node of a path, the depot 0 of a tour) cost 0. Every target sits at a
+/// random point; each node covers it with probability `density` (at least
+/// one node always does), with a coverage probability that falls from 0.9 next
+/// to the target to 0.1 at distance 100 or more. The target's `delta` is drawn
+/// from {0.5, 0.7, 0.9} and lowered to 99.9 % of what its whole cover can reach.
+/// The travel weight is 0.05, so that node costs and travel weigh alike.
+///
+/// # Errors
+/// [`GenerateError::OutOfRange`] for a node count outside
+/// `1..=MAX_NODES` (`2..` for a path) or a density outside `(0, 1]`.
+pub fn generate(config: &GeneratorConfig) -> Result<Instance, GenerateError> {
+    let minimum = if config.route == GeneratedRoute::Path {
+        2
+    } else {
+        1
+    };
+    if config.nodes < minimum || config.nodes > crate::model::MAX_NODES {
+        return Err(GenerateError::OutOfRange {
+            field: "nodes",
+            value: config.nodes as f64,
+            expected: if minimum == 2 {
+                "2 ..= 20000 for a path"
+            } else {
+                "1 ..= 20000"
+            },
+        });
+    }
+    if !(config.density > 0.0 && config.density <= 1.0) {
+        return Err(GenerateError::OutOfRange {
+            field: "density",
+            value: config.density,
+            expected: "a number in (0, 1]",
+        });
+    }
+    const SIDE: usize = 101;
+    let mut rng = Rng::new(config.seed);
+    let count = config.nodes;
+    let route = match config.route {
+        GeneratedRoute::Path => RouteKind::Path {
+            start: 0,
+            end: count - 1,
+        },
+        GeneratedRoute::Tour => RouteKind::DepotTour { depot: 0 },
+        GeneratedRoute::Free => RouteKind::FreeTour,
+    };
+    let is_end = |node: usize| match route {
+        RouteKind::Path { start, end } => node == start || node == end,
+        RouteKind::DepotTour { depot } => node == depot,
+        RouteKind::FreeTour => false,
+    };
+    let nodes: Vec<Node> = (0..count)
+        .map(|node| {
+            let position = (rng.below(SIDE) as f64, rng.below(SIDE) as f64);
+            let cost = rng.below(10) as f64;
+            Node {
+                position: Some(position),
+                ..Node::with_cost(if is_end(node) { 0.0 } else { cost })
+            }
+        })
+        .collect();
+    // Bernoulli draws at a resolution of 1e-6.
+    const RESOLUTION: u64 = 1_000_000;
+    let threshold = (config.density * RESOLUTION as f64).round() as u64;
+    let mut targets = Vec::with_capacity(config.targets);
+    for _ in 0..config.targets {
+        let spot = (rng.below(SIDE) as f64, rng.below(SIDE) as f64);
+        let mut cover: Vec<(usize, f64)> = Vec::new();
+        for (index, node) in nodes.iter().enumerate() {
+            if rng.next() % RESOLUTION < threshold {
+                let (x, y) = node.position.unwrap_or_default();
+                let distance = ((x - spot.0).powi(2) + (y - spot.1).powi(2)).sqrt();
+                let probability = (0.9 - 0.8 * (distance / 100.0).min(1.0)).max(0.1);
+                // Two decimals, so that the file is readable.
+                cover.push((index, (probability * 100.0).round() / 100.0));
+            }
+        }
+        if cover.is_empty() {
+            cover.push((rng.below(count), 0.9));
+        }
+        let best = 1.0 - cover.iter().map(|entry| 1.0 - entry.1).product::<f64>();
+        let delta = rng.pick(&[0.5_f64, 0.7, 0.9]).min(best * 0.999);
+        targets.push(Target {
+            demand: Demand::Probability(delta),
+            cover,
+        });
+    }
+    Ok(Instance::new(
+        format!(
+            "random-{}-n{}-t{}-d{}-s{}",
+            match config.route {
+                GeneratedRoute::Path => "path",
+                GeneratedRoute::Tour => "tour",
+                GeneratedRoute::Free => "free",
+            },
+            count,
+            config.targets,
+            config.density,
+            config.seed
+        ),
+        route,
+        nodes,
+        Distances::Euclidean,
+        0.05,
+        targets,
+    )
+    .expect("the generator builds valid instances"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(route: GeneratedRoute) -> GeneratorConfig {
+        GeneratorConfig {
+            nodes: 12,
+            targets: 4,
+            density: 0.5,
+            route,
+            seed: 3,
+        }
+    }
+
+    #[test]
+    fn same_seed_same_instance_and_the_sizes_asked_for() {
+        for route in [
+            GeneratedRoute::Path,
+            GeneratedRoute::Tour,
+            GeneratedRoute::Free,
+        ] {
+            let first = generate(&config(route)).unwrap();
+            let second = generate(&config(route)).unwrap();
+            assert_eq!(
+                crate::io::to_json_string(&first),
+                crate::io::to_json_string(&second)
+            );
+            assert_eq!(first.node_count(), 12);
+            assert_eq!(first.targets().len(), 4);
+        }
+        let other = generate(&GeneratorConfig {
+            seed: 4,
+            ..config(GeneratedRoute::Tour)
+        })
+        .unwrap();
+        assert_ne!(
+            crate::io::to_json_string(&other),
+            crate::io::to_json_string(&generate(&config(GeneratedRoute::Tour)).unwrap())
+        );
+    }
+
+    #[test]
+    fn density_controls_the_cover_size() {
+        let count_entries = |density: f64| {
+            let instance = generate(&GeneratorConfig {
+                nodes: 200,
+                targets: 10,
+                density,
+                route: GeneratedRoute::Free,
+                seed: 1,
+            })
+            .unwrap();
+            instance
+                .targets()
+                .iter()
+                .map(|target| target.cover.len())
+                .sum::<usize>()
+        };
+        let sparse = count_entries(0.1);
+        let dense = count_entries(1.0);
+        assert_eq!(dense, 2000);
+        assert!((100..=300).contains(&sparse), "{sparse} entries at 0.1");
+    }
+
+    #[test]
+    fn bad_configurations_are_errors_naming_the_field() {
+        let error = generate(&GeneratorConfig {
+            nodes: 1,
+            ..config(GeneratedRoute::Path)
+        })
+        .unwrap_err();
+        assert!(error.to_string().contains("nodes = 1"), "{error}");
+        let error = generate(&GeneratorConfig {
+            density: 0.0,
+            ..config(GeneratedRoute::Tour)
+        })
+        .unwrap_err();
+        assert!(error.to_string().contains("density = 0"), "{error}");
+        assert!(generate(&GeneratorConfig {
+            density: f64::NAN,
+            ..config(GeneratedRoute::Tour)
+        })
+        .is_err());
+    }
 }

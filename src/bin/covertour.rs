@@ -1,4 +1,5 @@
-//! The `covertour` command: solve and benchmark instance files.
+//! The `covertour` command: solve and benchmark instance files, generate
+//! random instances, export an instance as a MILP.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -6,6 +7,8 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use covertour::generate::{generate, GeneratedRoute, GeneratorConfig};
+use covertour::io::milp::{build_milp, write_milp_file, MilpFormat};
 use covertour::settings::{Backend, Branching, CutPolicy, NodeSelection, Settings, Verbosity};
 use covertour::{io, Solution};
 
@@ -40,6 +43,53 @@ enum Command {
         #[command(flatten)]
         options: SolveOptions,
     },
+    /// Write a random instance (covertour/1 JSON) from the seeded generator.
+    Generate {
+        /// Number of candidate nodes.
+        #[arg(long)]
+        nodes: usize,
+        /// Number of probability targets.
+        #[arg(long, default_value_t = 5)]
+        targets: usize,
+        /// Probability that a node covers a given target, in (0, 1].
+        #[arg(long, default_value_t = 0.3)]
+        density: f64,
+        /// Route kind: a path from node 0 to the last node, a tour through
+        /// depot 0, or a free tour.
+        #[arg(long, value_enum, default_value = "path")]
+        kind: KindArg,
+        /// Seed (the same arguments give the same instance).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file.
+        #[arg(short, long, value_name = "FILE.json")]
+        output: PathBuf,
+    },
+    /// Write a compact MILP of an instance (single-commodity-flow
+    /// connectivity) in LP or MPS format, for other MILP solvers.
+    Export {
+        /// The instance file.
+        file: PathBuf,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "lp")]
+        format: FormatArg,
+        /// Output file.
+        #[arg(short, long, value_name = "OUT")]
+        output: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum KindArg {
+    Path,
+    Tour,
+    Free,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Lp,
+    Mps,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -199,6 +249,41 @@ fn run(cli: Cli) -> Result<()> {
                     solution.stats.time_seconds
                 );
             }
+        }
+        Command::Generate {
+            nodes,
+            targets,
+            density,
+            kind,
+            seed,
+            output,
+        } => {
+            let config = GeneratorConfig {
+                nodes,
+                targets,
+                density,
+                route: match kind {
+                    KindArg::Path => GeneratedRoute::Path,
+                    KindArg::Tour => GeneratedRoute::Tour,
+                    KindArg::Free => GeneratedRoute::Free,
+                },
+                seed,
+            };
+            let instance = generate(&config)?;
+            io::write_json_file(&instance, &output)?;
+        }
+        Command::Export {
+            file,
+            format,
+            output,
+        } => {
+            let instance = io::read_instance_file(&file)?;
+            let milp = build_milp(&instance);
+            let format = match format {
+                FormatArg::Lp => MilpFormat::Lp,
+                FormatArg::Mps => MilpFormat::Mps,
+            };
+            write_milp_file(&milp, format, &output)?;
         }
     }
     Ok(())

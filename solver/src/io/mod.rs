@@ -1,11 +1,13 @@
 //! Reading and writing instance files: the project's own JSON format
 //! ([`json`], `covertour/1`), TSPLIB `.tsp` and GTSPLIB `.gtsp`
-//! ([`tsplib`]).
+//! ([`tsplib`]); and a compact MILP of an instance as LP or MPS text
+//! ([`milp`], written only).
 //!
 //! [`read_instance_file`] recognises the format ([`detect_format`]) and
 //! refuses files larger than [`MAX_FILE_BYTES`].
 
 pub mod json;
+pub mod milp;
 pub mod tsplib;
 
 use std::io::Read;
@@ -156,9 +158,33 @@ fn read_text_capped(path: &Path, file_name: &str) -> Result<String, ReadError> {
 pub fn write_json_file(instance: &Instance, path: &Path) -> Result<(), ReadError> {
     let mut text = to_json_string(instance);
     text.push('\n');
-    std::fs::write(path, text).map_err(|source| ReadError::Io {
+    write_atomically(path, &text)
+}
+
+/// Writes text to a file through a temporary file in the same directory
+/// (`.<name>.tmp-<pid>`), renamed into place once complete, so that a reader
+/// never sees a half-written file.
+///
+/// # Errors
+/// [`ReadError::Io`] naming the file if the temporary file cannot be written
+/// or renamed (the temporary file is removed then).
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), ReadError> {
+    let io_error = |source| ReadError::Io {
         file: path.display().to_string(),
         source,
+    };
+    let file_name = path
+        .file_name()
+        .map(|name| name.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let temporary = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
+    if let Err(source) = std::fs::write(&temporary, text) {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(io_error(source));
+    }
+    std::fs::rename(&temporary, path).map_err(|source| {
+        let _ = std::fs::remove_file(&temporary);
+        io_error(source)
     })
 }
 
