@@ -162,3 +162,106 @@ fn generate_refuses_a_bad_density_in_one_line() {
     assert!(stderr.contains("density = 1.5"), "{stderr}");
     assert!(!dir.join("x.json").exists());
 }
+
+/// The CSV columns that depend on the machine's speed.
+const TIME_COLUMNS: [&str; 3] = ["time_s", "time_to_best_s", "primal_integral"];
+
+/// The CSV without its time columns.
+fn without_time_columns(text: &str) -> Vec<Vec<String>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|name| !TIME_COLUMNS.contains(name))
+        .collect();
+    assert_eq!(
+        keep.iter().filter(|&&kept| !kept).count(),
+        TIME_COLUMNS.len(),
+        "{header:?}"
+    );
+    std::iter::once(header.join(","))
+        .chain(lines.map(str::to_string))
+        .map(|line| {
+            line.split(',')
+                .zip(&keep)
+                .filter(|(_, &kept)| kept)
+                .map(|(value, _)| value.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn bench_matrix_csv_is_reproducible_except_for_times() {
+    let dir = scratch_dir("bench");
+    let mut tables = Vec::new();
+    for name in ["first.csv", "second.csv"] {
+        let csv = dir.join(name);
+        let output = covertour()
+            .args([
+                "bench",
+                &instance("tiny-path.json"),
+                &instance("partition-levels-scene-4.json"),
+                "--node-selection",
+                "best-bound,depth-first",
+                "--heuristics",
+                "on,off",
+                "--time-limit",
+                "60",
+                "--csv",
+            ])
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+        assert!(
+            stdout.contains("| instance | nodes | strategy |"),
+            "{stdout}"
+        );
+        assert!(stdout.contains("shifted by 1 s"), "{stdout}");
+        assert!(
+            stdout.contains("| best-bound/reliability/simplex/every-node/frac/no-heur |"),
+            "{stdout}"
+        );
+        tables.push(without_time_columns(
+            &std::fs::read_to_string(&csv).unwrap(),
+        ));
+    }
+    // A header and 2 instances x 2 node selections x 2 heuristics settings.
+    assert_eq!(tables[0].len(), 1 + 8);
+    assert_eq!(tables[0], tables[1]);
+    let status = tables[0][0]
+        .iter()
+        .position(|name| name == "status")
+        .unwrap();
+    assert!(tables[0][1..].iter().all(|row| row[status] == "Optimal"));
+    assert!(
+        !std::fs::read_dir(&dir).unwrap().any(|entry| entry
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains(".tmp-")),
+        "the temporary CSV is renamed away"
+    );
+}
+
+#[test]
+fn bench_keeps_the_readme_command_working() {
+    let output = covertour()
+        .args(["bench", &instance("tiny-path.json"), "--time-limit", "10"])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains(
+            "| tiny-path | 4 | best-estimate/reliability/simplex/every-node/frac/heur | Optimal |"
+        ),
+        "{stdout}"
+    );
+}

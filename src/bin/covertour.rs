@@ -35,13 +35,15 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Solve several instance files and print a table: instance, nodes,
-    /// status, objective, root gap, time.
+    /// Run a matrix of strategies over instance files: a markdown table per
+    /// run and shifted geometric means per strategy on stdout, optionally a
+    /// CSV. Each strategy axis takes a comma-separated list of values to
+    /// sweep; by default only the default strategy runs.
     Bench {
         /// The instance files.
         files: Vec<PathBuf>,
         #[command(flatten)]
-        options: SolveOptions,
+        options: bench::BenchOptions,
     },
     /// Write a random instance (covertour/1 JSON) from the seeded generator.
     Generate {
@@ -88,38 +90,47 @@ enum KindArg {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum FormatArg {
+    /// CPLEX LP text of the MILP.
     Lp,
+    /// Free MPS text of the MILP.
     Mps,
+    /// The instance itself as covertour/1 JSON with every distance written
+    /// out as a matrix (for tools that do not implement the TSPLIB rules).
+    Json,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[path = "covertour/bench.rs"]
+mod bench;
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum NodeSelectionArg {
     BestBound,
     DepthFirst,
     BestEstimate,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum BranchingArg {
     MostFractional,
     Pseudocost,
     Reliability,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum BackendArg {
     Simplex,
     InteriorPoint,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum CutPolicyArg {
     RootOnly,
     EveryNode,
 }
 
+/// Limits shared by `solve` and `bench` (per run).
 #[derive(Args, Clone)]
-struct SolveOptions {
+struct LimitOptions {
     /// Wall-clock limit in seconds (default: none).
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
@@ -129,6 +140,29 @@ struct SolveOptions {
     /// Stop at this relative gap (default 0: prove optimality).
     #[arg(long, default_value_t = 0.0)]
     gap: f64,
+}
+
+impl LimitOptions {
+    /// Applies the limits to settings.
+    fn apply(&self, mut settings: Settings) -> Result<Settings> {
+        settings = settings.with_gap_limit(self.gap);
+        if let Some(seconds) = self.time_limit {
+            let limit = Duration::try_from_secs_f64(seconds)
+                .with_context(|| format!("--time-limit {seconds} is not a valid duration"))?;
+            settings = settings.with_time_limit(limit);
+        }
+        if let Some(limit) = self.node_limit {
+            settings = settings.with_node_limit(limit);
+        }
+        settings.validate()?;
+        Ok(settings)
+    }
+}
+
+#[derive(Args, Clone)]
+struct SolveOptions {
+    #[command(flatten)]
+    limits: LimitOptions,
     /// Node selection.
     #[arg(long, value_enum, default_value = "best-estimate")]
     node_selection: NodeSelectionArg,
@@ -151,39 +185,62 @@ struct SolveOptions {
 
 impl SolveOptions {
     fn settings(&self) -> Result<Settings> {
-        let mut settings = Settings::default()
-            .with_gap_limit(self.gap)
-            .with_node_selection(match self.node_selection {
-                NodeSelectionArg::BestBound => NodeSelection::BestBound,
-                NodeSelectionArg::DepthFirst => NodeSelection::DepthFirst,
-                NodeSelectionArg::BestEstimate => NodeSelection::BestEstimate,
-            })
-            .with_branching(match self.branching {
-                BranchingArg::MostFractional => Branching::MostFractional,
-                BranchingArg::Pseudocost => Branching::Pseudocost,
-                BranchingArg::Reliability => Branching::Reliability,
-            })
-            .with_backend(match self.backend {
-                BackendArg::Simplex => Backend::Simplex,
-                BackendArg::InteriorPoint => Backend::InteriorPoint,
-            })
-            .with_cut_policy(match self.cut_policy {
-                CutPolicyArg::RootOnly => CutPolicy::RootOnly,
-                CutPolicyArg::EveryNode => CutPolicy::EveryNode,
-            })
-            .with_fractional_separation(!self.no_fractional_cuts)
-            .with_heuristics(!self.no_heuristics);
-        if let Some(seconds) = self.time_limit {
-            let limit = Duration::try_from_secs_f64(seconds)
-                .with_context(|| format!("--time-limit {seconds} is not a valid duration"))?;
-            settings = settings.with_time_limit(limit);
-        }
-        if let Some(limit) = self.node_limit {
-            settings = settings.with_node_limit(limit);
-        }
-        settings.validate()?;
-        Ok(settings)
+        let strategy = bench::Strategy {
+            node_selection: self.node_selection,
+            branching: self.branching,
+            backend: self.backend,
+            cut_policy: self.cut_policy,
+            fractional_cuts: !self.no_fractional_cuts,
+            heuristics: !self.no_heuristics,
+        };
+        self.limits.apply(strategy.settings())
     }
+}
+
+impl NodeSelectionArg {
+    fn setting(self) -> NodeSelection {
+        match self {
+            NodeSelectionArg::BestBound => NodeSelection::BestBound,
+            NodeSelectionArg::DepthFirst => NodeSelection::DepthFirst,
+            NodeSelectionArg::BestEstimate => NodeSelection::BestEstimate,
+        }
+    }
+}
+
+impl BranchingArg {
+    fn setting(self) -> Branching {
+        match self {
+            BranchingArg::MostFractional => Branching::MostFractional,
+            BranchingArg::Pseudocost => Branching::Pseudocost,
+            BranchingArg::Reliability => Branching::Reliability,
+        }
+    }
+}
+
+impl BackendArg {
+    fn setting(self) -> Backend {
+        match self {
+            BackendArg::Simplex => Backend::Simplex,
+            BackendArg::InteriorPoint => Backend::InteriorPoint,
+        }
+    }
+}
+
+impl CutPolicyArg {
+    fn setting(self) -> CutPolicy {
+        match self {
+            CutPolicyArg::RootOnly => CutPolicy::RootOnly,
+            CutPolicyArg::EveryNode => CutPolicy::EveryNode,
+        }
+    }
+}
+
+/// The name clap gives a value (`best-bound`), for labels.
+fn value_name<T: ValueEnum>(value: &T) -> String {
+    value
+        .to_possible_value()
+        .map(|possible| possible.get_name().to_string())
+        .unwrap_or_default()
 }
 
 fn solve_file(
@@ -193,6 +250,26 @@ fn solve_file(
     let instance = io::read_instance_file(file)?;
     let solution = covertour::solve(&instance, settings)?;
     Ok((instance, solution))
+}
+
+/// The same instance with its distances as an explicit matrix.
+fn with_explicit_matrix(instance: &covertour::Instance) -> Result<covertour::Instance> {
+    let count = instance.node_count();
+    let rows = (0..count)
+        .map(|row| {
+            (0..count)
+                .map(|column| instance.distance(row, column))
+                .collect()
+        })
+        .collect();
+    Ok(covertour::Instance::new(
+        instance.name(),
+        instance.route(),
+        instance.nodes().to_vec(),
+        covertour::model::Distances::Matrix(rows),
+        instance.travel_weight(),
+        instance.targets().to_vec(),
+    )?)
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -225,31 +302,7 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
         }
-        Command::Bench { files, options } => {
-            let settings = options.settings()?;
-            println!("| instance | nodes | status | objective | root gap | B&B nodes | time (s) |");
-            println!("|---|---:|---|---:|---:|---:|---:|");
-            for file in &files {
-                let (instance, solution) = solve_file(file, &settings)?;
-                let objective = solution.objective.unwrap_or(f64::NAN);
-                let root_gap =
-                    covertour::solution::relative_gap(objective, solution.stats.root_bound);
-                let label = file.file_stem().map_or_else(
-                    || instance.name().to_string(),
-                    |stem| stem.to_string_lossy().into_owned(),
-                );
-                println!(
-                    "| {} | {} | {:?} | {:.6} | {:.4}% | {} | {:.3} |",
-                    label,
-                    instance.node_count(),
-                    solution.status,
-                    objective,
-                    100.0 * root_gap,
-                    solution.stats.nodes,
-                    solution.stats.time_seconds
-                );
-            }
-        }
+        Command::Bench { files, options } => bench::run(&files, &options)?,
         Command::Generate {
             nodes,
             targets,
@@ -278,12 +331,15 @@ fn run(cli: Cli) -> Result<()> {
             output,
         } => {
             let instance = io::read_instance_file(&file)?;
-            let milp = build_milp(&instance);
             let format = match format {
                 FormatArg::Lp => MilpFormat::Lp,
                 FormatArg::Mps => MilpFormat::Mps,
+                FormatArg::Json => {
+                    io::write_json_file(&with_explicit_matrix(&instance)?, &output)?;
+                    return Ok(());
+                }
             };
-            write_milp_file(&milp, format, &output)?;
+            write_milp_file(&build_milp(&instance), format, &output)?;
         }
     }
     Ok(())
