@@ -13,7 +13,11 @@ script, in one run and one after the other:
    skipped node), timing only the solve call;
 
 and prints a markdown table with each peer's time, status and the ratio
-peer time / engine time (">=" when the peer hit the time limit).
+peer time / engine time (">=" when the peer hit the time limit), then a
+summary table (the README's; also written by `--markdown FILE`): at the
+limit, a peer's incumbent relative to the engine's objective, and no ratio
+where the engine itself was stopped by the limit. `--json FILE` keeps every
+measurement; `--from-json FILE` prints the summary of such a file again.
 
 Every solver runs single-threaded by default (`--threads`), like the engine.
 
@@ -261,9 +265,49 @@ def agrees(peer: dict, engine: dict) -> bool:
     return abs(peer["objective"] - engine["objective"]) <= AGREEMENT_TOLERANCE * scale
 
 
+PEER_NAMES = {"highs": "HiGHS", "scip": "SCIP", "cpsat": "CP-SAT"}
+
+
+def summary_table(records: list[dict], peers: list[str]) -> str:
+    """The README table: per peer its time (or, at the limit, its incumbent
+    relative to the engine's objective) and the ratio peer / engine time."""
+    lines = [
+        "| instance | nodes | engine (s) | "
+        + " | ".join(f"{PEER_NAMES[p]} (s) | {PEER_NAMES[p]} / engine" for p in peers) + " |",
+        "|---|---:|---:|" + "---:|---:|" * len(peers),
+    ]
+    for record in records:
+        engine = record["engine"]
+        engine_cell = f"{engine['time']:.4f}"
+        if engine["status"] != "Optimal":
+            engine_cell += f" ({engine['status']})"
+        cells = []
+        for peer in peers:
+            result = record[peer]
+            value = result["time"] / max(engine["time"], 1e-4)
+            if result["optimal"]:
+                time_cell, ratio_cell = f"{result['time']:.3f}", f"{value:.1f}x"
+            else:
+                if result["objective"] is None:
+                    time_cell = "limit, no solution"
+                elif engine["objective"] is None:
+                    time_cell = "limit"
+                else:
+                    excess = (result["objective"] - engine["objective"]) / max(
+                        abs(engine["objective"]), 1e-9)
+                    time_cell = f"limit, {100 * excess:+.1f}%"
+                ratio_cell = f">= {value:.1f}x"
+            if engine["status"] != "Optimal":
+                ratio_cell = "-"
+            cells.append(f"{time_cell} | {ratio_cell}")
+        lines.append(f"| {record['instance']} | {record['nodes']} | {engine_cell} | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("files", nargs="+", type=Path)
+    parser.add_argument("files", nargs="*", type=Path)
     parser.add_argument("--time-limit", type=float, default=60.0,
                         help="seconds per solver per instance (default 60)")
     parser.add_argument("--threads", type=int, default=1, help="threads per peer (default 1)")
@@ -277,7 +321,16 @@ def main() -> int:
                         help="skip instances with more nodes than this")
     parser.add_argument("--markdown", type=Path, help="also write the table to this file")
     parser.add_argument("--json", type=Path, help="write every measurement as JSON")
+    parser.add_argument("--from-json", type=Path,
+                        help="only print the summary table of an earlier --json file")
     args = parser.parse_args()
+    if args.from_json:
+        records = json.loads(args.from_json.read_text())
+        present = [peer for peer in PEER_NAMES if peer in records[0]] if records else []
+        print(summary_table(records, present), end="")
+        return 0
+    if not args.files:
+        parser.error("give instance files (or --from-json FILE)")
     peers = [peer for peer in args.peers.split(",") if peer]
     unknown = set(peers) - {"highs", "scip", "cpsat"}
     if unknown:
@@ -330,8 +383,11 @@ def main() -> int:
         print("\nobjectives that disagree:", file=sys.stderr)
         for item in disagreements:
             print(f"  {item}", file=sys.stderr)
+    summary = summary_table(records, peers)
+    print()
+    print(summary, end="")
     if args.markdown:
-        args.markdown.write_text("\n".join(lines) + "\n")
+        args.markdown.write_text(summary)
     if args.json:
         args.json.write_text(json.dumps(records, indent=1) + "\n")
     return 1 if disagreements else 0
