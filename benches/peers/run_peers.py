@@ -250,6 +250,144 @@ def run_cpsat(json_path: Path, time_limit: float, threads: int, scale: float) ->
             "optimal": status == cp_model.OPTIMAL}
 
 
+def min_route_nodes(data: dict) -> int:
+    """Required nodes plus greedily chosen disjoint exactly-one clusters (as
+    `covertour::io::milp::min_route_nodes`)."""
+    taken = list(data["required"])
+    total = sum(taken)
+    for target in data["targets"]:
+        if target.get("exactly_one") and all(not taken[node] for node, _ in target["cover"]):
+            total += 1
+            for node, _ in target["cover"]:
+                taken[node] = True
+    return total
+
+
+def run_scip_lazy(json_path: Path, time_limit: float, threads: int) -> dict:
+    """SCIP on the edge formulation with subtour elimination constraints added
+    lazily by a constraint handler (connected components of integer points)."""
+    from pyscipopt import Conshdlr, Model, SCIP_RESULT, quicksum
+
+    data = instance_data(json_path)
+    count, kind = data["count"], data["kind"]
+    model = Model()
+    model.hideOutput()
+    visit = [model.addVar(f"y{j}", vtype="B", lb=1 if data["required"][j] else 0,
+                          obj=data["cost"][j]) for j in range(count)]
+    at_least_three = min_route_nodes(data) >= 3
+    edges = {}
+    for j in range(count):
+        for k in range(j + 1, count):
+            double = kind != "path" and not at_least_three and (
+                kind == "free" or data["start"] in (j, k))
+            edges[j, k] = model.addVar(f"x{j}_{k}", vtype="I", lb=0, ub=2 if double else 1,
+                                       obj=data["weight"] * data["matrix"][j][k])
+    incident = [[] for _ in range(count)]
+    for (j, k), var in edges.items():
+        incident[j].append(var)
+        incident[k].append(var)
+    single_possible = kind != "path" and min_route_nodes(data) <= 1
+    alone = []
+    for j in range(count):
+        degree = quicksum(incident[j])
+        if kind == "path" and j in (data["start"], data["end"]):
+            model.addCons(degree == 1)
+            continue
+        if single_possible and (kind == "free" or j == data["start"]):
+            single = model.addVar(f"a{j}", vtype="B")
+            model.addCons(single <= visit[j])
+            alone.append(single)
+            model.addCons(degree == 2 * visit[j] - 2 * single)
+        else:
+            model.addCons(degree == 2 * visit[j])
+    if alone:
+        model.addCons(quicksum(visit) + (count - 1) * quicksum(alone) <= count)
+    if kind == "free":
+        model.addCons(quicksum(visit) >= 1)
+    for target in data["targets"]:
+        if target.get("exactly_one"):
+            model.addCons(quicksum(visit[node] for node, _ in target["cover"]) == 1)
+            continue
+        delta = target["delta"]
+        requirement = math.inf if delta >= 1.0 else -math.log1p(-delta)
+        rhs = 1.0 if math.isinf(requirement) else (
+            1.0 - 1e-9 * max(1.0, requirement) / requirement)
+        model.addCons(quicksum(c * visit[node] for node, c in coverage_row(target)) >= rhs)
+    anchor = data["start"] if kind in ("path", "depot") else None
+
+    def violated_sets(solution):
+        value = lambda var: model.getSolVal(solution, var)
+        parent = list(range(count))
+
+        def find(node):
+            while parent[node] != node:
+                parent[node] = parent[parent[node]]
+                node = parent[node]
+            return node
+        for (j, k), var in edges.items():
+            if value(var) > 0.5:
+                parent[find(j)] = find(k)
+        visited = [j for j in range(count) if value(visit[j]) > 0.5]
+        groups = {}
+        for j in visited:
+            groups.setdefault(find(j), []).append(j)
+        if len(groups) <= 1:
+            return []
+        components = list(groups.values())
+        if anchor is None:
+            return components
+        return [group for group in components if anchor not in group]
+
+    def add_cut(members):
+        inside = set(members)
+        crossing = quicksum(var for (j, k), var in edges.items() if (j in inside) != (k in inside))
+        if anchor is not None:
+            for node in members:
+                model.addCons(crossing >= 2 * visit[node], removable=True)
+        else:
+            outside = [j for j in range(count) if j not in inside]
+            first = members[0]
+            for node in outside:
+                model.addCons(crossing >= 2 * (visit[first] + visit[node] - 1), removable=True)
+
+    class Subtours(Conshdlr):
+        def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
+                      completely):
+            if violated_sets(solution):
+                return {"result": SCIP_RESULT.INFEASIBLE}
+            return {"result": SCIP_RESULT.FEASIBLE}
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):
+            sets = violated_sets(None)
+            if not sets:
+                return {"result": SCIP_RESULT.FEASIBLE}
+            for members in sets:
+                add_cut(members)
+            return {"result": SCIP_RESULT.CONSADDED}
+
+        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+            if violated_sets(None):
+                return {"result": SCIP_RESULT.INFEASIBLE}
+            return {"result": SCIP_RESULT.FEASIBLE}
+
+        def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+            for var in list(edges.values()) + visit:
+                self.model.addVarLocks(var, nlockspos + nlocksneg, nlockspos + nlocksneg)
+
+    handler = Subtours()
+    model.includeConshdlr(handler, "subtours", "subtour elimination", chckpriority=-10,
+                          needscons=False)
+    model.setParam("limits/time", float(time_limit))
+    model.setParam("parallel/maxnthreads", threads)
+    started = time.perf_counter()
+    model.optimize()
+    elapsed = time.perf_counter() - started
+    status = model.getStatus()
+    objective = model.getObjVal() if model.getNSols() > 0 else None
+    return {"status": status, "objective": objective, "time": elapsed,
+            "optimal": status == "optimal"}
+
+
 def ratio(peer: dict, engine: dict) -> str:
     value = peer["time"] / max(engine["time"], 1e-4)
     prefix = "" if peer["optimal"] else ">="
@@ -265,7 +403,7 @@ def agrees(peer: dict, engine: dict) -> bool:
     return abs(peer["objective"] - engine["objective"]) <= AGREEMENT_TOLERANCE * scale
 
 
-PEER_NAMES = {"highs": "HiGHS", "scip": "SCIP", "cpsat": "CP-SAT"}
+PEER_NAMES = {"highs": "HiGHS", "scip": "SCIP", "cpsat": "CP-SAT", "scip-lazy": "SCIP lazy"}
 
 
 def summary_table(records: list[dict], peers: list[str]) -> str:
@@ -314,7 +452,8 @@ def main() -> int:
     parser.add_argument("--scale", type=float, default=1e6,
                         help="CP-SAT integer scaling of the data (default 1e6)")
     parser.add_argument("--peers", default="highs,scip,cpsat",
-                        help="comma-separated subset of highs,scip,cpsat")
+                        help="comma-separated subset of highs,scip,cpsat,scip-lazy "
+                        "(default highs,scip,cpsat)")
     parser.add_argument("--covertour", type=Path, default=default_binary(),
                         help="the covertour binary (default $CARGO_TARGET_DIR or target/release)")
     parser.add_argument("--max-nodes", type=int, default=None,
@@ -332,7 +471,7 @@ def main() -> int:
     if not args.files:
         parser.error("give instance files (or --from-json FILE)")
     peers = [peer for peer in args.peers.split(",") if peer]
-    unknown = set(peers) - {"highs", "scip", "cpsat"}
+    unknown = set(peers) - set(PEER_NAMES)
     if unknown:
         parser.error(f"unknown peers: {', '.join(sorted(unknown))}")
     if not args.covertour.exists():
@@ -367,6 +506,8 @@ def main() -> int:
                     results[peer] = run_highs(mps, args.time_limit, args.threads)
                 elif peer == "scip":
                     results[peer] = run_scip(mps, args.time_limit, args.threads)
+                elif peer == "scip-lazy":
+                    results[peer] = run_scip_lazy(explicit, args.time_limit, args.threads)
                 else:
                     results[peer] = run_cpsat(explicit, args.time_limit, args.threads, args.scale)
                 if not agrees(results[peer], engine):
