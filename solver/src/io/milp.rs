@@ -326,7 +326,13 @@ fn number(value: f64) -> String {
 fn mps_name(name: &str) -> String {
     let cleaned: String = name
         .chars()
-        .map(|c| if c.is_ascii_graphic() { c } else { '_' })
+        .map(|character| {
+            if character.is_ascii_graphic() {
+                character
+            } else {
+                '_'
+            }
+        })
         .collect();
     if cleaned.is_empty() {
         "covertour".into()

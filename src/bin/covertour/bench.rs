@@ -127,9 +127,11 @@ impl BenchOptions {
     /// The strategies to run, in a fixed order (the axes nested as listed).
     fn strategies(&self) -> Vec<Strategy> {
         let all = |switches: &[Switch]| -> Vec<bool> {
-            let mut values: Vec<bool> = switches.iter().map(|&s| s == Switch::On).collect();
-            values.dedup();
-            values
+            let values: Vec<bool> = switches
+                .iter()
+                .map(|&switch| switch == Switch::On)
+                .collect();
+            dedup(&values)
         };
         let (selections, branchings, backends, policies, fractional, heuristics) =
             if self.full_matrix {
@@ -422,6 +424,52 @@ mod tests {
         let mean = shifted_geometric_mean(&[1.0, 3.0], 1.0);
         assert!((mean - (8f64.sqrt() - 1.0)).abs() < 1e-12, "{mean}");
         assert!(shifted_geometric_mean(&[], 1.0).is_nan());
+    }
+
+    #[derive(clap::Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        options: BenchOptions,
+    }
+
+    fn strategies(arguments: &[&str]) -> Vec<String> {
+        use clap::Parser;
+        let wrapper =
+            Wrapper::try_parse_from(std::iter::once("bench").chain(arguments.iter().copied()))
+                .expect("valid arguments");
+        wrapper
+            .options
+            .strategies()
+            .iter()
+            .map(Strategy::label)
+            .collect()
+    }
+
+    #[test]
+    fn the_matrix_nests_the_axes_in_order_without_repeats() {
+        assert_eq!(
+            strategies(&[]),
+            vec!["best-estimate/reliability/simplex/every-node/frac/heur"]
+        );
+        assert_eq!(
+            strategies(&[
+                "--node-selection",
+                "depth-first,best-bound,depth-first",
+                "--heuristics",
+                "on,off,on"
+            ]),
+            vec![
+                "depth-first/reliability/simplex/every-node/frac/heur",
+                "depth-first/reliability/simplex/every-node/frac/no-heur",
+                "best-bound/reliability/simplex/every-node/frac/heur",
+                "best-bound/reliability/simplex/every-node/frac/no-heur",
+            ]
+        );
+        assert_eq!(
+            strategies(&["--fractional-cuts", "on,off", "--no-fractional-cuts"]),
+            vec!["best-estimate/reliability/simplex/every-node/no-frac/heur"]
+        );
+        assert_eq!(strategies(&["--full-matrix"]).len(), 144);
     }
 
     #[test]
