@@ -81,3 +81,188 @@ fn bad_input_is_a_one_line_error_naming_the_file() {
         .unwrap();
     assert!(!missing.status.success());
 }
+
+fn scratch_dir(label: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("covertour-cli-{label}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn generate_is_seeded_and_export_writes_both_formats() {
+    let dir = scratch_dir("generate");
+    let mut texts = Vec::new();
+    for (name, seed) in [
+        ("first.json", "5"),
+        ("second.json", "5"),
+        ("third.json", "6"),
+    ] {
+        let file = dir.join(name);
+        let output = covertour()
+            .args([
+                "generate",
+                "--nodes",
+                "9",
+                "--targets",
+                "3",
+                "--density",
+                "0.5",
+                "--kind",
+                "tour",
+                "--seed",
+                seed,
+                "-o",
+            ])
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        texts.push(std::fs::read_to_string(&file).unwrap());
+    }
+    assert_eq!(texts[0], texts[1], "same seed, same file");
+    assert_ne!(texts[0], texts[2], "another seed, another instance");
+    let instance = covertour::io::read_instance_file(&dir.join("first.json")).unwrap();
+    assert_eq!(instance.node_count(), 9);
+    assert_eq!(instance.targets().len(), 3);
+
+    for (format, marker) in [("lp", "Subject To"), ("mps", "ENDATA")] {
+        let out = dir.join(format!("model.{format}"));
+        let output = covertour()
+            .args(["export", "--format", format])
+            .arg(dir.join("first.json"))
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains(marker), "{format}: {text}");
+        assert!(text.contains("deg0"), "{format}: degree rows");
+    }
+}
+
+#[test]
+fn generate_refuses_a_bad_density_in_one_line() {
+    let dir = scratch_dir("bad-generate");
+    let output = covertour()
+        .args(["generate", "--nodes", "5", "--density", "1.5", "-o"])
+        .arg(dir.join("x.json"))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("density = 1.5"), "{stderr}");
+    assert!(!dir.join("x.json").exists());
+}
+
+/// The CSV columns that depend on the machine's speed.
+const TIME_COLUMNS: [&str; 3] = ["time_s", "time_to_best_s", "primal_integral"];
+
+/// The CSV without its time columns.
+fn without_time_columns(text: &str) -> Vec<Vec<String>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|name| !TIME_COLUMNS.contains(name))
+        .collect();
+    assert_eq!(
+        keep.iter().filter(|&&kept| !kept).count(),
+        TIME_COLUMNS.len(),
+        "{header:?}"
+    );
+    std::iter::once(header.join(","))
+        .chain(lines.map(str::to_string))
+        .map(|line| {
+            line.split(',')
+                .zip(&keep)
+                .filter(|(_, &kept)| kept)
+                .map(|(value, _)| value.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn bench_matrix_csv_is_reproducible_except_for_times() {
+    let dir = scratch_dir("bench");
+    let mut tables = Vec::new();
+    for name in ["first.csv", "second.csv"] {
+        let csv = dir.join(name);
+        let output = covertour()
+            .args([
+                "bench",
+                &instance("tiny-path.json"),
+                &instance("partition-levels-scene-4.json"),
+                "--node-selection",
+                "best-bound,depth-first",
+                "--heuristics",
+                "on,off",
+                "--time-limit",
+                "60",
+                "--csv",
+            ])
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+        assert!(
+            stdout.contains("| instance | nodes | strategy |"),
+            "{stdout}"
+        );
+        assert!(stdout.contains("shifted by 1 s"), "{stdout}");
+        assert!(
+            stdout.contains("| best-bound/reliability/simplex/every-node/frac/no-heur/enum |"),
+            "{stdout}"
+        );
+        tables.push(without_time_columns(
+            &std::fs::read_to_string(&csv).unwrap(),
+        ));
+    }
+    // A header and 2 instances x 2 node selections x 2 heuristics settings.
+    assert_eq!(tables[0].len(), 1 + 8);
+    assert_eq!(tables[0], tables[1]);
+    let status = tables[0][0]
+        .iter()
+        .position(|name| name == "status")
+        .unwrap();
+    assert!(tables[0][1..].iter().all(|row| row[status] == "Optimal"));
+    assert!(
+        !std::fs::read_dir(&dir).unwrap().any(|entry| entry
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains(".tmp-")),
+        "the temporary CSV is renamed away"
+    );
+}
+
+#[test]
+fn bench_keeps_the_readme_command_working() {
+    let output = covertour()
+        .args(["bench", &instance("tiny-path.json"), "--time-limit", "10"])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains(
+            "| tiny-path | 4 | best-estimate/reliability/simplex/every-node/frac/heur/enum | Optimal |"
+        ),
+        "{stdout}"
+    );
+}
