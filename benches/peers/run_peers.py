@@ -11,6 +11,9 @@ script, in one run and one after the other:
 3. exports the instance with explicit distances (`--format json`) and solves
    it with OR-Tools CP-SAT (AddCircuit with a self-loop literal for every
    skipped node), timing only the solve call;
+4. optionally (`--peers ...,scip-lazy`) solves the edge formulation with SCIP
+   and a constraint handler that adds subtour cuts for the connected
+   components of integer points;
 
 and prints a markdown table with each peer's time, status and the ratio
 peer time / engine time (">=" when the peer hit the time limit), then a
