@@ -72,6 +72,11 @@ pub mod solution;
 #[cfg(test)]
 pub(crate) mod test_support;
 
+/// The README's code blocks, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;
+
 pub use error::{ModelError, ReadError};
 pub use model::Instance;
 pub use search::solve;
