@@ -31,7 +31,7 @@ use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
 use crate::scene::{Field, Planning, Refinement, Robot, Scene, TargetRegion};
 use crate::simulate::{
-    normal_pair, sample_mpois, simulate_naive, simulate_rhtp, uniform, NaiveCapm,
+    normal_pair, sample_mpois, simulate_naive, simulate_rhtp, uniform, NaiveCapm, Outcome,
     SimulationSettings,
 };
 
@@ -164,18 +164,8 @@ pub struct RunRecord {
     /// `ok`, `capped`, `infeasible` (RHTP could not plan the scene) or
     /// `replan-infeasible` (a replan during the run found no plan).
     pub status: String,
-    /// Path length, metres.
-    pub path_length: f64,
-    /// Base stops.
-    pub stops: usize,
-    /// Energy of eq. (2).
-    pub energy: f64,
-    /// Planning iterations after the first.
-    pub replans: usize,
-    /// Targets left unflamed.
-    pub unflamed: usize,
-    /// Planning seconds (excluded from reproducibility checks).
-    pub planning_seconds: f64,
+    /// What the run measured (NaN metrics when it could not be made).
+    pub outcome: Outcome,
 }
 
 /// A scene of an experiment with its sweep coordinates.
@@ -216,24 +206,18 @@ pub fn run(
             let entry = &scenes[index];
             let scene = &entry.scene;
             let truth = sample_mpois(scene, run_seed(seed, index, sample));
-            let record =
-                |planner: &str, status: &str, outcome: Option<&crate::simulate::Outcome>| {
-                    RunRecord {
-                        scene: scene.name.clone(),
-                        density: entry.density,
-                        radius: scene.targets[0].radius,
-                        partition: scene.planning.refinement.name().to_string(),
-                        sample,
-                        planner: planner.to_string(),
-                        status: status.to_string(),
-                        path_length: outcome.map_or(f64::NAN, |o| o.path_length),
-                        stops: outcome.map_or(0, |o| o.stops),
-                        energy: outcome.map_or(f64::NAN, |o| o.energy),
-                        replans: outcome.map_or(0, |o| o.replans),
-                        unflamed: outcome.map_or(scene.targets.len(), |o| o.unflamed),
-                        planning_seconds: outcome.map_or(0.0, |o| o.planning_seconds),
-                    }
-                };
+            let record = |planner: &str, status: &str, outcome: Option<&Outcome>| RunRecord {
+                scene: scene.name.clone(),
+                density: entry.density,
+                radius: scene.targets[0].radius,
+                partition: scene.planning.refinement.name().to_string(),
+                sample,
+                planner: planner.to_string(),
+                status: status.to_string(),
+                outcome: outcome
+                    .cloned()
+                    .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
+            };
             let rhtp = match &prepared[index].initial {
                 Ok(initial) => match simulate_rhtp(scene, &truth, Some(initial), settings) {
                     Ok(outcome) => {
@@ -334,10 +318,10 @@ pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<Sum
                 planner,
                 runs: ok.len(),
                 failed: group.len() - ok.len(),
-                path_length: metric(|record| record.path_length),
-                stops: metric(|record| record.stops as f64),
-                energy: metric(|record| record.energy),
-                replans: metric(|record| record.replans as f64),
+                path_length: metric(|record| record.outcome.path_length),
+                stops: metric(|record| record.outcome.stops as f64),
+                energy: metric(|record| record.outcome.energy),
+                replans: metric(|record| record.outcome.replans as f64),
             }
         })
         .collect()
@@ -378,12 +362,12 @@ pub fn records_csv(records: &[RunRecord]) -> String {
             record.sample,
             record.planner,
             record.status,
-            record.path_length,
-            record.stops,
-            record.energy,
-            record.replans,
-            record.unflamed,
-            record.planning_seconds
+            record.outcome.path_length,
+            record.outcome.stops,
+            record.outcome.energy,
+            record.outcome.replans,
+            record.outcome.unflamed,
+            record.outcome.planning_seconds
         ));
     }
     text

@@ -53,6 +53,22 @@ pub struct SimulationSettings {
     pub max_plans: usize,
 }
 
+impl Outcome {
+    /// The outcome of a run that could not be made (every metric NaN, every
+    /// target unflamed).
+    pub fn missing(targets: usize) -> Outcome {
+        Outcome {
+            path_length: f64::NAN,
+            stops: 0,
+            energy: f64::NAN,
+            replans: 0,
+            unflamed: targets,
+            planning_seconds: 0.0,
+            capped: false,
+        }
+    }
+}
+
 impl Default for SimulationSettings {
     fn default() -> Self {
         SimulationSettings {
@@ -146,7 +162,20 @@ struct Execution<'a> {
     stops: usize,
 }
 
-impl Execution<'_> {
+impl<'a> Execution<'a> {
+    /// The robot at the scene's start, nothing observed or flamed.
+    fn start(scene: &'a Scene, truth: &'a [Point]) -> Execution<'a> {
+        Execution {
+            scene,
+            truth,
+            position: scene.robot.start,
+            observed: vec![false; truth.len()],
+            flamed: vec![false; truth.len()],
+            path_length: 0.0,
+            stops: 0,
+        }
+    }
+
     fn move_to(&mut self, pose: Point) {
         self.path_length += self.position.distance(pose);
         self.position = pose;
@@ -245,15 +274,7 @@ pub fn simulate_rhtp(
     initial: Option<&Plan>,
     settings: &SimulationSettings,
 ) -> Result<Outcome, PlanError> {
-    let mut execution = Execution {
-        scene,
-        truth,
-        position: scene.robot.start,
-        observed: vec![false; truth.len()],
-        flamed: vec![false; truth.len()],
-        path_length: 0.0,
-        stops: 0,
-    };
+    let mut execution = Execution::start(scene, truth);
     let mut plans = 0;
     let mut planning_seconds = 0.0;
     loop {
@@ -459,15 +480,7 @@ pub fn simulate_naive(scene: &Scene, truth: &[Point], naive: &NaiveCapm) -> Outc
     let mut planning_seconds = 0.0;
     let reach = reach_of(scene);
     let gamma = scene.planning.gamma;
-    let mut execution = Execution {
-        scene,
-        truth,
-        position: scene.robot.start,
-        observed: vec![false; truth.len()],
-        flamed: vec![false; truth.len()],
-        path_length: 0.0,
-        stops: 0,
-    };
+    let mut execution = Execution::start(scene, truth);
     let mut iterations: usize = 0;
     loop {
         let here = execution.position;

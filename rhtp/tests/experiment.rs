@@ -11,7 +11,7 @@ fn without_times(records: &[RunRecord]) -> Vec<RunRecord> {
         .iter()
         .cloned()
         .map(|mut record| {
-            record.planning_seconds = 0.0;
+            record.outcome.planning_seconds = 0.0;
             record
         })
         .collect()
@@ -55,7 +55,7 @@ fn every_run_flames_every_target_and_summaries_count_runs() {
     assert_eq!(records.len(), scenes.len() * 5 * 2);
     for record in &records {
         assert_eq!(record.status, "ok", "{record:?}");
-        assert_eq!(record.unflamed, 0, "{record:?}");
+        assert_eq!(record.outcome.unflamed, 0, "{record:?}");
     }
     let summary = summarise(&records, |record| record.density as f64);
     assert_eq!(summary.len(), scenes.len() * 2);

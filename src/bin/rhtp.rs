@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
 use rhtp::plan::{build_instance, plan, Plan, Request};
 use rhtp::ptrm::ReachabilityMap;
@@ -53,33 +53,7 @@ enum Command {
     /// Reproduce the paper's Fig. 5 (density) or Fig. 6 (radius): RHTP
     /// against Naive-CAPM on common random MPOI draws; writes runs.csv,
     /// summary.csv, summary.md and an SVG plot into --out.
-    Experiment {
-        /// Which sweep.
-        #[arg(value_enum)]
-        sweep: SweepArg,
-        /// MPOI draws per scene.
-        #[arg(long, default_value_t = 1000)]
-        samples: usize,
-        /// Experiment seed (draw seeds derive from it, the scene index and
-        /// the sample index).
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Output folder.
-        #[arg(long, default_value = "experiment-out")]
-        out: PathBuf,
-        /// The scene folder (default: the shipped instances/experiments).
-        #[arg(long)]
-        scenes: Option<PathBuf>,
-        /// RHTP's partition rule (default: each scene's, `levels`).
-        #[arg(long, value_enum)]
-        partition: Option<PartitionArg>,
-        /// Solver time limit per plan in seconds (default: none).
-        #[arg(long, value_name = "SECONDS")]
-        time_limit: Option<f64>,
-    },
+    Experiment(ExperimentOptions),
     /// Write the 50 generated scenes of the experiments (Thomas process
     /// along a crop row, seeded) as .rhtp files.
     GenerateScenes {
@@ -284,25 +258,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("\npeak memory of this process (VmHWM): {peak:.1} MiB");
             }
         }
-        Command::Experiment {
-            sweep,
-            samples,
-            seed,
-            threads,
-            out,
-            scenes,
-            partition,
-            time_limit,
-        } => run_experiment(ExperimentOptions {
-            sweep,
-            samples,
-            seed,
-            threads,
-            out,
-            scenes,
-            partition,
-            time_limit,
-        })?,
+        Command::Experiment(options) => run_experiment(options)?,
         Command::GenerateScenes { output } => {
             std::fs::create_dir_all(&output)
                 .with_context(|| format!("cannot create {}", output.display()))?;
@@ -331,14 +287,32 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
+#[derive(Args)]
 struct ExperimentOptions {
+    /// Which sweep.
+    #[arg(value_enum)]
     sweep: SweepArg,
+    /// MPOI draws per scene.
+    #[arg(long, default_value_t = 1000)]
     samples: usize,
+    /// Experiment seed (draw seeds derive from it, the scene index and
+    /// the sample index).
+    #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
     threads: Option<usize>,
+    /// Output folder.
+    #[arg(long, default_value = "experiment-out")]
     out: PathBuf,
+    /// The scene folder (default: the shipped instances/experiments).
+    #[arg(long)]
     scenes: Option<PathBuf>,
+    /// RHTP's partition rule (default: each scene's, `levels`).
+    #[arg(long, value_enum)]
     partition: Option<PartitionArg>,
+    /// Solver time limit per plan in seconds (default: none).
+    #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
 }
 
@@ -459,12 +433,12 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     let plans: f64 = records
         .iter()
         .filter(|record| record.planner == "rhtp")
-        .map(|record| record.planning_seconds)
+        .map(|record| record.outcome.planning_seconds)
         .sum();
     let replans: usize = records
         .iter()
         .filter(|record| record.planner == "rhtp")
-        .map(|record| record.replans)
+        .map(|record| record.outcome.replans)
         .sum();
     println!(
         "\n{} runs in {seconds:.1} s ({:.3} ms per simulated run pair); RHTP replans {replans}, {:.3} ms per replan; scenes RHTP could not plan: {} {:?}; capped runs: {capped}",
