@@ -6,9 +6,11 @@
 //! re-solves in place where it is able to.
 
 mod clarabel_backend;
+pub mod dual_simplex;
 mod microlp_backend;
 
 pub use clarabel_backend::InteriorPointBackend;
+pub use dual_simplex::{safe_bound, DualSimplex, SimplexStatus};
 pub use microlp_backend::SimplexBackend;
 
 /// The sense of a row.

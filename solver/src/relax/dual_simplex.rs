@@ -1,0 +1,1569 @@
+//! A bounded revised dual simplex with duals, written for the relaxations of
+//! this crate: a few hundred rows, up to some ten thousand boxed columns,
+//! re-solved after added rows, removed rows, added columns and changed
+//! bounds.
+//!
+//! # Form
+//!
+//! ```text
+//! min c^T x   s.t.   A x - s = 0,   lo <= x <= up,   row_lo <= s <= row_up
+//! ```
+//!
+//! Every row has a logical variable `s_i` (its activity) whose bounds encode
+//! the sense: `[rhs, inf)` for `>=`, `(-inf, rhs]` for `<=`, `[rhs, rhs]`
+//! for `=`. The basis holds one variable per row; its column is the
+//! structural column `a_j` or the logical column `-e_i`.
+//!
+//! # Method
+//!
+//! - **Dual simplex** (phase 2) with dual steepest-edge pricing
+//!   (Forrest and Goldfarb's update) and Harris' two-pass ratio test. A
+//!   nonbasic boxed column is placed at whichever bound makes its reduced
+//!   cost dual feasible, so after a bound change, an added row or an added
+//!   column the old basis is a dual feasible start.
+//! - A nonbasic variable whose reduced cost asks for an infinite bound is put
+//!   at an **artificial bound** [`ARTIFICIAL_BOUND`] away; when the dual
+//!   simplex stops optimal with such a variable still there, a **primal
+//!   simplex** (phase 2, the basis is then primal feasible for the true
+//!   bounds) finishes the job.
+//! - An infeasibility claim is **verified** by a Farkas certificate over the
+//!   true bounds ([`farkas_slope`]); a claim that fails the check is retried
+//!   from the slack basis once and otherwise reported as
+//!   [`SimplexStatus::Numerical`].
+//! - **Basis factorisation**: the logical columns of the basis are unit
+//!   columns, so only the kernel (the rows whose logical is nonbasic times
+//!   the basic structural columns) is factorised, densely with partial
+//!   pivoting; updates are product-form etas, refactorised every
+//!   [`REFACTOR_INTERVAL`] pivots. A singular kernel is repaired by making
+//!   logicals basic.
+//!
+//! # Duals
+//!
+//! Row duals `y` follow the usual signs of a minimisation: `y_i >= 0` on a
+//! `>=` row, `<= 0` on a `<=` row, free on `=`. Reduced costs are
+//! `r = c - A^T y`. [`safe_bound`] turns any `y` into a valid lower bound.
+//!
+//! # References
+//!
+//! - A. Koberstein, *The dual simplex method, techniques for a fast and
+//!   stable implementation*, PhD thesis, Paderborn, 2005.
+//! - J. J. Forrest and D. Goldfarb, *Steepest-edge simplex algorithms for
+//!   linear programming*, Math. Programming 57 (1992).
+//! - P. M. J. Harris, *Pivot selection methods of the Devex LP code*, Math.
+//!   Programming 5 (1973).
+
+// Index loops over parallel arrays are the clearest form of these kernels.
+#![allow(clippy::needless_range_loop)]
+
+use super::{LpModel, RowSense};
+
+/// A basic variable may violate its bounds by this much (absolute) and
+/// still count as feasible.
+pub const PRIMAL_FEASIBILITY_TOLERANCE: f64 = 1e-9;
+
+/// A nonbasic reduced cost may have the wrong sign by this much (absolute)
+/// and still count as dual feasible; also the slack of Harris' first pass.
+pub const DUAL_FEASIBILITY_TOLERANCE: f64 = 1e-9;
+
+/// Pivot-row entries smaller than this in magnitude are not eligible as
+/// pivots in the ratio tests.
+pub const PIVOT_TOLERANCE: f64 = 1e-7;
+
+/// A kernel column whose largest remaining entry in the elimination is
+/// below this counts as dependent (the basis is repaired).
+pub const SINGULARITY_TOLERANCE: f64 = 1e-10;
+
+/// Distance of an artificial bound from the finite bound (or from 0) of a
+/// variable whose reduced cost asks for an infinite bound.
+pub const ARTIFICIAL_BOUND: f64 = 1e6;
+
+/// Number of product-form updates after which the basis is factorised anew.
+pub const REFACTOR_INTERVAL: usize = 64;
+
+/// Default limit on simplex iterations per [`DualSimplex::solve`].
+pub const DEFAULT_ITERATION_LIMIT: u64 = 200_000;
+
+/// Relative disagreement between the pivot element computed from the row
+/// and from the column beyond which the factorisation is refreshed.
+const PIVOT_CONSISTENCY_TOLERANCE: f64 = 1e-7;
+
+/// Smallest dual steepest-edge weight kept after an update.
+const MINIMUM_WEIGHT: f64 = 1e-8;
+
+/// What a solve found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimplexStatus {
+    /// Primal and dual feasible within the tolerances.
+    Optimal,
+    /// Infeasible, with a verified Farkas certificate.
+    Infeasible,
+    /// The objective is unbounded below (only with infinite bounds).
+    Unbounded,
+    /// The iteration limit stopped the solve; the point is not optimal.
+    IterationLimit,
+    /// The method could not reach a reliable answer.
+    Numerical,
+}
+
+/// A variable of the bounded form: a structural column or a row's logical.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Var {
+    Column(usize),
+    Logical(usize),
+}
+
+/// Where a variable is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    /// Basic, at this basis position.
+    Basic(usize),
+    /// Nonbasic at its lower bound (or an artificial one).
+    Lower,
+    /// Nonbasic at its upper bound (or an artificial one).
+    Upper,
+    /// Nonbasic at a value between its bounds (free, or left by the primal
+    /// simplex): its reduced cost must be zero.
+    Between,
+}
+
+#[derive(Debug, Clone)]
+struct Row {
+    terms: Vec<(usize, f64)>,
+    lower: f64,
+    upper: f64,
+}
+
+/// Per-variable data of one kind (columns or logicals).
+#[derive(Debug, Clone, Default)]
+struct Vars {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    value: Vec<f64>,
+    reduced: Vec<f64>,
+    state: Vec<State>,
+    /// Whether the (nonbasic) value is an artificial bound.
+    artificial: Vec<bool>,
+}
+
+impl Vars {
+    fn push(&mut self, lower: f64, upper: f64, value: f64, state: State) {
+        self.lower.push(lower);
+        self.upper.push(upper);
+        self.value.push(value);
+        self.reduced.push(0.0);
+        self.state.push(state);
+        self.artificial.push(false);
+    }
+
+    fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(values: &mut Vec<T>, keep: &[bool]) {
+            let mut index = 0;
+            values.retain(|_| {
+                index += 1;
+                keep[index - 1]
+            });
+        }
+        filter(&mut self.lower, keep);
+        filter(&mut self.upper, keep);
+        filter(&mut self.value, keep);
+        filter(&mut self.reduced, keep);
+        filter(&mut self.state, keep);
+        filter(&mut self.artificial, keep);
+    }
+}
+
+/// One product-form update: `E z` replaces `z_p` by `pivot * z_p` and adds
+/// `entry * z_p` to the other listed positions.
+#[derive(Debug, Clone)]
+struct Eta {
+    position: usize,
+    pivot: f64,
+    entries: Vec<(usize, f64)>,
+}
+
+/// The factorised basis: a dense LU of the kernel plus etas.
+#[derive(Debug, Clone)]
+struct Factor {
+    /// Kernel row -> model row.
+    kernel_rows: Vec<usize>,
+    /// Kernel column -> basis position (a structural column).
+    kernel_positions: Vec<usize>,
+    /// Kernel column -> structural column at the factorisation.
+    kernel_columns: Vec<usize>,
+    /// Model row -> kernel row.
+    row_in_kernel: Vec<Option<usize>>,
+    /// Model row -> basis position of its logical, when basic.
+    logical_position: Vec<Option<usize>>,
+    /// LU of the permuted kernel, row-major, `L` unit lower below the
+    /// diagonal, `U` on and above it.
+    lu: Vec<f64>,
+    /// LU row -> kernel row.
+    permutation: Vec<usize>,
+    etas: Vec<Eta>,
+}
+
+impl Factor {
+    fn size(&self) -> usize {
+        self.kernel_rows.len()
+    }
+
+    /// Solves `K z = b` in place (`b` indexed by kernel row on entry, the
+    /// result by kernel column).
+    fn kernel_solve(&self, rhs: &[f64]) -> Vec<f64> {
+        let size = self.size();
+        let mut work: Vec<f64> = self.permutation.iter().map(|&row| rhs[row]).collect();
+        for i in 0..size {
+            let row = &self.lu[i * size..i * size + i];
+            let mut sum = work[i];
+            for (j, &l) in row.iter().enumerate() {
+                sum -= l * work[j];
+            }
+            work[i] = sum;
+        }
+        for i in (0..size).rev() {
+            let row = &self.lu[i * size..(i + 1) * size];
+            let mut sum = work[i];
+            for j in i + 1..size {
+                sum -= row[j] * work[j];
+            }
+            work[i] = sum / row[i];
+        }
+        work
+    }
+
+    /// Solves `K^T w = c` (`c` by kernel column, the result by kernel row).
+    fn kernel_solve_transposed(&self, rhs: &[f64]) -> Vec<f64> {
+        let size = self.size();
+        let mut work = rhs.to_vec();
+        // U^T g = c, forward.
+        for j in 0..size {
+            let row = &self.lu[j * size..(j + 1) * size];
+            let value = work[j] / row[j];
+            work[j] = value;
+            if value != 0.0 {
+                for i in j + 1..size {
+                    work[i] -= row[i] * value;
+                }
+            }
+        }
+        // L^T h = g, backward.
+        for j in (0..size).rev() {
+            let value = work[j];
+            if value != 0.0 {
+                let row = &self.lu[j * size..j * size + j];
+                for (i, &l) in row.iter().enumerate() {
+                    work[i] -= l * value;
+                }
+            }
+        }
+        let mut result = vec![0.0; size];
+        for (i, &row) in self.permutation.iter().enumerate() {
+            result[row] = work[i];
+        }
+        result
+    }
+}
+
+/// The outcome of factorising a basis.
+enum Factorisation {
+    Done(Factor),
+    /// Basis positions whose columns were dependent, and model rows that
+    /// got no pivot.
+    Singular {
+        dropped: Vec<usize>,
+        unpivoted: Vec<usize>,
+    },
+}
+
+/// How a phase ended.
+enum Phase {
+    Optimal,
+    Infeasible { row_ray: Vec<f64> },
+    Unbounded,
+    IterationLimit,
+    Numerical,
+}
+
+/// A bounded revised dual simplex, re-solvable after edits. See the module
+/// documentation for the method.
+#[derive(Debug, Clone)]
+pub struct DualSimplex {
+    costs: Vec<f64>,
+    /// Per column, `(row, coefficient)`.
+    columns: Vec<Vec<(usize, f64)>>,
+    rows: Vec<Row>,
+    structural: Vars,
+    logical: Vars,
+    basis: Vec<Var>,
+    weights: Vec<f64>,
+    factor: Option<Factor>,
+    /// Basic values must be recomputed before the next iteration.
+    values_stale: bool,
+    iteration_limit: u64,
+    iterations: u64,
+    total_iterations: u64,
+    status: Option<SimplexStatus>,
+}
+
+impl Default for DualSimplex {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn sense_bounds(sense: RowSense, rhs: f64) -> (f64, f64) {
+    match sense {
+        RowSense::GreaterEqual => (rhs, f64::INFINITY),
+        RowSense::LessEqual => (f64::NEG_INFINITY, rhs),
+        RowSense::Equal => (rhs, rhs),
+    }
+}
+
+/// Where a nonbasic variable with reduced cost `reduced` goes: the state,
+/// the value and whether the value is artificial.
+fn placement(lower: f64, upper: f64, reduced: f64) -> (State, f64, bool) {
+    if lower == upper {
+        return (State::Lower, lower, false);
+    }
+    if lower.is_infinite() && upper.is_infinite() && reduced.abs() <= DUAL_FEASIBILITY_TOLERANCE {
+        return (State::Between, 0.0, false);
+    }
+    let wants_lower = reduced > 0.0 || (reduced == 0.0 && lower.is_finite());
+    if wants_lower {
+        if lower.is_finite() {
+            (State::Lower, lower, false)
+        } else {
+            let base = if upper.is_finite() { upper } else { 0.0 };
+            (State::Lower, base - ARTIFICIAL_BOUND, true)
+        }
+    } else if upper.is_finite() {
+        (State::Upper, upper, false)
+    } else {
+        let base = if lower.is_finite() { lower } else { 0.0 };
+        (State::Upper, base + ARTIFICIAL_BOUND, true)
+    }
+}
+
+/// The minimum of `coefficient * value` over `lower <= value <= upper`
+/// (`-inf` when unbounded; 0 for a zero coefficient).
+fn box_minimum(coefficient: f64, lower: f64, upper: f64) -> f64 {
+    if coefficient > 0.0 {
+        coefficient * lower
+    } else if coefficient < 0.0 {
+        coefficient * upper
+    } else {
+        0.0
+    }
+}
+
+/// Sign-corrects a row dual: `>= 0` on a `>=` row, `<= 0` on a `<=` row.
+pub fn sign_corrected(sense: RowSense, dual: f64) -> f64 {
+    match sense {
+        RowSense::GreaterEqual => dual.max(0.0),
+        RowSense::LessEqual => dual.min(0.0),
+        RowSense::Equal => dual,
+    }
+}
+
+/// The Lagrangian (weak-duality) bound of `model` at row duals `duals`:
+///
+/// ```text
+/// L(y) = sum_i y_i rhs_i + sum_j min(r_j lo_j, r_j up_j),   r = c - A^T y,
+/// ```
+///
+/// after sign-correcting each `y_i` for its row's sense
+/// ([`sign_corrected`]). It is a lower bound on the model's optimum for
+/// **any** `y` (up to floating-point rounding of the sum itself), so an
+/// inexact dual can only weaken it, never make it wrong. `-inf` when a
+/// reduced cost asks for an infinite bound.
+///
+/// # Complexity
+/// `O(nnz(A) + columns)`.
+pub fn safe_bound(model: &LpModel, duals: &[f64]) -> f64 {
+    let mut reduced = model.costs.clone();
+    let mut bound = 0.0;
+    for (row, &dual) in model.rows.iter().zip(duals) {
+        let dual = sign_corrected(row.sense, dual);
+        if dual == 0.0 {
+            continue;
+        }
+        bound += dual * row.rhs;
+        for &(column, coefficient) in &row.terms {
+            reduced[column] -= dual * coefficient;
+        }
+    }
+    for (column, &value) in reduced.iter().enumerate() {
+        bound += box_minimum(value, model.lower[column], model.upper[column]);
+    }
+    bound
+}
+
+impl DualSimplex {
+    /// An empty problem (no rows, no columns).
+    pub fn new() -> Self {
+        DualSimplex {
+            costs: Vec::new(),
+            columns: Vec::new(),
+            rows: Vec::new(),
+            structural: Vars::default(),
+            logical: Vars::default(),
+            basis: Vec::new(),
+            weights: Vec::new(),
+            factor: None,
+            values_stale: true,
+            iteration_limit: DEFAULT_ITERATION_LIMIT,
+            iterations: 0,
+            total_iterations: 0,
+            status: None,
+        }
+    }
+
+    /// The problem of an [`LpModel`].
+    pub fn from_model(model: &LpModel) -> Self {
+        let mut simplex = Self::new();
+        for column in 0..model.column_count() {
+            simplex.add_column(
+                model.costs[column],
+                model.lower[column],
+                model.upper[column],
+                &[],
+            );
+        }
+        for row in &model.rows {
+            simplex.add_row(&row.terms, row.sense, row.rhs);
+        }
+        simplex
+    }
+
+    /// Sets the iteration limit per solve (default
+    /// [`DEFAULT_ITERATION_LIMIT`]).
+    pub fn with_iteration_limit(mut self, limit: u64) -> Self {
+        self.iteration_limit = limit;
+        self
+    }
+
+    /// Number of rows.
+    pub fn row_count(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Number of columns.
+    pub fn column_count(&self) -> usize {
+        self.costs.len()
+    }
+
+    /// Simplex iterations of the last solve.
+    pub fn iterations(&self) -> u64 {
+        self.iterations
+    }
+
+    /// Simplex iterations over the lifetime of the problem.
+    pub fn total_iterations(&self) -> u64 {
+        self.total_iterations
+    }
+
+    /// Adds a column with cost, bounds (`lower` finite or `-inf`, `upper`
+    /// finite or `+inf`, `lower <= upper`) and `(row, coefficient)` entries
+    /// in existing rows; it enters nonbasic at the bound its reduced cost
+    /// asks for. Returns its index.
+    pub fn add_column(
+        &mut self,
+        cost: f64,
+        lower: f64,
+        upper: f64,
+        terms: &[(usize, f64)],
+    ) -> usize {
+        let column = self.costs.len();
+        self.costs.push(cost);
+        let mut entries = Vec::with_capacity(terms.len());
+        let mut reduced = cost;
+        for &(row, coefficient) in terms {
+            if coefficient == 0.0 {
+                continue;
+            }
+            entries.push((row, coefficient));
+            self.rows[row].terms.push((column, coefficient));
+            reduced -= coefficient * self.logical.reduced[row];
+        }
+        self.columns.push(entries);
+        let (state, value, artificial) = placement(lower, upper, reduced);
+        self.structural.push(lower, upper, value, state);
+        self.structural.reduced[column] = reduced;
+        self.structural.artificial[column] = artificial;
+        if value != 0.0 && !self.columns[column].is_empty() {
+            self.values_stale = true;
+        }
+        self.status = None;
+        column
+    }
+
+    /// Adds a row `terms (sense) rhs` over existing columns; its logical
+    /// enters the basis. Returns its index.
+    pub fn add_row(&mut self, terms: &[(usize, f64)], sense: RowSense, rhs: f64) -> usize {
+        let row = self.rows.len();
+        let (lower, upper) = sense_bounds(sense, rhs);
+        let mut kept = Vec::with_capacity(terms.len());
+        let mut activity = 0.0;
+        for &(column, coefficient) in terms {
+            if coefficient == 0.0 {
+                continue;
+            }
+            kept.push((column, coefficient));
+            self.columns[column].push((row, coefficient));
+            activity += coefficient * self.structural.value[column];
+        }
+        self.rows.push(Row {
+            terms: kept,
+            lower,
+            upper,
+        });
+        let position = self.basis.len();
+        self.basis.push(Var::Logical(row));
+        self.weights.push(1.0);
+        self.logical
+            .push(lower, upper, activity, State::Basic(position));
+        // The kernel does not change (the new row's logical is basic); with
+        // updates on top the factor must be rebuilt.
+        match self.factor.as_mut() {
+            Some(factor) if factor.etas.is_empty() => {
+                factor.row_in_kernel.push(None);
+                factor.logical_position.push(Some(position));
+            }
+            _ => self.factor = None,
+        }
+        self.status = None;
+        row
+    }
+
+    /// Removes rows (indices into the current rows; the others keep their
+    /// order). Removed rows whose logical was nonbasic take a basic column
+    /// with them; the next solve repairs the basis.
+    pub fn remove_rows(&mut self, rows: &[usize]) {
+        if rows.is_empty() {
+            return;
+        }
+        let count = self.rows.len();
+        let mut keep = vec![true; count];
+        for &row in rows {
+            keep[row] = false;
+        }
+        let mut new_index = vec![None; count];
+        let mut next = 0;
+        for row in 0..count {
+            if keep[row] {
+                new_index[row] = Some(next);
+                next += 1;
+            }
+        }
+        let mut basis = Vec::with_capacity(self.basis.len());
+        let mut weights = Vec::with_capacity(self.basis.len());
+        for (position, &var) in self.basis.iter().enumerate() {
+            match var {
+                Var::Logical(row) => {
+                    if let Some(index) = new_index[row] {
+                        basis.push(Var::Logical(index));
+                        weights.push(self.weights[position]);
+                    }
+                }
+                Var::Column(_) => {
+                    basis.push(var);
+                    weights.push(self.weights[position]);
+                }
+            }
+        }
+        let mut index = 0;
+        self.rows.retain(|_| {
+            index += 1;
+            keep[index - 1]
+        });
+        self.logical.retain(&keep);
+        for entries in &mut self.columns {
+            entries.retain(|&(row, _)| keep[row]);
+            for entry in entries.iter_mut() {
+                entry.0 = new_index[entry.0].unwrap_or(0);
+            }
+        }
+        self.basis = basis;
+        self.weights = weights;
+        self.renumber_basis();
+        self.factor = None;
+        self.values_stale = true;
+        self.status = None;
+    }
+
+    /// Changes a column's bounds.
+    pub fn set_bounds(&mut self, column: usize, lower: f64, upper: f64) {
+        if self.structural.lower[column] == lower && self.structural.upper[column] == upper {
+            return;
+        }
+        self.structural.lower[column] = lower;
+        self.structural.upper[column] = upper;
+        if !matches!(self.structural.state[column], State::Basic(_)) {
+            let (state, value, artificial) =
+                placement(lower, upper, self.structural.reduced[column]);
+            self.structural.state[column] = state;
+            self.structural.artificial[column] = artificial;
+            if value != self.structural.value[column] {
+                self.structural.value[column] = value;
+                self.values_stale = true;
+            }
+        }
+        self.status = None;
+    }
+
+    /// A column's bounds.
+    pub fn bounds(&self, column: usize) -> (f64, f64) {
+        (self.structural.lower[column], self.structural.upper[column])
+    }
+
+    /// Column values of the last solve.
+    pub fn values(&self) -> &[f64] {
+        &self.structural.value
+    }
+
+    /// Row duals of the last solve (signs as in the module documentation).
+    pub fn row_duals(&self) -> &[f64] {
+        &self.logical.reduced
+    }
+
+    /// Reduced costs `c - A^T y` of the last solve.
+    pub fn reduced_costs(&self) -> &[f64] {
+        &self.structural.reduced
+    }
+
+    /// The objective `c^T x` at the current point.
+    pub fn objective(&self) -> f64 {
+        self.costs
+            .iter()
+            .zip(&self.structural.value)
+            .map(|(cost, value)| cost * value)
+            .sum()
+    }
+
+    /// The status of the last solve, `None` after an edit.
+    pub fn status(&self) -> Option<SimplexStatus> {
+        self.status
+    }
+
+    /// The Lagrangian bound at the current row duals over this problem's
+    /// own rows and bounds (see [`safe_bound`]).
+    pub fn safe_bound(&self) -> f64 {
+        let mut reduced = self.costs.clone();
+        let mut bound = 0.0;
+        for (row, data) in self.rows.iter().enumerate() {
+            let dual = self.logical.reduced[row];
+            let dual = if data.upper.is_infinite() {
+                dual.max(0.0)
+            } else if data.lower.is_infinite() {
+                dual.min(0.0)
+            } else {
+                dual
+            };
+            if dual == 0.0 {
+                continue;
+            }
+            bound += box_minimum(dual, data.lower, data.upper);
+            for &(column, coefficient) in &data.terms {
+                reduced[column] -= dual * coefficient;
+            }
+        }
+        for (column, &value) in reduced.iter().enumerate() {
+            bound += box_minimum(
+                value,
+                self.structural.lower[column],
+                self.structural.upper[column],
+            );
+        }
+        bound
+    }
+
+    // ----- variable access -------------------------------------------------
+
+    fn vars(&self, var: Var) -> (&Vars, usize) {
+        match var {
+            Var::Column(index) => (&self.structural, index),
+            Var::Logical(index) => (&self.logical, index),
+        }
+    }
+
+    fn vars_mut(&mut self, var: Var) -> (&mut Vars, usize) {
+        match var {
+            Var::Column(index) => (&mut self.structural, index),
+            Var::Logical(index) => (&mut self.logical, index),
+        }
+    }
+
+    fn value(&self, var: Var) -> f64 {
+        let (vars, index) = self.vars(var);
+        vars.value[index]
+    }
+
+    fn bounds_of(&self, var: Var) -> (f64, f64) {
+        let (vars, index) = self.vars(var);
+        (vars.lower[index], vars.upper[index])
+    }
+
+    fn cost(&self, var: Var) -> f64 {
+        match var {
+            Var::Column(index) => self.costs[index],
+            Var::Logical(_) => 0.0,
+        }
+    }
+
+    fn renumber_basis(&mut self) {
+        for (position, &var) in self.basis.clone().iter().enumerate() {
+            let (vars, index) = self.vars_mut(var);
+            vars.state[index] = State::Basic(position);
+            vars.artificial[index] = false;
+        }
+    }
+
+    /// The column of a variable as a dense row-space vector.
+    fn dense_column(&self, var: Var) -> Vec<f64> {
+        let mut column = vec![0.0; self.rows.len()];
+        match var {
+            Var::Column(index) => {
+                for &(row, coefficient) in &self.columns[index] {
+                    column[row] = coefficient;
+                }
+            }
+            Var::Logical(row) => column[row] = -1.0,
+        }
+        column
+    }
+
+    // ----- factorisation ---------------------------------------------------
+
+    fn factorise(&self) -> Factorisation {
+        let row_count = self.rows.len();
+        let mut logical_position = vec![None; row_count];
+        let mut kernel_positions = Vec::new();
+        for (position, &var) in self.basis.iter().enumerate() {
+            match var {
+                Var::Logical(row) => logical_position[row] = Some(position),
+                Var::Column(_) => kernel_positions.push(position),
+            }
+        }
+        let kernel_rows: Vec<usize> = (0..row_count)
+            .filter(|&row| logical_position[row].is_none())
+            .collect();
+        let mut row_in_kernel = vec![None; row_count];
+        for (index, &row) in kernel_rows.iter().enumerate() {
+            row_in_kernel[row] = Some(index);
+        }
+        let height = kernel_rows.len();
+        let width = kernel_positions.len();
+        // Row-major height x width.
+        let mut matrix = vec![0.0; height * width];
+        for (column_index, &position) in kernel_positions.iter().enumerate() {
+            let Var::Column(column) = self.basis[position] else {
+                unreachable!("kernel positions hold structural columns");
+            };
+            for &(row, coefficient) in &self.columns[column] {
+                if let Some(kernel_row) = row_in_kernel[row] {
+                    matrix[kernel_row * width + column_index] = coefficient;
+                }
+            }
+        }
+        let kernel_columns: Vec<usize> = kernel_positions
+            .iter()
+            .map(|&position| match self.basis[position] {
+                Var::Column(column) => column,
+                Var::Logical(_) => unreachable!("kernel positions hold structural columns"),
+            })
+            .collect();
+        let mut permutation: Vec<usize> = (0..height).collect();
+        let mut dropped = Vec::new();
+        let mut slot = 0;
+        for column_index in 0..width {
+            let mut best = slot;
+            let mut best_value = 0.0;
+            for row in slot..height {
+                let value = matrix[row * width + column_index].abs();
+                if value > best_value {
+                    best_value = value;
+                    best = row;
+                }
+            }
+            if slot >= height || best_value < SINGULARITY_TOLERANCE {
+                dropped.push(kernel_positions[column_index]);
+                continue;
+            }
+            if best != slot {
+                for column in 0..width {
+                    matrix.swap(best * width + column, slot * width + column);
+                }
+                permutation.swap(best, slot);
+            }
+            let pivot = matrix[slot * width + column_index];
+            for row in slot + 1..height {
+                let factor = matrix[row * width + column_index] / pivot;
+                if factor == 0.0 {
+                    continue;
+                }
+                matrix[row * width + column_index] = factor;
+                for column in column_index + 1..width {
+                    let above = matrix[slot * width + column];
+                    if above != 0.0 {
+                        matrix[row * width + column] -= factor * above;
+                    }
+                }
+            }
+            slot += 1;
+        }
+        if !dropped.is_empty() || slot < height {
+            let unpivoted = permutation[slot..]
+                .iter()
+                .map(|&kernel_row| kernel_rows[kernel_row])
+                .collect();
+            return Factorisation::Singular { dropped, unpivoted };
+        }
+        Factorisation::Done(Factor {
+            kernel_rows,
+            kernel_positions,
+            kernel_columns,
+            row_in_kernel,
+            logical_position,
+            lu: matrix,
+            permutation,
+            etas: Vec::new(),
+        })
+    }
+
+    /// Factorises the basis, repairing it when singular. Returns whether the
+    /// basis changed.
+    fn refactor(&mut self) -> bool {
+        let mut repaired = false;
+        for _ in 0..4 {
+            match self.factorise() {
+                Factorisation::Done(factor) => {
+                    self.factor = Some(factor);
+                    if repaired {
+                        self.weights = vec![1.0; self.basis.len()];
+                    }
+                    return repaired;
+                }
+                Factorisation::Singular { dropped, unpivoted } => {
+                    repaired = true;
+                    let mut free_positions = Vec::new();
+                    for &position in &dropped {
+                        let var = self.basis[position];
+                        let (lower, upper) = self.bounds_of(var);
+                        let value = self.value(var);
+                        let to_lower = if lower.is_finite() && upper.is_finite() {
+                            value - lower <= upper - value
+                        } else {
+                            lower.is_finite()
+                        };
+                        let (state, bound) = if to_lower && lower.is_finite() {
+                            (State::Lower, lower)
+                        } else if upper.is_finite() {
+                            (State::Upper, upper)
+                        } else {
+                            (State::Between, 0.0)
+                        };
+                        let (vars, index) = self.vars_mut(var);
+                        vars.state[index] = state;
+                        vars.value[index] = bound;
+                        vars.artificial[index] = false;
+                        free_positions.push(position);
+                    }
+                    free_positions.sort_unstable();
+                    let mut rows = unpivoted.into_iter();
+                    let mut removed = Vec::new();
+                    for &position in &free_positions {
+                        match rows.next() {
+                            Some(row) => self.basis[position] = Var::Logical(row),
+                            None => removed.push(position),
+                        }
+                    }
+                    for row in rows {
+                        self.basis.push(Var::Logical(row));
+                    }
+                    for &position in removed.iter().rev() {
+                        self.basis.remove(position);
+                    }
+                    self.weights = vec![1.0; self.basis.len()];
+                    self.renumber_basis();
+                    self.values_stale = true;
+                }
+            }
+        }
+        // Could not factorise: fall back to the slack basis.
+        self.slack_basis();
+        if let Factorisation::Done(factor) = self.factorise() {
+            self.factor = Some(factor);
+        }
+        true
+    }
+
+    /// Makes every logical basic and every column nonbasic.
+    fn slack_basis(&mut self) {
+        for column in 0..self.costs.len() {
+            let (state, value, artificial) = placement(
+                self.structural.lower[column],
+                self.structural.upper[column],
+                self.costs[column],
+            );
+            self.structural.state[column] = state;
+            self.structural.value[column] = value;
+            self.structural.artificial[column] = artificial;
+        }
+        self.basis = (0..self.rows.len()).map(Var::Logical).collect();
+        self.weights = vec![1.0; self.basis.len()];
+        self.renumber_basis();
+        self.factor = None;
+        self.values_stale = true;
+    }
+
+    fn factor(&self) -> &Factor {
+        self.factor.as_ref().expect("factorised basis")
+    }
+
+    /// `B^-1 b` for a row-space `b`, by basis position.
+    fn ftran(&self, rhs: &[f64]) -> Vec<f64> {
+        let factor = self.factor();
+        let mut result = vec![0.0; self.basis.len()];
+        let kernel_rhs: Vec<f64> = factor.kernel_rows.iter().map(|&row| rhs[row]).collect();
+        let kernel = factor.kernel_solve(&kernel_rhs);
+        let mut activity = vec![0.0; self.rows.len()];
+        for (index, &position) in factor.kernel_positions.iter().enumerate() {
+            let value = kernel[index];
+            result[position] = value;
+            if value == 0.0 {
+                continue;
+            }
+            let column = factor.kernel_columns[index];
+            for &(row, coefficient) in &self.columns[column] {
+                if factor.logical_position[row].is_some() {
+                    activity[row] += coefficient * value;
+                }
+            }
+        }
+        for (row, position) in factor.logical_position.iter().enumerate() {
+            if let Some(position) = *position {
+                result[position] = activity[row] - rhs[row];
+            }
+        }
+        for eta in &factor.etas {
+            let pivot_value = result[eta.position];
+            if pivot_value == 0.0 {
+                continue;
+            }
+            result[eta.position] = pivot_value * eta.pivot;
+            for &(position, entry) in &eta.entries {
+                result[position] += entry * pivot_value;
+            }
+        }
+        result
+    }
+
+    /// `c^T B^-1` for a position-space `c`, as a row-space vector.
+    fn btran(&self, rhs: &[f64]) -> Vec<f64> {
+        let factor = self.factor();
+        let mut work = rhs.to_vec();
+        for eta in factor.etas.iter().rev() {
+            let mut sum = eta.pivot * work[eta.position];
+            for &(position, entry) in &eta.entries {
+                sum += entry * work[position];
+            }
+            work[eta.position] = sum;
+        }
+        let mut result = vec![0.0; self.rows.len()];
+        for (row, position) in factor.logical_position.iter().enumerate() {
+            if let Some(position) = *position {
+                result[row] = -work[position];
+            }
+        }
+        let mut kernel_rhs = vec![0.0; factor.size()];
+        for (index, &position) in factor.kernel_positions.iter().enumerate() {
+            let column = factor.kernel_columns[index];
+            let mut value = work[position];
+            for &(row, coefficient) in &self.columns[column] {
+                if factor.logical_position[row].is_some() {
+                    value -= coefficient * result[row];
+                }
+            }
+            kernel_rhs[index] = value;
+        }
+        let kernel = factor.kernel_solve_transposed(&kernel_rhs);
+        for (index, &row) in factor.kernel_rows.iter().enumerate() {
+            result[row] = kernel[index];
+        }
+        result
+    }
+}
+
+/// Normalises a vector to unit maximum norm (unchanged when zero).
+fn normalised(vector: &[f64]) -> Vec<f64> {
+    let scale = vector
+        .iter()
+        .fold(0.0f64, |max, value| max.max(value.abs()));
+    if scale == 0.0 {
+        return vector.to_vec();
+    }
+    vector.iter().map(|value| value / scale).collect()
+}
+
+/// A Farkas certificate's slope must exceed this (the ray is normalised to
+/// unit maximum norm first).
+pub const FARKAS_TOLERANCE: f64 = 1e-9;
+
+impl DualSimplex {
+    /// The slope of the Lagrangian along the row-dual direction `ray` over
+    /// this problem's true bounds (after dropping entries of the wrong sign
+    /// for their row): a positive value proves infeasibility.
+    pub fn farkas_slope(&self, ray: &[f64]) -> f64 {
+        let ray = normalised(ray);
+        let mut slope = 0.0;
+        let mut reduced = vec![0.0; self.costs.len()];
+        for (row, data) in self.rows.iter().enumerate() {
+            let mut value = ray[row];
+            if data.upper.is_infinite() {
+                value = value.max(0.0);
+            }
+            if data.lower.is_infinite() {
+                value = value.min(0.0);
+            }
+            if value == 0.0 {
+                continue;
+            }
+            slope += box_minimum(value, data.lower, data.upper);
+            for &(column, coefficient) in &data.terms {
+                reduced[column] -= value * coefficient;
+            }
+        }
+        for (column, &value) in reduced.iter().enumerate() {
+            slope += box_minimum(
+                value,
+                self.structural.lower[column],
+                self.structural.upper[column],
+            );
+        }
+        slope
+    }
+
+    /// Solves from the current basis. See [`SimplexStatus`].
+    pub fn solve(&mut self) -> SimplexStatus {
+        self.iterations = 0;
+        let status = self.run();
+        self.total_iterations += self.iterations;
+        self.status = Some(status);
+        status
+    }
+
+    fn run(&mut self) -> SimplexStatus {
+        let mut restarted = false;
+        self.refresh();
+        for _ in 0..16 {
+            let phase = self.dual_phase();
+            match phase {
+                Phase::Optimal => {}
+                Phase::Infeasible { row_ray } => {
+                    if self.farkas_slope(&row_ray) > FARKAS_TOLERANCE {
+                        return SimplexStatus::Infeasible;
+                    }
+                    if restarted {
+                        return SimplexStatus::Numerical;
+                    }
+                    restarted = true;
+                    self.slack_basis();
+                    self.refresh();
+                    continue;
+                }
+                Phase::IterationLimit => return SimplexStatus::IterationLimit,
+                Phase::Unbounded | Phase::Numerical => {
+                    if restarted {
+                        return SimplexStatus::Numerical;
+                    }
+                    restarted = true;
+                    self.slack_basis();
+                    self.refresh();
+                    continue;
+                }
+            }
+            if self.release_artificials() {
+                match self.primal_phase() {
+                    Phase::Optimal => {}
+                    Phase::Unbounded => return SimplexStatus::Unbounded,
+                    Phase::IterationLimit => return SimplexStatus::IterationLimit,
+                    Phase::Infeasible { .. } | Phase::Numerical => {
+                        if restarted {
+                            return SimplexStatus::Numerical;
+                        }
+                        restarted = true;
+                        self.slack_basis();
+                        self.refresh();
+                        continue;
+                    }
+                }
+            }
+            let changed = self.refresh();
+            if !changed && self.primal_infeasibility() <= PRIMAL_FEASIBILITY_TOLERANCE {
+                return SimplexStatus::Optimal;
+            }
+        }
+        SimplexStatus::Numerical
+    }
+
+    /// Factorises if needed and recomputes values and reduced costs from
+    /// scratch; moves dual infeasible nonbasic variables to the bound their
+    /// reduced cost asks for. Returns whether a variable moved.
+    fn refresh(&mut self) -> bool {
+        if self.factor.is_none() {
+            self.refactor();
+        }
+        self.recompute_duals();
+        let moved = self.fix_dual_signs();
+        self.recompute_values();
+        moved
+    }
+
+    fn recompute_values(&mut self) {
+        let mut rhs = vec![0.0; self.rows.len()];
+        for column in 0..self.costs.len() {
+            if matches!(self.structural.state[column], State::Basic(_)) {
+                continue;
+            }
+            let value = self.structural.value[column];
+            if value != 0.0 {
+                for &(row, coefficient) in &self.columns[column] {
+                    rhs[row] -= coefficient * value;
+                }
+            }
+        }
+        for (row, entry) in rhs.iter_mut().enumerate() {
+            if !matches!(self.logical.state[row], State::Basic(_)) {
+                *entry += self.logical.value[row];
+            }
+        }
+        let basic = self.ftran(&rhs);
+        for (position, &var) in self.basis.clone().iter().enumerate() {
+            let (vars, index) = self.vars_mut(var);
+            vars.value[index] = basic[position];
+        }
+        self.values_stale = false;
+    }
+
+    fn recompute_duals(&mut self) {
+        let basic_costs: Vec<f64> = self.basis.iter().map(|&var| self.cost(var)).collect();
+        let duals = self.btran(&basic_costs);
+        for column in 0..self.costs.len() {
+            self.structural.reduced[column] =
+                if matches!(self.structural.state[column], State::Basic(_)) {
+                    0.0
+                } else {
+                    let mut reduced = self.costs[column];
+                    for &(row, coefficient) in &self.columns[column] {
+                        reduced -= coefficient * duals[row];
+                    }
+                    reduced
+                };
+        }
+        for (row, &dual) in duals.iter().enumerate() {
+            self.logical.reduced[row] = if matches!(self.logical.state[row], State::Basic(_)) {
+                0.0
+            } else {
+                dual
+            };
+        }
+    }
+
+    /// Whether a nonbasic variable's reduced cost has the wrong sign for
+    /// its state by more than `tolerance`.
+    fn dual_infeasible(vars: &Vars, index: usize, tolerance: f64) -> bool {
+        if vars.lower[index] == vars.upper[index] {
+            return false;
+        }
+        let reduced = vars.reduced[index];
+        match vars.state[index] {
+            State::Basic(_) => false,
+            State::Lower => reduced < -tolerance,
+            State::Upper => reduced > tolerance,
+            State::Between => reduced.abs() > tolerance,
+        }
+    }
+
+    fn fix_dual_signs(&mut self) -> bool {
+        let mut moved = false;
+        for vars in [&mut self.structural, &mut self.logical] {
+            for index in 0..vars.state.len() {
+                if Self::dual_infeasible(vars, index, DUAL_FEASIBILITY_TOLERANCE) {
+                    let (state, value, artificial) =
+                        placement(vars.lower[index], vars.upper[index], vars.reduced[index]);
+                    vars.state[index] = state;
+                    vars.value[index] = value;
+                    vars.artificial[index] = artificial;
+                    moved = true;
+                }
+            }
+        }
+        if moved {
+            self.values_stale = true;
+        }
+        moved
+    }
+
+    /// Turns nonbasic variables at artificial bounds into "between"
+    /// variables for the primal simplex. Returns whether there were any.
+    fn release_artificials(&mut self) -> bool {
+        let mut any = false;
+        for vars in [&mut self.structural, &mut self.logical] {
+            for index in 0..vars.state.len() {
+                if vars.artificial[index] && !matches!(vars.state[index], State::Basic(_)) {
+                    vars.artificial[index] = false;
+                    vars.state[index] = State::Between;
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    fn primal_infeasibility(&self) -> f64 {
+        self.basis
+            .iter()
+            .map(|&var| {
+                let (lower, upper) = self.bounds_of(var);
+                let value = self.value(var);
+                (lower - value).max(value - upper).max(0.0)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Refactorises when the eta file is long or the basis unknown.
+    fn maybe_refactor(&mut self) {
+        let due = self
+            .factor
+            .as_ref()
+            .is_none_or(|factor| factor.etas.len() >= REFACTOR_INTERVAL);
+        if due {
+            self.factor = None;
+            self.refresh();
+        } else if self.values_stale {
+            self.recompute_values();
+        }
+    }
+
+    /// Replaces the basic variable at `position` by `entering`, whose
+    /// column is `alpha = B^-1 a` in position space.
+    fn pivot(&mut self, position: usize, entering: Var, alpha: &[f64]) {
+        let pivot = alpha[position];
+        let entries = alpha
+            .iter()
+            .enumerate()
+            .filter(|&(index, &value)| index != position && value != 0.0)
+            .map(|(index, &value)| (index, -value / pivot))
+            .collect();
+        if let Some(factor) = self.factor.as_mut() {
+            factor.etas.push(Eta {
+                position,
+                pivot: 1.0 / pivot,
+                entries,
+            });
+        }
+        self.basis[position] = entering;
+        let (vars, index) = self.vars_mut(entering);
+        vars.state[index] = State::Basic(position);
+        vars.artificial[index] = false;
+        vars.reduced[index] = 0.0;
+    }
+
+    /// The dual simplex from a dual feasible basis.
+    fn dual_phase(&mut self) -> Phase {
+        let column_count = self.costs.len();
+        let mut row_alpha = vec![0.0; column_count];
+        let mut retried_consistency = false;
+        loop {
+            if self.iterations >= self.iteration_limit {
+                return Phase::IterationLimit;
+            }
+            self.maybe_refactor();
+            // Pricing: the largest scaled primal infeasibility.
+            let mut leaving = None;
+            let mut best_score = 0.0;
+            for (position, &var) in self.basis.iter().enumerate() {
+                let (lower, upper) = self.bounds_of(var);
+                let value = self.value(var);
+                let infeasibility = if value < lower - PRIMAL_FEASIBILITY_TOLERANCE {
+                    lower - value
+                } else if value > upper + PRIMAL_FEASIBILITY_TOLERANCE {
+                    value - upper
+                } else {
+                    continue;
+                };
+                let score = infeasibility * infeasibility / self.weights[position];
+                if score > best_score {
+                    best_score = score;
+                    leaving = Some(position);
+                }
+            }
+            let Some(position) = leaving else {
+                return Phase::Optimal;
+            };
+            let leaving_var = self.basis[position];
+            let (lower, upper) = self.bounds_of(leaving_var);
+            let to_lower = self.value(leaving_var) < lower;
+            let (sigma, target) = if to_lower {
+                (1.0, lower)
+            } else {
+                (-1.0, upper)
+            };
+            let mut unit = vec![0.0; self.basis.len()];
+            unit[position] = 1.0;
+            let rho = self.btran(&unit);
+            // The pivot row over the columns.
+            row_alpha.iter_mut().for_each(|value| *value = 0.0);
+            for (row, &multiplier) in rho.iter().enumerate() {
+                if multiplier == 0.0 {
+                    continue;
+                }
+                for &(column, coefficient) in &self.rows[row].terms {
+                    row_alpha[column] += multiplier * coefficient;
+                }
+            }
+            let logical_alpha = |row: usize| -rho[row];
+            // Harris pass 1.
+            let mut theta_max = f64::INFINITY;
+            let candidate = |vars: &Vars, index: usize, alpha: f64| -> Option<f64> {
+                if vars.lower[index] == vars.upper[index] {
+                    return None;
+                }
+                let slope = sigma * alpha;
+                if slope.abs() <= PIVOT_TOLERANCE {
+                    return None;
+                }
+                let eligible = match vars.state[index] {
+                    State::Basic(_) => false,
+                    State::Lower => slope < 0.0,
+                    State::Upper => slope > 0.0,
+                    State::Between => true,
+                };
+                eligible.then_some(slope)
+            };
+            for column in 0..column_count {
+                if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
+                    let reduced = self.structural.reduced[column];
+                    let relaxed = if slope < 0.0 {
+                        reduced + DUAL_FEASIBILITY_TOLERANCE
+                    } else {
+                        reduced - DUAL_FEASIBILITY_TOLERANCE
+                    };
+                    theta_max = theta_max.min(relaxed / -slope);
+                }
+            }
+            for row in 0..self.rows.len() {
+                if let Some(slope) = candidate(&self.logical, row, logical_alpha(row)) {
+                    let reduced = self.logical.reduced[row];
+                    let relaxed = if slope < 0.0 {
+                        reduced + DUAL_FEASIBILITY_TOLERANCE
+                    } else {
+                        reduced - DUAL_FEASIBILITY_TOLERANCE
+                    };
+                    theta_max = theta_max.min(relaxed / -slope);
+                }
+            }
+            if theta_max.is_infinite() {
+                let ray: Vec<f64> = rho.iter().map(|value| -sigma * value).collect();
+                return Phase::Infeasible { row_ray: ray };
+            }
+            // Harris pass 2: the largest |slope| among ratios within theta_max.
+            let mut entering = None;
+            let mut best_slope = 0.0;
+            for column in 0..column_count {
+                if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
+                    let ratio = self.structural.reduced[column] / -slope;
+                    if ratio <= theta_max && slope.abs() > best_slope {
+                        best_slope = slope.abs();
+                        entering = Some((Var::Column(column), slope, ratio));
+                    }
+                }
+            }
+            for row in 0..self.rows.len() {
+                if let Some(slope) = candidate(&self.logical, row, logical_alpha(row)) {
+                    let ratio = self.logical.reduced[row] / -slope;
+                    if ratio <= theta_max && slope.abs() > best_slope {
+                        best_slope = slope.abs();
+                        entering = Some((Var::Logical(row), slope, ratio));
+                    }
+                }
+            }
+            let Some((entering, _, ratio)) = entering else {
+                return Phase::Numerical;
+            };
+            let theta = ratio.max(0.0);
+            let alpha = self.ftran(&self.dense_column(entering));
+            let pivot_from_row = match entering {
+                Var::Column(column) => row_alpha[column],
+                Var::Logical(row) => logical_alpha(row),
+            };
+            let pivot = alpha[position];
+            if (pivot - pivot_from_row).abs() > PIVOT_CONSISTENCY_TOLERANCE * (1.0 + pivot.abs())
+                || pivot.abs() <= PIVOT_TOLERANCE * 0.1
+            {
+                if retried_consistency {
+                    return Phase::Numerical;
+                }
+                retried_consistency = true;
+                self.factor = None;
+                self.refresh();
+                continue;
+            }
+            retried_consistency = false;
+            let tau = self.ftran(&rho);
+            // Dual update.
+            let step = sigma * theta;
+            if step != 0.0 {
+                for column in 0..column_count {
+                    if !matches!(self.structural.state[column], State::Basic(_)) {
+                        self.structural.reduced[column] += step * row_alpha[column];
+                    }
+                }
+                for row in 0..self.rows.len() {
+                    if !matches!(self.logical.state[row], State::Basic(_)) {
+                        self.logical.reduced[row] += step * logical_alpha(row);
+                    }
+                }
+            }
+            // Primal update.
+            let delta = (self.value(leaving_var) - target) / pivot;
+            for (index, &var) in self.basis.clone().iter().enumerate() {
+                if alpha[index] != 0.0 {
+                    let (vars, at) = self.vars_mut(var);
+                    vars.value[at] -= delta * alpha[index];
+                }
+            }
+            {
+                let (vars, at) = self.vars_mut(entering);
+                vars.value[at] += delta;
+            }
+            // Dual steepest-edge weights.
+            let leaving_weight: f64 = rho.iter().map(|value| value * value).sum();
+            for (index, weight) in self.weights.iter_mut().enumerate() {
+                if index == position || alpha[index] == 0.0 {
+                    continue;
+                }
+                let ratio = alpha[index] / pivot;
+                *weight = (*weight + ratio * (ratio * leaving_weight - 2.0 * tau[index]))
+                    .max(MINIMUM_WEIGHT);
+            }
+            self.weights[position] = (leaving_weight / (pivot * pivot)).max(MINIMUM_WEIGHT);
+            {
+                let (vars, at) = self.vars_mut(leaving_var);
+                vars.value[at] = target;
+                vars.state[at] = if to_lower { State::Lower } else { State::Upper };
+                vars.reduced[at] = step;
+                vars.artificial[at] = false;
+            }
+            self.pivot(position, entering, &alpha);
+            self.iterations += 1;
+        }
+    }
+
+    /// The primal simplex from a primal feasible basis (used after the
+    /// dual simplex when artificial bounds were involved).
+    fn primal_phase(&mut self) -> Phase {
+        loop {
+            if self.iterations >= self.iteration_limit {
+                return Phase::IterationLimit;
+            }
+            self.maybe_refactor();
+            self.recompute_duals();
+            // Pricing: the largest dual infeasibility.
+            let mut entering = None;
+            let mut best = DUAL_FEASIBILITY_TOLERANCE;
+            for (kind, vars) in [(0, &self.structural), (1, &self.logical)] {
+                for index in 0..vars.state.len() {
+                    if Self::dual_infeasible(vars, index, DUAL_FEASIBILITY_TOLERANCE)
+                        && vars.reduced[index].abs() > best
+                    {
+                        best = vars.reduced[index].abs();
+                        entering = Some(if kind == 0 {
+                            Var::Column(index)
+                        } else {
+                            Var::Logical(index)
+                        });
+                    }
+                }
+            }
+            let Some(entering) = entering else {
+                return Phase::Optimal;
+            };
+            let (vars, at) = self.vars(entering);
+            let direction = if vars.reduced[at] < 0.0 { 1.0 } else { -1.0 };
+            let (lower, upper) = (vars.lower[at], vars.upper[at]);
+            let current = vars.value[at];
+            let alpha = self.ftran(&self.dense_column(entering));
+            let mut step = if direction > 0.0 {
+                upper - current
+            } else {
+                current - lower
+            };
+            let mut leaving = None;
+            for (position, &var) in self.basis.iter().enumerate() {
+                let change = direction * alpha[position];
+                if change.abs() <= PIVOT_TOLERANCE {
+                    continue;
+                }
+                let (basic_lower, basic_upper) = self.bounds_of(var);
+                let value = self.value(var);
+                let (limit, to_lower) = if change > 0.0 {
+                    ((value - basic_lower) / change, true)
+                } else {
+                    ((basic_upper - value) / -change, false)
+                };
+                if !limit.is_finite() {
+                    continue;
+                }
+                let limit = limit.max(0.0);
+                if limit < step {
+                    step = limit;
+                    leaving = Some((position, to_lower));
+                }
+            }
+            if step.is_infinite() {
+                return Phase::Unbounded;
+            }
+            for (position, &var) in self.basis.clone().iter().enumerate() {
+                if alpha[position] != 0.0 {
+                    let (vars, at) = self.vars_mut(var);
+                    vars.value[at] -= step * direction * alpha[position];
+                }
+            }
+            match leaving {
+                None => {
+                    let (vars, at) = self.vars_mut(entering);
+                    if direction > 0.0 {
+                        vars.value[at] = upper;
+                        vars.state[at] = State::Upper;
+                    } else {
+                        vars.value[at] = lower;
+                        vars.state[at] = State::Lower;
+                    }
+                }
+                Some((position, to_lower)) => {
+                    {
+                        let (vars, at) = self.vars_mut(entering);
+                        vars.value[at] = current + direction * step;
+                    }
+                    let leaving_var = self.basis[position];
+                    let (vars, at) = self.vars_mut(leaving_var);
+                    if to_lower {
+                        vars.value[at] = vars.lower[at];
+                        vars.state[at] = State::Lower;
+                    } else {
+                        vars.value[at] = vars.upper[at];
+                        vars.state[at] = State::Upper;
+                    }
+                    self.pivot(position, entering, &alpha);
+                    self.weights[position] = 1.0;
+                }
+            }
+            self.iterations += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "dual_simplex_tests.rs"]
+mod tests;
