@@ -110,3 +110,28 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn dual_simplex_backend_agrees_for_every_strategy(
+        count in 1usize..=10, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        let mut all: Vec<Settings> = strategies()
+            .into_iter()
+            .map(|settings| settings.with_backend(Backend::DualSimplex))
+            .collect();
+        all.extend([
+            Settings::default().with_cut_policy(CutPolicy::RootOnly),
+            Settings::default().with_fractional_separation(false),
+            Settings::default().with_heuristics(false),
+            Settings::default().with_heuristics(false).with_branching(Branching::MostFractional)
+                .with_node_selection(NodeSelection::DepthFirst),
+        ].map(|settings| settings.with_backend(Backend::DualSimplex)));
+        for settings in all {
+            check(&instance, &settings)?;
+        }
+    }
+}

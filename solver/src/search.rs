@@ -22,7 +22,8 @@ use crate::heur;
 use crate::model::{Demand, Instance, RouteKind};
 use crate::nodesel::{selector_for, OpenNode, SelectionContext};
 use crate::relax::{
-    InteriorPointBackend, LpModel, LpRow, Relaxation, RelaxationOutcome, RowSense, SimplexBackend,
+    DualSimplexBackend, InteriorPointBackend, LpModel, LpRow, Relaxation, RelaxationOutcome,
+    RowSense, SimplexBackend,
 };
 use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
 use crate::solution::{relative_gap, Solution, Stats, Status};
@@ -278,6 +279,7 @@ impl<'a> Search<'a> {
         let mut backend: Box<dyn Relaxation> = match self.settings.backend {
             Backend::Simplex => Box::new(SimplexBackend::new()),
             Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
+            Backend::DualSimplex => Box::new(DualSimplexBackend::new()),
         };
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);
@@ -391,7 +393,7 @@ impl<'a> Search<'a> {
             }
             self.stats.lp_solves += 1;
             let (lp_bound, values) = match backend.solve(model) {
-                RelaxationOutcome::Optimal { bound, values } => (bound, values),
+                RelaxationOutcome::Optimal { bound, values, .. } => (bound, values),
                 RelaxationOutcome::Infeasible => return NodeOutcome::Done,
                 RelaxationOutcome::Unreliable(reason) => {
                     self.log(|| {

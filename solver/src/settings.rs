@@ -38,6 +38,10 @@ pub enum Backend {
     Simplex,
     /// Interior point (the `clarabel` crate), rebuilt for every solve.
     InteriorPoint,
+    /// This crate's bounded dual simplex ([`crate::relax::DualSimplex`]),
+    /// re-solved in place, with duals; bounds are Lagrangian bounds at its
+    /// duals.
+    DualSimplex,
 }
 
 /// Where fractional subtour cuts are separated.

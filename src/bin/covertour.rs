@@ -60,6 +60,7 @@ enum BranchingArg {
 enum BackendArg {
     Simplex,
     InteriorPoint,
+    DualSimplex,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -116,6 +117,7 @@ impl SolveOptions {
             .with_backend(match self.backend {
                 BackendArg::Simplex => Backend::Simplex,
                 BackendArg::InteriorPoint => Backend::InteriorPoint,
+                BackendArg::DualSimplex => Backend::DualSimplex,
             })
             .with_cut_policy(match self.cut_policy {
                 CutPolicyArg::RootOnly => CutPolicy::RootOnly,

@@ -119,6 +119,7 @@ impl Relaxation for InteriorPointBackend {
             SolverStatus::Solved => RelaxationOutcome::Optimal {
                 bound: solution.obj_val.min(solution.obj_val_dual),
                 values: solution.x.clone(),
+                duals: None,
             },
             SolverStatus::PrimalInfeasible => RelaxationOutcome::Infeasible,
             other => RelaxationOutcome::Unreliable(format!("clarabel status {other:?}")),

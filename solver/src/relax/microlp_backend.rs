@@ -224,6 +224,7 @@ fn outcome_of(loaded: &Loaded) -> RelaxationOutcome {
     RelaxationOutcome::Optimal {
         bound: loaded.solution.objective(),
         values,
+        duals: None,
     }
 }
 
@@ -262,6 +263,7 @@ impl Relaxation for SimplexBackend {
                 RelaxationOutcome::Optimal {
                     bound: solution.objective(),
                     values,
+                    duals: None,
                 }
             }
             Step::Infeasible => RelaxationOutcome::Infeasible,

@@ -7,10 +7,12 @@
 
 mod clarabel_backend;
 pub mod dual_simplex;
+mod dual_simplex_backend;
 mod microlp_backend;
 
 pub use clarabel_backend::InteriorPointBackend;
 pub use dual_simplex::{safe_bound, DualSimplex, SimplexStatus};
+pub use dual_simplex_backend::DualSimplexBackend;
 pub use microlp_backend::SimplexBackend;
 
 /// The sense of a row.
@@ -79,6 +81,16 @@ impl LpModel {
     }
 }
 
+/// Dual values of a solved relaxation (signs of a minimisation: `>= 0` on
+/// `>=` rows, `<= 0` on `<=` rows).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Duals {
+    /// One dual per row of the model.
+    pub rows: Vec<f64>,
+    /// `c - A^T y`, one per column.
+    pub reduced_costs: Vec<f64>,
+}
+
 /// What a relaxation solve found.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RelaxationOutcome {
@@ -90,6 +102,8 @@ pub enum RelaxationOutcome {
         bound: f64,
         /// Primal values, one per column.
         values: Vec<f64>,
+        /// Row duals and reduced costs, when the backend provides them.
+        duals: Option<Duals>,
     },
     /// The relaxation is infeasible.
     Infeasible,
