@@ -197,6 +197,8 @@ struct Factor {
     /// LU of the permuted kernel, row-major, `L` unit lower below the
     /// diagonal, `U` on and above it.
     lu: Vec<f64>,
+    /// The same, column-major.
+    lu_by_column: Vec<f64>,
     /// LU row -> kernel row.
     permutation: Vec<usize>,
     etas: Vec<Eta>,
@@ -207,26 +209,30 @@ impl Factor {
         self.kernel_rows.len()
     }
 
-    /// Solves `K z = b` in place (`b` indexed by kernel row on entry, the
-    /// result by kernel column).
+    /// Solves `K z = b` (`b` indexed by kernel row, the result by kernel
+    /// column), column by column so that zeros of the right-hand side are
+    /// skipped.
     fn kernel_solve(&self, rhs: &[f64]) -> Vec<f64> {
         let size = self.size();
         let mut work: Vec<f64> = self.permutation.iter().map(|&row| rhs[row]).collect();
-        for i in 0..size {
-            let row = &self.lu[i * size..i * size + i];
-            let mut sum = work[i];
-            for (j, &l) in row.iter().enumerate() {
-                sum -= l * work[j];
+        for j in 0..size {
+            let value = work[j];
+            if value != 0.0 {
+                let column = &self.lu_by_column[j * size..(j + 1) * size];
+                for i in j + 1..size {
+                    work[i] -= column[i] * value;
+                }
             }
-            work[i] = sum;
         }
-        for i in (0..size).rev() {
-            let row = &self.lu[i * size..(i + 1) * size];
-            let mut sum = work[i];
-            for j in i + 1..size {
-                sum -= row[j] * work[j];
+        for j in (0..size).rev() {
+            let column = &self.lu_by_column[j * size..(j + 1) * size];
+            let value = work[j] / column[j];
+            work[j] = value;
+            if value != 0.0 {
+                for i in 0..j {
+                    work[i] -= column[i] * value;
+                }
             }
-            work[i] = sum / row[i];
         }
         work
     }
@@ -282,6 +288,20 @@ enum Phase {
     Unbounded,
     IterationLimit,
     Numerical,
+}
+
+/// The state of a [`DualSimplex`] apart from its rows, columns and costs:
+/// bounds, basis, values, duals and factorisation. Restoring it undoes bound
+/// changes and the solves since it was taken (used to probe a fixing).
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    structural: Vars,
+    logical: Vars,
+    basis: Vec<Var>,
+    weights: Vec<f64>,
+    factor: Option<Factor>,
+    values_stale: bool,
+    status: Option<SimplexStatus>,
 }
 
 /// A bounded revised dual simplex, re-solvable after edits. See the module
@@ -611,6 +631,38 @@ impl DualSimplex {
         self.status = None;
     }
 
+    /// Takes a [`Snapshot`] of the current state.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            structural: self.structural.clone(),
+            logical: self.logical.clone(),
+            basis: self.basis.clone(),
+            weights: self.weights.clone(),
+            factor: self.factor.clone(),
+            values_stale: self.values_stale,
+            status: self.status,
+        }
+    }
+
+    /// Restores a [`Snapshot`] taken with the same rows and columns. Returns
+    /// false (and changes nothing) when rows or columns were added or
+    /// removed since.
+    pub fn restore(&mut self, snapshot: Snapshot) -> bool {
+        if snapshot.structural.state.len() != self.costs.len()
+            || snapshot.logical.state.len() != self.rows.len()
+        {
+            return false;
+        }
+        self.structural = snapshot.structural;
+        self.logical = snapshot.logical;
+        self.basis = snapshot.basis;
+        self.weights = snapshot.weights;
+        self.factor = snapshot.factor;
+        self.values_stale = snapshot.values_stale;
+        self.status = snapshot.status;
+        true
+    }
+
     /// A column's bounds.
     pub fn bounds(&self, column: usize) -> (f64, f64) {
         (self.structural.lower[column], self.structural.upper[column])
@@ -818,7 +870,14 @@ impl DualSimplex {
                 .collect();
             return Factorisation::Singular { dropped, unpivoted };
         }
+        let mut lu_by_column = vec![0.0; height * width];
+        for row in 0..height {
+            for column in 0..width {
+                lu_by_column[column * height + row] = matrix[row * width + column];
+            }
+        }
         Factorisation::Done(Factor {
+            lu_by_column,
             kernel_rows,
             kernel_positions,
             kernel_columns,
@@ -1273,6 +1332,9 @@ impl DualSimplex {
     fn dual_phase(&mut self) -> Phase {
         let column_count = self.costs.len();
         let mut row_alpha = vec![0.0; column_count];
+        // The columns with a (possibly) nonzero pivot-row entry.
+        let mut touched: Vec<usize> = Vec::new();
+        let mut is_touched = vec![false; column_count];
         let mut retried_consistency = false;
         loop {
             if self.iterations >= self.iteration_limit {
@@ -1313,13 +1375,21 @@ impl DualSimplex {
             unit[position] = 1.0;
             let rho = self.btran(&unit);
             // The pivot row over the columns.
-            row_alpha.iter_mut().for_each(|value| *value = 0.0);
+            for &column in &touched {
+                row_alpha[column] = 0.0;
+                is_touched[column] = false;
+            }
+            touched.clear();
             for (row, &multiplier) in rho.iter().enumerate() {
                 if multiplier == 0.0 {
                     continue;
                 }
                 for &(column, coefficient) in &self.rows[row].terms {
                     row_alpha[column] += multiplier * coefficient;
+                    if !is_touched[column] {
+                        is_touched[column] = true;
+                        touched.push(column);
+                    }
                 }
             }
             let logical_alpha = |row: usize| -rho[row];
@@ -1341,7 +1411,7 @@ impl DualSimplex {
                 };
                 eligible.then_some(slope)
             };
-            for column in 0..column_count {
+            for &column in &touched {
                 if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
                     let reduced = self.structural.reduced[column];
                     let relaxed = if slope < 0.0 {
@@ -1370,7 +1440,7 @@ impl DualSimplex {
             // Harris pass 2: the largest |slope| among ratios within theta_max.
             let mut entering = None;
             let mut best_slope = 0.0;
-            for column in 0..column_count {
+            for &column in &touched {
                 if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
                     let ratio = self.structural.reduced[column] / -slope;
                     if ratio <= theta_max && slope.abs() > best_slope {
@@ -1414,7 +1484,7 @@ impl DualSimplex {
             // Dual update.
             let step = sigma * theta;
             if step != 0.0 {
-                for column in 0..column_count {
+                for &column in &touched {
                     if !matches!(self.structural.state[column], State::Basic(_)) {
                         self.structural.reduced[column] += step * row_alpha[column];
                     }

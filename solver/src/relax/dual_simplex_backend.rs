@@ -57,7 +57,12 @@ impl DualSimplexBackend {
 }
 
 fn outcome(simplex: &mut DualSimplex) -> RelaxationOutcome {
-    match simplex.solve() {
+    let status = match simplex.status() {
+        // Nothing changed since the last optimal solve.
+        Some(SimplexStatus::Optimal) => SimplexStatus::Optimal,
+        _ => simplex.solve(),
+    };
+    match status {
         SimplexStatus::Optimal => {
             let bound = simplex.safe_bound();
             if !bound.is_finite() {
@@ -87,14 +92,17 @@ impl Relaxation for DualSimplexBackend {
     }
 
     fn probe(&mut self, model: &LpModel, column: usize, value: f64) -> RelaxationOutcome {
-        let simplex = self.load(model);
-        let (lower, upper) = simplex.bounds(column);
+        // Solve the model itself first, so that the probe starts from its
+        // optimal basis and the backend returns to it afterwards.
+        match self.solve(model) {
+            RelaxationOutcome::Optimal { .. } => {}
+            other => return other,
+        }
+        let simplex = self.simplex.as_mut().expect("solved above");
+        let snapshot = simplex.snapshot();
         simplex.set_bounds(column, value, value);
         let result = outcome(simplex);
-        simplex.set_bounds(column, lower, upper);
-        if matches!(result, RelaxationOutcome::Unreliable(_)) {
-            self.simplex = None;
-        }
+        simplex.restore(snapshot);
         result
     }
 
