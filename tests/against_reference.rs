@@ -119,17 +119,20 @@ proptest! {
         count in 1usize..=10, kind in 0u8..3, seed in any::<u64>()
     ) {
         let instance = random_instance(count, kind, seed);
+        // Two candidate neighbours: most edges are priced in, not loaded.
         let mut all: Vec<Settings> = strategies()
             .into_iter()
-            .map(|settings| settings.with_backend(Backend::DualSimplex))
+            .map(|settings| settings.with_backend(Backend::DualSimplex).with_candidate_neighbours(2))
             .collect();
+        all.push(Settings::default().with_backend(Backend::DualSimplex));
+        all.push(Settings::default().with_backend(Backend::DualSimplex).with_candidate_neighbours(1));
         all.extend([
             Settings::default().with_cut_policy(CutPolicy::RootOnly),
             Settings::default().with_fractional_separation(false),
             Settings::default().with_heuristics(false),
             Settings::default().with_heuristics(false).with_branching(Branching::MostFractional)
                 .with_node_selection(NodeSelection::DepthFirst),
-        ].map(|settings| settings.with_backend(Backend::DualSimplex)));
+        ].map(|settings| settings.with_backend(Backend::DualSimplex).with_candidate_neighbours(2)));
         for settings in all {
             check(&instance, &settings)?;
         }

@@ -124,6 +124,31 @@ impl Formulation {
         low * count - low * (low + 1) / 2 + (high - low - 1)
     }
 
+    /// The initially active columns for a pricing backend: every node
+    /// column and, for each node, the edges to its `neighbours` cheapest
+    /// neighbours. `None` when `neighbours` is 0 or that is every edge.
+    pub fn candidate_columns(&self, neighbours: usize) -> Option<Vec<bool>> {
+        let count = self.node_count;
+        if neighbours == 0 || neighbours + 1 >= count {
+            return None;
+        }
+        let mut active = vec![false; self.model.column_count()];
+        active[..count].iter_mut().for_each(|flag| *flag = true);
+        let mut around: Vec<(f64, usize)> = Vec::with_capacity(count);
+        for node in 0..count {
+            around.clear();
+            around.extend((0..count).filter(|&other| other != node).map(|other| {
+                let edge = self.edge_between(node, other);
+                (self.model.costs[self.edge_column(edge)], edge)
+            }));
+            around.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for &(_, edge) in around.iter().take(neighbours) {
+                active[self.edge_column(edge)] = true;
+            }
+        }
+        Some(active)
+    }
+
     /// The number of virtual root edges at a node (1 at each end of a path).
     pub fn virtual_degree(&self, node: usize) -> f64 {
         match self.root {

@@ -279,7 +279,12 @@ impl<'a> Search<'a> {
         let mut backend: Box<dyn Relaxation> = match self.settings.backend {
             Backend::Simplex => Box::new(SimplexBackend::new()),
             Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
-            Backend::DualSimplex => Box::new(DualSimplexBackend::new()),
+            Backend::DualSimplex => Box::new(
+                match formulation.candidate_columns(self.settings.candidate_neighbours) {
+                    Some(candidates) => DualSimplexBackend::with_candidates(candidates),
+                    None => DualSimplexBackend::new(),
+                },
+            ),
         };
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);

@@ -97,6 +97,10 @@ pub struct Settings {
     /// Relaxation backend. Default: [`Backend::Simplex`] (measured faster; see
     /// the README).
     pub backend: Backend,
+    /// With [`Backend::DualSimplex`]: the LP starts from the edges to each
+    /// node's this many cheapest neighbours and prices in the others; 0
+    /// loads every edge. Default: 10.
+    pub candidate_neighbours: usize,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
     /// Whether fractional points are separated by minimum cuts at all
@@ -130,6 +134,7 @@ impl Default for Settings {
             node_selection: NodeSelection::BestEstimate,
             branching: Branching::Reliability,
             backend: Backend::Simplex,
+            candidate_neighbours: 10,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,
@@ -173,6 +178,11 @@ impl Settings {
     /// Sets the relaxation backend.
     pub fn with_backend(mut self, backend: Backend) -> Self {
         self.backend = backend;
+        self
+    }
+    /// Sets the number of candidate neighbours (0: every edge).
+    pub fn with_candidate_neighbours(mut self, neighbours: usize) -> Self {
+        self.candidate_neighbours = neighbours;
         self
     }
     /// Sets the cut policy.

@@ -323,6 +323,8 @@ pub struct DualSimplex {
     iterations: u64,
     total_iterations: u64,
     status: Option<SimplexStatus>,
+    /// The verified Farkas ray of the last infeasible solve.
+    ray: Option<Vec<f64>>,
 }
 
 impl Default for DualSimplex {
@@ -400,22 +402,46 @@ pub fn sign_corrected(sense: RowSense, dual: f64) -> f64 {
 /// # Complexity
 /// `O(nnz(A) + columns)`.
 pub fn safe_bound(model: &LpModel, duals: &[f64]) -> f64 {
-    let mut reduced = model.costs.clone();
-    let mut bound = 0.0;
+    lagrangian(
+        model,
+        duals,
+        |column| (model.lower[column], model.upper[column]),
+        true,
+    )
+    .0
+}
+
+/// The Lagrangian of `model` at sign-corrected row duals `duals` with
+/// column bounds `bounds` and (when `with_costs` is false) zero costs: its
+/// value and the reduced costs `c - A^T y`. With zero costs and a ray for
+/// `duals`, a positive value is a Farkas certificate of infeasibility.
+pub fn lagrangian(
+    model: &LpModel,
+    duals: &[f64],
+    bounds: impl Fn(usize) -> (f64, f64),
+    with_costs: bool,
+) -> (f64, Vec<f64>) {
+    let mut reduced = if with_costs {
+        model.costs.clone()
+    } else {
+        vec![0.0; model.column_count()]
+    };
+    let mut value = 0.0;
     for (row, &dual) in model.rows.iter().zip(duals) {
         let dual = sign_corrected(row.sense, dual);
         if dual == 0.0 {
             continue;
         }
-        bound += dual * row.rhs;
+        value += dual * row.rhs;
         for &(column, coefficient) in &row.terms {
             reduced[column] -= dual * coefficient;
         }
     }
-    for (column, &value) in reduced.iter().enumerate() {
-        bound += box_minimum(value, model.lower[column], model.upper[column]);
+    for (column, &cost) in reduced.iter().enumerate() {
+        let (lower, upper) = bounds(column);
+        value += box_minimum(cost, lower, upper);
     }
-    bound
+    (value, reduced)
 }
 
 impl DualSimplex {
@@ -435,6 +461,7 @@ impl DualSimplex {
             iterations: 0,
             total_iterations: 0,
             status: None,
+            ray: None,
         }
     }
 
@@ -644,15 +671,20 @@ impl DualSimplex {
         }
     }
 
-    /// Restores a [`Snapshot`] taken with the same rows and columns. Returns
-    /// false (and changes nothing) when rows or columns were added or
-    /// removed since.
+    /// Restores a [`Snapshot`] taken with the same rows. Columns added
+    /// since stay, nonbasic at the bound their reduced cost (at the restored
+    /// duals) asks for. Returns false (and changes nothing) when rows were
+    /// added or removed since.
     pub fn restore(&mut self, snapshot: Snapshot) -> bool {
-        if snapshot.structural.state.len() != self.costs.len()
-            || snapshot.logical.state.len() != self.rows.len()
-        {
+        let old_columns = snapshot.structural.state.len();
+        if old_columns > self.costs.len() || snapshot.logical.state.len() != self.rows.len() {
             return false;
         }
+        let added = old_columns..self.costs.len();
+        let added_bounds: Vec<(f64, f64)> = added
+            .clone()
+            .map(|column| (self.structural.lower[column], self.structural.upper[column]))
+            .collect();
         self.structural = snapshot.structural;
         self.logical = snapshot.logical;
         self.basis = snapshot.basis;
@@ -660,6 +692,23 @@ impl DualSimplex {
         self.factor = snapshot.factor;
         self.values_stale = snapshot.values_stale;
         self.status = snapshot.status;
+        for (column, (lower, upper)) in added.zip(added_bounds) {
+            let mut reduced = self.costs[column];
+            for &(row, coefficient) in &self.columns[column] {
+                reduced -= coefficient * self.logical.reduced[row];
+            }
+            let (state, value, artificial) = placement(lower, upper, reduced);
+            self.structural.push(lower, upper, value, state);
+            self.structural.reduced[column] = reduced;
+            self.structural.artificial[column] = artificial;
+            if value != 0.0 {
+                self.values_stale = true;
+                self.status = None;
+            }
+            if Self::dual_infeasible(&self.structural, column, DUAL_FEASIBILITY_TOLERANCE) {
+                self.status = None;
+            }
+        }
         true
     }
 
@@ -690,6 +739,13 @@ impl DualSimplex {
             .zip(&self.structural.value)
             .map(|(cost, value)| cost * value)
             .sum()
+    }
+
+    /// After an infeasible solve: the row-dual direction (unit maximum norm)
+    /// whose Lagrangian slope over this problem's bounds is positive
+    /// ([`DualSimplex::farkas_slope`]).
+    pub fn infeasibility_ray(&self) -> Option<&[f64]> {
+        self.ray.as_deref()
     }
 
     /// The status of the last solve, `None` after an edit.
@@ -1105,6 +1161,7 @@ impl DualSimplex {
     /// Solves from the current basis. See [`SimplexStatus`].
     pub fn solve(&mut self) -> SimplexStatus {
         self.iterations = 0;
+        self.ray = None;
         let status = self.run();
         self.total_iterations += self.iterations;
         self.status = Some(status);
@@ -1120,6 +1177,7 @@ impl DualSimplex {
                 Phase::Optimal => {}
                 Phase::Infeasible { row_ray } => {
                     if self.farkas_slope(&row_ray) > FARKAS_TOLERANCE {
+                        self.ray = Some(normalised(&row_ray));
                         return SimplexStatus::Infeasible;
                     }
                     if restarted {

@@ -1,30 +1,93 @@
-//! The relaxation backend on this crate's own [`DualSimplex`]: it keeps the
-//! loaded problem between calls, appends the model's new rows, applies the
-//! changed bounds and re-solves from the last basis. The bound it reports
-//! is the Lagrangian bound [`DualSimplex::safe_bound`] at the returned
-//! duals, valid whatever the accuracy of those duals.
+//! The relaxation backend on this crate's own [`DualSimplex`], with column
+//! pricing.
+//!
+//! The backend keeps the loaded problem between calls, appends the model's
+//! new rows, applies the changed bounds and re-solves from the last basis.
+//! It may start from a subset of the columns (the *active* columns, e.g.
+//! the node columns and the edges to each node's nearest neighbours): the
+//! others stay at 0 (their lower bound) outside the simplex. After each
+//! solve the reduced costs of **all** model columns are computed from the
+//! model's rows and the row duals, and inactive columns with a negative
+//! reduced cost are priced in until there are none, so the restricted
+//! optimum is the full one. A column whose lower bound becomes positive is
+//! activated before solving.
+//!
+//! Soundness does not depend on the pricing: the reported bound is the
+//! Lagrangian bound [`lagrangian`] over the full model at the returned duals
+//! (inactive columns with negative reduced cost count at their upper
+//! bound), and infeasibility is reported only with a Farkas certificate
+//! checked over the full model. Strong-branching probes price too; the
+//! columns they bring in stay, nonbasic, when the model's state is
+//! restored.
 
-use super::dual_simplex::{DualSimplex, SimplexStatus};
+use super::dual_simplex::{lagrangian, DualSimplex, SimplexStatus, FARKAS_TOLERANCE};
 use super::{Duals, LpModel, Relaxation, RelaxationOutcome};
 
-/// Warm-started bounded dual simplex with duals.
+/// An inactive column is priced in when its reduced cost is below minus
+/// this.
+pub const PRICING_TOLERANCE: f64 = 1e-9;
+
+/// At most this many columns are priced in per round (the most negative
+/// reduced costs first).
+pub const MAX_PRICED_PER_ROUND: usize = 500;
+
+/// Warm-started bounded dual simplex with duals and column pricing.
 #[derive(Debug, Default)]
 pub struct DualSimplexBackend {
     simplex: Option<DualSimplex>,
     /// Rows of the model already loaded.
     rows_loaded: usize,
     cold_builds: u64,
+    /// The initially active columns (`None`: all).
+    candidates: Option<Vec<bool>>,
+    /// Model column -> simplex column, for active columns.
+    active: Vec<Option<usize>>,
+    /// Simplex column -> model column.
+    model_column: Vec<usize>,
+    /// Column-wise copy of the loaded model rows: per model column,
+    /// `(row, coefficient)` (kept only when pricing).
+    model_columns: Vec<Vec<(usize, f64)>>,
+    priced: u64,
+}
+
+/// A column bound replaced for one solve (a probe).
+type Override = Option<(usize, f64)>;
+
+fn bounds_with(model: &LpModel, replaced: Override, column: usize) -> (f64, f64) {
+    match replaced {
+        Some((fixed, value)) if fixed == column => (value, value),
+        _ => (model.lower[column], model.upper[column]),
+    }
 }
 
 impl DualSimplexBackend {
-    /// A backend with nothing loaded.
+    /// A backend with every column active (no pricing).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A backend that starts from the columns marked in `candidates` (one
+    /// flag per model column) and prices in the others.
+    pub fn with_candidates(candidates: Vec<bool>) -> Self {
+        DualSimplexBackend {
+            candidates: Some(candidates),
+            ..Self::default()
+        }
     }
 
     /// Number of times the problem was built from scratch.
     pub fn cold_builds(&self) -> u64 {
         self.cold_builds
+    }
+
+    /// Number of columns priced in so far.
+    pub fn priced_columns(&self) -> u64 {
+        self.priced
+    }
+
+    /// Number of columns in the simplex.
+    pub fn active_columns(&self) -> usize {
+        self.model_column.len()
     }
 
     /// Total simplex iterations of the loaded problem.
@@ -34,57 +97,190 @@ impl DualSimplexBackend {
             .map_or(0, DualSimplex::total_iterations)
     }
 
-    /// Brings the loaded problem to `model`.
-    fn load(&mut self, model: &LpModel) -> &mut DualSimplex {
-        let reusable = self.simplex.as_ref().is_some_and(|simplex| {
-            simplex.column_count() == model.column_count() && self.rows_loaded <= model.rows.len()
-        });
-        if !reusable {
-            self.cold_builds += 1;
-            self.simplex = Some(DualSimplex::from_model(model));
-            self.rows_loaded = model.rows.len();
+    fn pricing(&self) -> bool {
+        self.candidates.is_some()
+    }
+
+    fn activate(&mut self, model: &LpModel, column: usize, bounds: (f64, f64)) {
+        let simplex = self.simplex.as_mut().expect("loaded");
+        let index = simplex.add_column(
+            model.costs[column],
+            bounds.0,
+            bounds.1,
+            &self.model_columns[column],
+        );
+        self.active[column] = Some(index);
+        self.model_column.push(column);
+    }
+
+    fn cold_load(&mut self, model: &LpModel, replaced: Override) {
+        self.cold_builds += 1;
+        let count = model.column_count();
+        let pricing = self
+            .candidates
+            .as_ref()
+            .is_some_and(|candidates| candidates.len() == count);
+        if !pricing {
+            self.candidates = None;
         }
-        let simplex = self.simplex.as_mut().expect("loaded above");
-        for column in 0..model.column_count() {
-            simplex.set_bounds(column, model.lower[column], model.upper[column]);
+        self.model_columns = vec![Vec::new(); if pricing { count } else { 0 }];
+        let mut simplex = DualSimplex::new();
+        self.active = vec![None; count];
+        self.model_column.clear();
+        for column in 0..count {
+            let bounds = bounds_with(model, replaced, column);
+            let wanted = !pricing
+                || bounds.0 > 0.0
+                || self.candidates.as_ref().is_some_and(|flags| flags[column]);
+            if wanted {
+                self.active[column] =
+                    Some(simplex.add_column(model.costs[column], bounds.0, bounds.1, &[]));
+                self.model_column.push(column);
+            }
         }
-        for row in &model.rows[self.rows_loaded..] {
-            simplex.add_row(&row.terms, row.sense, row.rhs);
+        self.simplex = Some(simplex);
+        self.rows_loaded = 0;
+        self.load_rows(model);
+    }
+
+    fn load_rows(&mut self, model: &LpModel) {
+        let simplex = self.simplex.as_mut().expect("loaded");
+        for (index, row) in model.rows.iter().enumerate().skip(self.rows_loaded) {
+            let terms: Vec<(usize, f64)> = row
+                .terms
+                .iter()
+                .filter_map(|&(column, coefficient)| {
+                    self.active[column].map(|active| (active, coefficient))
+                })
+                .collect();
+            simplex.add_row(&terms, row.sense, row.rhs);
+            if !self.model_columns.is_empty() {
+                for &(column, coefficient) in &row.terms {
+                    self.model_columns[column].push((index, coefficient));
+                }
+            }
         }
         self.rows_loaded = model.rows.len();
-        simplex
     }
-}
 
-fn outcome(simplex: &mut DualSimplex) -> RelaxationOutcome {
-    let status = match simplex.status() {
-        // Nothing changed since the last optimal solve.
-        Some(SimplexStatus::Optimal) => SimplexStatus::Optimal,
-        _ => simplex.solve(),
-    };
-    match status {
-        SimplexStatus::Optimal => {
-            let bound = simplex.safe_bound();
-            if !bound.is_finite() {
-                return RelaxationOutcome::Unreliable("dual simplex: no finite bound".into());
-            }
-            RelaxationOutcome::Optimal {
-                bound,
-                values: simplex.values().to_vec(),
-                duals: Some(Duals {
-                    rows: simplex.row_duals().to_vec(),
-                    reduced_costs: simplex.reduced_costs().to_vec(),
-                }),
+    /// Brings the loaded problem to `model` (with one bound replaced).
+    fn load(&mut self, model: &LpModel, replaced: Override) {
+        let reusable = self.simplex.is_some()
+            && self.active.len() == model.column_count()
+            && self.rows_loaded <= model.rows.len();
+        if !reusable {
+            self.cold_load(model, replaced);
+            return;
+        }
+        self.load_rows(model);
+        for column in 0..model.column_count() {
+            let bounds = bounds_with(model, replaced, column);
+            match self.active[column] {
+                Some(index) => self
+                    .simplex
+                    .as_mut()
+                    .expect("loaded")
+                    .set_bounds(index, bounds.0, bounds.1),
+                None if bounds.0 > 0.0 => self.activate(model, column, bounds),
+                None => {}
             }
         }
-        SimplexStatus::Infeasible => RelaxationOutcome::Infeasible,
-        other => RelaxationOutcome::Unreliable(format!("dual simplex stopped: {other:?}")),
+    }
+
+    /// Solves the loaded problem, pricing when allowed, and reports over
+    /// the full model.
+    fn evaluate(&mut self, model: &LpModel, replaced: Override, price: bool) -> RelaxationOutcome {
+        let bounds = |column: usize| bounds_with(model, replaced, column);
+        loop {
+            let simplex = self.simplex.as_mut().expect("loaded");
+            let status = match simplex.status() {
+                // Nothing changed since the last optimal solve.
+                Some(SimplexStatus::Optimal) => SimplexStatus::Optimal,
+                _ => simplex.solve(),
+            };
+            match status {
+                SimplexStatus::Optimal => {
+                    let duals = simplex.row_duals().to_vec();
+                    let (bound, reduced) = lagrangian(model, &duals, bounds, true);
+                    let mut values = vec![0.0; model.column_count()];
+                    for (index, &value) in simplex.values().iter().enumerate() {
+                        values[self.model_column[index]] = value;
+                    }
+                    if price && self.pricing() {
+                        let mut entering: Vec<(f64, usize)> = (0..model.column_count())
+                            .filter(|&column| {
+                                self.active[column].is_none()
+                                    && reduced[column] < -PRICING_TOLERANCE
+                                    && bounds(column).1 > bounds(column).0
+                            })
+                            .map(|column| (reduced[column], column))
+                            .collect();
+                        if !entering.is_empty() {
+                            entering.sort_by(|a, b| a.0.total_cmp(&b.0));
+                            entering.truncate(MAX_PRICED_PER_ROUND);
+                            self.priced += entering.len() as u64;
+                            for (_, column) in entering {
+                                self.activate(model, column, bounds(column));
+                            }
+                            continue;
+                        }
+                    }
+                    if !bound.is_finite() {
+                        return RelaxationOutcome::Unreliable(
+                            "dual simplex: no finite bound".into(),
+                        );
+                    }
+                    return RelaxationOutcome::Optimal {
+                        bound,
+                        values,
+                        duals: Some(Duals {
+                            rows: duals,
+                            reduced_costs: reduced,
+                        }),
+                    };
+                }
+                SimplexStatus::Infeasible => {
+                    let ray = simplex.infeasibility_ray().unwrap_or(&[]).to_vec();
+                    if ray.len() != model.rows.len() {
+                        return RelaxationOutcome::Unreliable("dual simplex: no ray".into());
+                    }
+                    let (slope, coefficients) = lagrangian(model, &ray, bounds, false);
+                    if slope > FARKAS_TOLERANCE {
+                        return RelaxationOutcome::Infeasible;
+                    }
+                    // Inactive columns that break the certificate enter.
+                    let breaking: Vec<usize> = (0..model.column_count())
+                        .filter(|&column| {
+                            let (lower, upper) = bounds(column);
+                            self.active[column].is_none()
+                                && coefficients[column] < 0.0
+                                && upper > lower
+                        })
+                        .collect();
+                    if breaking.is_empty() {
+                        return RelaxationOutcome::Unreliable(
+                            "dual simplex: unverified infeasibility".into(),
+                        );
+                    }
+                    self.priced += breaking.len() as u64;
+                    for column in breaking {
+                        self.activate(model, column, bounds(column));
+                    }
+                }
+                other => {
+                    return RelaxationOutcome::Unreliable(format!(
+                        "dual simplex stopped: {other:?}"
+                    ))
+                }
+            }
+        }
     }
 }
 
 impl Relaxation for DualSimplexBackend {
     fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
-        let result = outcome(self.load(model));
+        self.load(model, None);
+        let result = self.evaluate(model, None, true);
         if matches!(result, RelaxationOutcome::Unreliable(_)) {
             self.simplex = None;
         }
@@ -98,11 +294,30 @@ impl Relaxation for DualSimplexBackend {
             RelaxationOutcome::Optimal { .. } => {}
             other => return other,
         }
+        if self.active[column].is_none() {
+            if value <= model.lower[column] {
+                // Already at that value outside the simplex: the model's
+                // own solution answers.
+                return self.evaluate(model, Some((column, value)), false);
+            }
+            self.activate(model, column, (model.lower[column], model.upper[column]));
+            match self.evaluate(model, None, false) {
+                RelaxationOutcome::Optimal { .. } => {}
+                other => return other,
+            }
+        }
+        let index = self.active[column].expect("active");
         let simplex = self.simplex.as_mut().expect("solved above");
         let snapshot = simplex.snapshot();
-        simplex.set_bounds(column, value, value);
-        let result = outcome(simplex);
-        simplex.restore(snapshot);
+        simplex.set_bounds(index, value, value);
+        let result = self.evaluate(model, Some((column, value)), true);
+        let restored = self
+            .simplex
+            .as_mut()
+            .is_some_and(|simplex| simplex.restore(snapshot));
+        if !restored {
+            self.simplex = None;
+        }
         result
     }
 
@@ -123,8 +338,7 @@ mod tests {
         }
     }
 
-    #[test]
-    fn fixings_rows_and_probes_follow_the_model() {
+    fn two_columns() -> LpModel {
         let mut model = LpModel::default();
         model.add_column(1.0, 0.0, 1.0);
         model.add_column(2.0, 0.0, 1.0);
@@ -133,7 +347,11 @@ mod tests {
             sense: RowSense::GreaterEqual,
             rhs: 1.0,
         });
-        let mut backend = DualSimplexBackend::new();
+        model
+    }
+
+    fn exercise(mut backend: DualSimplexBackend) {
+        let mut model = two_columns();
         assert!((bound(backend.solve(&model)).unwrap() - 1.0).abs() < 1e-9);
         assert!((bound(backend.probe(&model, 0, 0.0)).unwrap() - 2.0).abs() < 1e-9);
         assert!((bound(backend.solve(&model)).unwrap() - 1.0).abs() < 1e-9);
@@ -151,5 +369,16 @@ mod tests {
         });
         assert!((bound(backend.solve(&model)).unwrap() - 1.5).abs() < 1e-9);
         assert_eq!(backend.cold_builds(), 1);
+    }
+
+    #[test]
+    fn fixings_rows_and_probes_follow_the_model() {
+        exercise(DualSimplexBackend::new());
+    }
+
+    #[test]
+    fn pricing_from_an_empty_candidate_set_reaches_the_same_optima() {
+        exercise(DualSimplexBackend::with_candidates(vec![false, false]));
+        exercise(DualSimplexBackend::with_candidates(vec![false, true]));
     }
 }
