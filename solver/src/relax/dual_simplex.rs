@@ -281,6 +281,19 @@ enum Factorisation {
     },
 }
 
+/// A breakpoint of the dual ratio test.
+struct Breakpoint {
+    /// `d_j / -slope_j`, at least 0.
+    ratio: f64,
+    /// The same with the dual feasibility tolerance (Harris).
+    relaxed: f64,
+    /// `|slope_j|`, the pivot-row entry's magnitude.
+    magnitude: f64,
+    /// `up_j - lo_j` of a boxed nonbasic variable, else infinite.
+    range: f64,
+    var: Var,
+}
+
 /// How a phase ended.
 enum Phase {
     Optimal,
@@ -1451,8 +1464,10 @@ impl DualSimplex {
                 }
             }
             let logical_alpha = |row: usize| -rho[row];
-            // Harris pass 1.
-            let mut theta_max = f64::INFINITY;
+            // Bound-flipping ratio test: pass the breakpoints of boxed
+            // candidates (flipping them to their other bound) while the
+            // leaving row stays infeasible, then choose the entering
+            // variable among the rest by Harris' rule.
             let candidate = |vars: &Vars, index: usize, alpha: f64| -> Option<f64> {
                 if vars.lower[index] == vars.upper[index] {
                     return None;
@@ -1469,57 +1484,81 @@ impl DualSimplex {
                 };
                 eligible.then_some(slope)
             };
+            let breakpoint = |vars: &Vars, index: usize, slope: f64, var: Var| -> Breakpoint {
+                let reduced = vars.reduced[index];
+                let relaxed = if slope < 0.0 {
+                    reduced + DUAL_FEASIBILITY_TOLERANCE
+                } else {
+                    reduced - DUAL_FEASIBILITY_TOLERANCE
+                };
+                let boxed = matches!(vars.state[index], State::Lower | State::Upper)
+                    && vars.lower[index].is_finite()
+                    && vars.upper[index].is_finite()
+                    && !vars.artificial[index];
+                Breakpoint {
+                    ratio: (reduced / -slope).max(0.0),
+                    relaxed: relaxed / -slope,
+                    magnitude: slope.abs(),
+                    range: if boxed {
+                        vars.upper[index] - vars.lower[index]
+                    } else {
+                        f64::INFINITY
+                    },
+                    var,
+                }
+            };
+            let mut breakpoints: Vec<Breakpoint> = Vec::new();
             for &column in &touched {
                 if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
-                    let reduced = self.structural.reduced[column];
-                    let relaxed = if slope < 0.0 {
-                        reduced + DUAL_FEASIBILITY_TOLERANCE
-                    } else {
-                        reduced - DUAL_FEASIBILITY_TOLERANCE
-                    };
-                    theta_max = theta_max.min(relaxed / -slope);
+                    breakpoints.push(breakpoint(
+                        &self.structural,
+                        column,
+                        slope,
+                        Var::Column(column),
+                    ));
                 }
             }
             for row in 0..self.rows.len() {
                 if let Some(slope) = candidate(&self.logical, row, logical_alpha(row)) {
-                    let reduced = self.logical.reduced[row];
-                    let relaxed = if slope < 0.0 {
-                        reduced + DUAL_FEASIBILITY_TOLERANCE
-                    } else {
-                        reduced - DUAL_FEASIBILITY_TOLERANCE
-                    };
-                    theta_max = theta_max.min(relaxed / -slope);
+                    breakpoints.push(breakpoint(&self.logical, row, slope, Var::Logical(row)));
                 }
             }
-            if theta_max.is_infinite() {
+            breakpoints.sort_by(|a, b| a.ratio.total_cmp(&b.ratio));
+            let mut remaining = if to_lower {
+                lower - self.value(leaving_var)
+            } else {
+                self.value(leaving_var) - upper
+            };
+            let mut start = 0;
+            while start < breakpoints.len() {
+                let point = &breakpoints[start];
+                let after = remaining - point.magnitude * point.range;
+                if !after.is_finite() || after <= PRIMAL_FEASIBILITY_TOLERANCE {
+                    break;
+                }
+                remaining = after;
+                start += 1;
+            }
+            if start == breakpoints.len() {
                 let ray: Vec<f64> = rho.iter().map(|value| -sigma * value).collect();
                 return Phase::Infeasible { row_ray: ray };
             }
-            // Harris pass 2: the largest |slope| among ratios within theta_max.
-            let mut entering = None;
-            let mut best_slope = 0.0;
-            for &column in &touched {
-                if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
-                    let ratio = self.structural.reduced[column] / -slope;
-                    if ratio <= theta_max && slope.abs() > best_slope {
-                        best_slope = slope.abs();
-                        entering = Some((Var::Column(column), slope, ratio));
-                    }
+            let theta_max = breakpoints[start..]
+                .iter()
+                .map(|point| point.relaxed)
+                .fold(f64::INFINITY, f64::min);
+            let mut chosen = start;
+            for (index, point) in breakpoints.iter().enumerate().skip(start) {
+                if point.ratio > theta_max {
+                    break;
+                }
+                if point.magnitude > breakpoints[chosen].magnitude {
+                    chosen = index;
                 }
             }
-            for row in 0..self.rows.len() {
-                if let Some(slope) = candidate(&self.logical, row, logical_alpha(row)) {
-                    let ratio = self.logical.reduced[row] / -slope;
-                    if ratio <= theta_max && slope.abs() > best_slope {
-                        best_slope = slope.abs();
-                        entering = Some((Var::Logical(row), slope, ratio));
-                    }
-                }
-            }
-            let Some((entering, _, ratio)) = entering else {
-                return Phase::Numerical;
-            };
-            let theta = ratio.max(0.0);
+            let entering = breakpoints[chosen].var;
+            let theta = breakpoints[chosen].ratio;
+            let flips: Vec<Var> = breakpoints[..start].iter().map(|point| point.var).collect();
             let alpha = self.ftran(&self.dense_column(entering));
             let pivot_from_row = match entering {
                 Var::Column(column) => row_alpha[column],
@@ -1553,7 +1592,36 @@ impl DualSimplex {
                     }
                 }
             }
-            // Primal update.
+            // Bound flips, then the primal step.
+            if !flips.is_empty() {
+                let mut moved = vec![0.0; self.rows.len()];
+                for &var in &flips {
+                    let (vars, at) = self.vars_mut(var);
+                    let (state, value) = if vars.state[at] == State::Lower {
+                        (State::Upper, vars.upper[at])
+                    } else {
+                        (State::Lower, vars.lower[at])
+                    };
+                    let change = value - vars.value[at];
+                    vars.state[at] = state;
+                    vars.value[at] = value;
+                    match var {
+                        Var::Column(column) => {
+                            for &(row, coefficient) in &self.columns[column] {
+                                moved[row] += coefficient * change;
+                            }
+                        }
+                        Var::Logical(row) => moved[row] -= change,
+                    }
+                }
+                let shift = self.ftran(&moved);
+                for (index, &var) in self.basis.clone().iter().enumerate() {
+                    if shift[index] != 0.0 {
+                        let (vars, at) = self.vars_mut(var);
+                        vars.value[at] -= shift[index];
+                    }
+                }
+            }
             let delta = (self.value(leaving_var) - target) / pivot;
             for (index, &var) in self.basis.clone().iter().enumerate() {
                 if alpha[index] != 0.0 {
