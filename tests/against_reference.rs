@@ -97,6 +97,16 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
+    fn microlp_backend_agrees(
+        count in 1usize..=9, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        for settings in strategies() {
+            check(&instance, &settings.with_backend(Backend::Simplex))?;
+        }
+    }
+
+    #[test]
     fn interior_point_backend_agrees(
         count in 1usize..=8, kind in 0u8..3, seed in any::<u64>()
     ) {

@@ -94,8 +94,8 @@ pub struct Settings {
     pub node_selection: NodeSelection,
     /// Branching rule. Default: [`Branching::Reliability`].
     pub branching: Branching,
-    /// Relaxation backend. Default: [`Backend::Simplex`] (measured faster; see
-    /// the README).
+    /// Relaxation backend. Default: [`Backend::DualSimplex`] (measured
+    /// faster than microlp on the shared instances; see the README).
     pub backend: Backend,
     /// With [`Backend::DualSimplex`]: the LP starts from the edges to each
     /// node's this many cheapest neighbours and prices in the others; 0
@@ -133,7 +133,7 @@ impl Default for Settings {
             gap_limit: 0.0,
             node_selection: NodeSelection::BestEstimate,
             branching: Branching::Reliability,
-            backend: Backend::Simplex,
+            backend: Backend::DualSimplex,
             candidate_neighbours: 10,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,

@@ -87,7 +87,7 @@ struct SolveOptions {
     #[arg(long, value_enum, default_value = "reliability")]
     branching: BranchingArg,
     /// Relaxation backend.
-    #[arg(long, value_enum, default_value = "simplex")]
+    #[arg(long, value_enum, default_value = "dual-simplex")]
     backend: BackendArg,
     /// Where fractional subtour cuts are separated.
     #[arg(long, value_enum, default_value = "every-node")]

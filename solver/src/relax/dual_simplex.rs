@@ -87,6 +87,10 @@ pub const DEFAULT_ITERATION_LIMIT: u64 = 200_000;
 /// and from the column beyond which the factorisation is refreshed.
 const PIVOT_CONSISTENCY_TOLERANCE: f64 = 1e-7;
 
+/// Breakpoints of the ratio test ordered up front (the rest only when the
+/// walk reaches them).
+const BREAKPOINT_BATCH: usize = 32;
+
 /// Smallest dual steepest-edge weight kept after an update.
 const MINIMUM_WEIGHT: f64 = 1e-8;
 
@@ -194,11 +198,15 @@ struct Factor {
     row_in_kernel: Vec<Option<usize>>,
     /// Model row -> basis position of its logical, when basic.
     logical_position: Vec<Option<usize>>,
-    /// LU of the permuted kernel, row-major, `L` unit lower below the
-    /// diagonal, `U` on and above it.
-    lu: Vec<f64>,
-    /// The same, column-major.
-    lu_by_column: Vec<f64>,
+    /// The unit lower factor `L` of the permuted kernel without its
+    /// diagonal, by column and by row.
+    lower_by_column: Packed,
+    lower_by_row: Packed,
+    /// The upper factor `U` without its diagonal, by column and by row.
+    upper_by_column: Packed,
+    upper_by_row: Packed,
+    /// The diagonal of `U`.
+    diagonal: Vec<f64>,
     /// LU row -> kernel row.
     permutation: Vec<usize>,
     etas: Vec<Eta>,
@@ -210,27 +218,27 @@ impl Factor {
     }
 
     /// Solves `K z = b` (`b` indexed by kernel row, the result by kernel
-    /// column), column by column so that zeros of the right-hand side are
-    /// skipped.
+    /// column), column by column over the nonzeros of the factors, so that
+    /// zeros of the right-hand side are skipped.
     fn kernel_solve(&self, rhs: &[f64]) -> Vec<f64> {
         let size = self.size();
         let mut work: Vec<f64> = self.permutation.iter().map(|&row| rhs[row]).collect();
         for j in 0..size {
             let value = work[j];
             if value != 0.0 {
-                let column = &self.lu_by_column[j * size..(j + 1) * size];
-                for i in j + 1..size {
-                    work[i] -= column[i] * value;
+                let (indices, values) = self.lower_by_column.line(j);
+                for (&i, &l) in indices.iter().zip(values) {
+                    work[i] -= l * value;
                 }
             }
         }
         for j in (0..size).rev() {
-            let column = &self.lu_by_column[j * size..(j + 1) * size];
-            let value = work[j] / column[j];
+            let value = work[j] / self.diagonal[j];
             work[j] = value;
             if value != 0.0 {
-                for i in 0..j {
-                    work[i] -= column[i] * value;
+                let (indices, values) = self.upper_by_column.line(j);
+                for (&i, &u) in indices.iter().zip(values) {
+                    work[i] -= u * value;
                 }
             }
         }
@@ -243,12 +251,12 @@ impl Factor {
         let mut work = rhs.to_vec();
         // U^T g = c, forward.
         for j in 0..size {
-            let row = &self.lu[j * size..(j + 1) * size];
-            let value = work[j] / row[j];
+            let value = work[j] / self.diagonal[j];
             work[j] = value;
             if value != 0.0 {
-                for i in j + 1..size {
-                    work[i] -= row[i] * value;
+                let (indices, values) = self.upper_by_row.line(j);
+                for (&i, &u) in indices.iter().zip(values) {
+                    work[i] -= u * value;
                 }
             }
         }
@@ -256,8 +264,8 @@ impl Factor {
         for j in (0..size).rev() {
             let value = work[j];
             if value != 0.0 {
-                let row = &self.lu[j * size..j * size + j];
-                for (i, &l) in row.iter().enumerate() {
+                let (indices, values) = self.lower_by_row.line(j);
+                for (&i, &l) in indices.iter().zip(values) {
                     work[i] -= l * value;
                 }
             }
@@ -270,9 +278,48 @@ impl Factor {
     }
 }
 
+/// Sparse lines (columns or rows) of a matrix, packed.
+#[derive(Debug, Clone, Default)]
+struct Packed {
+    starts: Vec<usize>,
+    indices: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Packed {
+    /// Packs lines given as `(line, index, value)` triplets, `lines` lines.
+    fn from_triplets(lines: usize, triplets: &[(usize, usize, f64)]) -> Self {
+        let mut counts = vec![0usize; lines + 1];
+        for &(line, _, _) in triplets {
+            counts[line + 1] += 1;
+        }
+        for line in 0..lines {
+            counts[line + 1] += counts[line];
+        }
+        let mut next = counts.clone();
+        let mut indices = vec![0; triplets.len()];
+        let mut values = vec![0.0; triplets.len()];
+        for &(line, index, value) in triplets {
+            indices[next[line]] = index;
+            values[next[line]] = value;
+            next[line] += 1;
+        }
+        Packed {
+            starts: counts,
+            indices,
+            values,
+        }
+    }
+
+    fn line(&self, line: usize) -> (&[usize], &[f64]) {
+        let range = self.starts[line]..self.starts[line + 1];
+        (&self.indices[range.clone()], &self.values[range])
+    }
+}
+
 /// The outcome of factorising a basis.
 enum Factorisation {
-    Done(Factor),
+    Done(Box<Factor>),
     /// Basis positions whose columns were dependent, and model rows that
     /// got no pivot.
     Singular {
@@ -939,23 +986,46 @@ impl DualSimplex {
                 .collect();
             return Factorisation::Singular { dropped, unpivoted };
         }
-        let mut lu_by_column = vec![0.0; height * width];
+        let mut lower = Vec::new();
+        let mut upper = Vec::new();
+        let mut diagonal = vec![0.0; height];
         for row in 0..height {
             for column in 0..width {
-                lu_by_column[column * height + row] = matrix[row * width + column];
+                let value = matrix[row * width + column];
+                if value == 0.0 {
+                    continue;
+                }
+                match row.cmp(&column) {
+                    std::cmp::Ordering::Greater => lower.push((row, column, value)),
+                    std::cmp::Ordering::Less => upper.push((row, column, value)),
+                    std::cmp::Ordering::Equal => diagonal[row] = value,
+                }
             }
         }
-        Factorisation::Done(Factor {
-            lu_by_column,
+        let transpose = |triplets: &[(usize, usize, f64)]| -> Vec<(usize, usize, f64)> {
+            triplets
+                .iter()
+                .map(|&(row, column, value)| (column, row, value))
+                .collect()
+        };
+        let lower_by_row = Packed::from_triplets(height, &lower);
+        let upper_by_row = Packed::from_triplets(height, &upper);
+        let lower_by_column = Packed::from_triplets(height, &transpose(&lower));
+        let upper_by_column = Packed::from_triplets(height, &transpose(&upper));
+        Factorisation::Done(Box::new(Factor {
+            lower_by_column,
+            lower_by_row,
+            upper_by_column,
+            upper_by_row,
+            diagonal,
             kernel_rows,
             kernel_positions,
             kernel_columns,
             row_in_kernel,
             logical_position,
-            lu: matrix,
             permutation,
             etas: Vec::new(),
-        })
+        }))
     }
 
     /// Factorises the basis, repairing it when singular. Returns whether the
@@ -965,7 +1035,7 @@ impl DualSimplex {
         for _ in 0..4 {
             match self.factorise() {
                 Factorisation::Done(factor) => {
-                    self.factor = Some(factor);
+                    self.factor = Some(*factor);
                     if repaired {
                         self.weights = vec![1.0; self.basis.len()];
                     }
@@ -1020,7 +1090,7 @@ impl DualSimplex {
         // Could not factorise: fall back to the slack basis.
         self.slack_basis();
         if let Factorisation::Done(factor) = self.factorise() {
-            self.factor = Some(factor);
+            self.factor = Some(*factor);
         }
         true
     }
@@ -1523,7 +1593,14 @@ impl DualSimplex {
                     breakpoints.push(breakpoint(&self.logical, row, slope, Var::Logical(row)));
                 }
             }
-            breakpoints.sort_by(|a, b| a.ratio.total_cmp(&b.ratio));
+            // Only the first breakpoints are usually passed: order a prefix
+            // and the rest only when the walk reaches it.
+            let by_ratio = |a: &Breakpoint, b: &Breakpoint| a.ratio.total_cmp(&b.ratio);
+            let mut ordered = breakpoints.len().min(BREAKPOINT_BATCH);
+            if ordered < breakpoints.len() {
+                breakpoints.select_nth_unstable_by(ordered, by_ratio);
+            }
+            breakpoints[..ordered].sort_unstable_by(by_ratio);
             let mut remaining = if to_lower {
                 lower - self.value(leaving_var)
             } else {
@@ -1531,6 +1608,10 @@ impl DualSimplex {
             };
             let mut start = 0;
             while start < breakpoints.len() {
+                if start == ordered {
+                    breakpoints[ordered..].sort_unstable_by(by_ratio);
+                    ordered = breakpoints.len();
+                }
                 let point = &breakpoints[start];
                 let after = remaining - point.magnitude * point.range;
                 if !after.is_finite() || after <= PRIMAL_FEASIBILITY_TOLERANCE {
@@ -1548,11 +1629,10 @@ impl DualSimplex {
                 .map(|point| point.relaxed)
                 .fold(f64::INFINITY, f64::min);
             let mut chosen = start;
+            // Every breakpoint from `start` on has a ratio at least that of
+            // `start` (the unordered tail lies above the ordered prefix).
             for (index, point) in breakpoints.iter().enumerate().skip(start) {
-                if point.ratio > theta_max {
-                    break;
-                }
-                if point.magnitude > breakpoints[chosen].magnitude {
+                if point.ratio <= theta_max && point.magnitude > breakpoints[chosen].magnitude {
                     chosen = index;
                 }
             }
