@@ -392,13 +392,17 @@ impl<'a> Search<'a> {
         let mut rounds = 0u32;
         let mut stall_bound = f64::NEG_INFINITY;
         let mut stall_rounds = 0u32;
-        let (bound, values) = loop {
+        let (bound, values, lp_bound, duals) = loop {
             if self.limit_reached() {
                 return NodeOutcome::Stopped;
             }
             self.stats.lp_solves += 1;
-            let (lp_bound, values) = match backend.solve(model) {
-                RelaxationOutcome::Optimal { bound, values, .. } => (bound, values),
+            let (lp_bound, values, duals) = match backend.solve(model) {
+                RelaxationOutcome::Optimal {
+                    bound,
+                    values,
+                    duals,
+                } => (bound, values, duals),
                 RelaxationOutcome::Infeasible => return NodeOutcome::Done,
                 RelaxationOutcome::Unreliable(reason) => {
                     self.log(|| {
@@ -442,7 +446,7 @@ impl<'a> Search<'a> {
                 }
             }
             if rows.is_empty() {
-                break (bound, values);
+                break (bound, values, lp_bound, duals);
             }
             if is_root {
                 if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs().max(1.0) {
@@ -480,16 +484,83 @@ impl<'a> Search<'a> {
                 return NodeOutcome::Done;
             }
         }
+        let implied = match &duals {
+            Some(duals) => self.reduced_cost_fixings(model, lp_bound, duals, integral_objective),
+            None => Vec::new(),
+        };
+        if implied.is_empty() {
+            return self.branch(
+                formulation,
+                model,
+                backend,
+                rule,
+                pseudocosts,
+                node,
+                bound,
+                &values,
+            );
+        }
+        self.stats.reduced_cost_fixings += implied.len() as u64;
+        if is_root {
+            self.log(|| {
+                format!(
+                    "{:9.3}s  {} columns fixed by reduced cost at the root",
+                    self.elapsed(),
+                    implied.len()
+                )
+            });
+        }
+        let mut fixed = TreeNode {
+            open: node.open.clone(),
+            origin: node.origin,
+        };
+        for &(column, value) in &implied {
+            model.lower[column] = value;
+            model.upper[column] = value;
+            fixed.open.fixings.push((column, value));
+        }
         self.branch(
             formulation,
             model,
             backend,
             rule,
             pseudocosts,
-            node,
+            &fixed,
             bound,
             &values,
         )
+    }
+
+    /// Reduced-cost fixing: with the Lagrangian bound `lp_bound` at the
+    /// duals `duals` (valid for any duals), a free column with reduced cost
+    /// `r > 0` at its lower bound 0 cannot be 1 in a route better than the
+    /// incumbent when `lp_bound + r` prunes (the Lagrangian of the
+    /// subproblem with the column at 1 is at least that), and one with
+    /// `r < 0` cannot be 0 when `lp_bound - r` prunes. Returns the fixings
+    /// `(column, value)` valid in the node's subtree.
+    fn reduced_cost_fixings(
+        &self,
+        model: &LpModel,
+        lp_bound: f64,
+        duals: &crate::relax::Duals,
+        integral_objective: bool,
+    ) -> Vec<(usize, f64)> {
+        if self.incumbent.is_none() || !lp_bound.is_finite() {
+            return Vec::new();
+        }
+        let mut fixings = Vec::new();
+        for column in 0..model.column_count() {
+            if model.lower[column] != 0.0 || model.upper[column] != 1.0 {
+                continue;
+            }
+            let reduced = duals.reduced_costs[column];
+            if reduced > 0.0 && self.prunes(lp_bound + reduced, integral_objective) {
+                fixings.push((column, 0.0));
+            } else if reduced < 0.0 && self.prunes(lp_bound - reduced, integral_objective) {
+                fixings.push((column, 1.0));
+            }
+        }
+        fixings
     }
 
     /// Separates every family at a point and returns the new rows.
@@ -618,7 +689,9 @@ impl<'a> Search<'a> {
             range
                 .filter(|&column| {
                     let value = values[column];
-                    value > INTEGRALITY_TOLERANCE && value < 1.0 - INTEGRALITY_TOLERANCE
+                    model.lower[column] < model.upper[column]
+                        && value > INTEGRALITY_TOLERANCE
+                        && value < 1.0 - INTEGRALITY_TOLERANCE
                 })
                 .map(|column| Candidate {
                     column,

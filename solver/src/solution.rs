@@ -43,7 +43,7 @@ pub struct Stats {
     /// Primal integral: the integral over time of the relative primal gap
     /// (1 before any incumbent), in seconds.
     pub primal_integral: f64,
-    /// Nodes fixed by reduced-cost fixing.
+    /// Columns fixed by reduced-cost fixing (summed over the nodes).
     pub reduced_cost_fixings: u64,
 }
 
