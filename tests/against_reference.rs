@@ -135,6 +135,10 @@ proptest! {
             .map(|settings| settings.with_backend(Backend::DualSimplex).with_candidate_neighbours(2))
             .collect();
         all.push(Settings::default().with_backend(Backend::DualSimplex));
+        // Rows leave the LP after one slack solve: the pool path everywhere.
+        all.push(Settings::default().with_pool_age(1).with_candidate_neighbours(2));
+        all.push(Settings::default().with_pool_age(1).with_branching(Branching::MostFractional));
+        all.push(Settings::default().with_pool_age(0));
         all.push(Settings::default().with_backend(Backend::DualSimplex).with_candidate_neighbours(1));
         all.extend([
             Settings::default().with_cut_policy(CutPolicy::RootOnly),

@@ -16,7 +16,9 @@ use crate::branch::{
     rule_for, BranchContext, BranchingResult, BranchingRule, Candidate, ProbeResult, Pseudocosts,
     INTEGRALITY_TOLERANCE,
 };
-use crate::cuts::{separate_edge_node, separate_subtours, CutOrigin, SubtourCut};
+use crate::cuts::{
+    separate_edge_node, separate_subtours, CutOrigin, SubtourCut, CUT_VIOLATION_TOLERANCE,
+};
 use crate::formulation::{Formulation, Root};
 use crate::heur;
 use crate::model::{Demand, Instance, RouteKind};
@@ -44,6 +46,10 @@ pub const TAILING_OFF_IMPROVEMENT: f64 = 1e-5;
 
 /// See [`TAILING_OFF_IMPROVEMENT`].
 pub const TAILING_OFF_ROUNDS: u32 = 8;
+
+/// A cut row whose slack exceeds this (absolute) counts as slack for the
+/// cut pool.
+pub const POOL_SLACK: f64 = 1e-6;
 
 /// Solves an instance.
 ///
@@ -88,6 +94,12 @@ struct Search<'a> {
     history: Vec<(f64, f64)>,
     stats: Stats,
     pool: std::collections::HashSet<SubtourCut>,
+    /// Cut rows removed from the LP (re-added when violated).
+    cut_pool: Vec<LpRow>,
+    /// Per model row, the number of consecutive solves it was slack.
+    row_age: Vec<u32>,
+    /// Rows of the root formulation (never removed).
+    base_rows: usize,
     next_id: u64,
     limit_hit: Option<Status>,
 }
@@ -102,6 +114,9 @@ impl<'a> Search<'a> {
             history: Vec::new(),
             stats: Stats::default(),
             pool: Default::default(),
+            cut_pool: Vec::new(),
+            row_age: Vec::new(),
+            base_rows: 0,
             next_id: 0,
             limit_hit: None,
         }
@@ -276,6 +291,7 @@ impl<'a> Search<'a> {
     fn branch_and_cut(&mut self) -> (Status, f64) {
         let formulation = Formulation::new(self.instance);
         let mut model = formulation.model.clone();
+        self.base_rows = model.rows.len();
         let mut backend: Box<dyn Relaxation> = match self.settings.backend {
             Backend::Simplex => Box::new(SimplexBackend::new()),
             Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
@@ -428,13 +444,17 @@ impl<'a> Search<'a> {
             if self.prunes(bound, integral_objective) {
                 return NodeOutcome::Done;
             }
+            self.age_and_purge(model, backend, &values);
             let integral = values
                 .iter()
                 .all(|value| value.min(1.0 - value).abs() <= INTEGRALITY_TOLERANCE);
             let cutting = integral || (rounds < max_rounds && stall_rounds < TAILING_OFF_ROUNDS);
             let mut rows = Vec::new();
             if cutting {
-                rows = self.separate(formulation, &values, integral, fractional_allowed);
+                rows = self.violated_pool_rows(&values);
+                if rows.is_empty() {
+                    rows = self.separate(formulation, &values, integral, fractional_allowed);
+                }
             }
             if integral && rows.is_empty() {
                 match extract_route(self.instance, formulation, &values) {
@@ -561,6 +581,61 @@ impl<'a> Search<'a> {
             }
         }
         fixings
+    }
+
+    /// Ages the cut rows at the relaxation point `values` and moves the
+    /// rows slack for [`Settings::pool_age`] solves to the cut pool, when
+    /// the backend follows the removal. The point stays optimal for the smaller LP.
+    fn age_and_purge(&mut self, model: &mut LpModel, backend: &mut dyn Relaxation, values: &[f64]) {
+        let age_limit = self.settings.pool_age;
+        if age_limit == 0 {
+            return;
+        }
+        self.row_age.resize(model.rows.len(), 0);
+        let mut stale = Vec::new();
+        for index in self.base_rows..model.rows.len() {
+            if row_slack(&model.rows[index], values) > POOL_SLACK {
+                self.row_age[index] += 1;
+            } else {
+                self.row_age[index] = 0;
+            }
+            if self.row_age[index] >= age_limit {
+                stale.push(index);
+            }
+        }
+        if stale.is_empty() || !backend.remove_rows(&stale) {
+            return;
+        }
+        let mut removed = vec![false; model.rows.len()];
+        for &index in &stale {
+            removed[index] = true;
+        }
+        let rows = std::mem::take(&mut model.rows);
+        let ages = std::mem::take(&mut self.row_age);
+        for ((row, age), gone) in rows.into_iter().zip(ages).zip(removed) {
+            if gone {
+                self.cut_pool.push(row);
+            } else {
+                model.rows.push(row);
+                self.row_age.push(age);
+            }
+        }
+    }
+
+    /// Takes the pool rows violated at `values` out of the pool (at most
+    /// the per-round cut limit).
+    fn violated_pool_rows(&mut self, values: &[f64]) -> Vec<LpRow> {
+        let limit = self.settings.max_cuts_per_round;
+        let mut back = Vec::new();
+        let mut index = 0;
+        while index < self.cut_pool.len() && back.len() < limit {
+            if self.cut_pool[index].violation(values) > CUT_VIOLATION_TOLERANCE {
+                back.push(self.cut_pool.swap_remove(index));
+            } else {
+                index += 1;
+            }
+        }
+        back
     }
 
     /// Separates every family at a point and returns the new rows.
@@ -787,6 +862,20 @@ fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
         bound
     };
     effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+}
+
+/// How far a point is inside a row (0 for an equality).
+fn row_slack(row: &LpRow, values: &[f64]) -> f64 {
+    let activity: f64 = row
+        .terms
+        .iter()
+        .map(|&(column, coefficient)| coefficient * values[column])
+        .sum();
+    match row.sense {
+        RowSense::GreaterEqual => activity - row.rhs,
+        RowSense::LessEqual => row.rhs - activity,
+        RowSense::Equal => 0.0,
+    }
 }
 
 /// The route of an integer point, if it is one legal route.

@@ -101,6 +101,11 @@ pub struct Settings {
     /// node's this many cheapest neighbours and prices in the others; 0
     /// loads every edge. Default: 10.
     pub candidate_neighbours: usize,
+    /// A cut row slack in this many consecutive relaxation solves leaves the
+    /// LP for the cut pool (with a backend that removes rows in place:
+    /// [`Backend::DualSimplex`]); pool rows are re-checked for violation
+    /// before new cuts are separated. 0 keeps every row. Default: 10.
+    pub pool_age: u32,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
     /// Whether fractional points are separated by minimum cuts at all
@@ -135,6 +140,7 @@ impl Default for Settings {
             branching: Branching::Reliability,
             backend: Backend::DualSimplex,
             candidate_neighbours: 10,
+            pool_age: 10,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,
@@ -183,6 +189,11 @@ impl Settings {
     /// Sets the number of candidate neighbours (0: every edge).
     pub fn with_candidate_neighbours(mut self, neighbours: usize) -> Self {
         self.candidate_neighbours = neighbours;
+        self
+    }
+    /// Sets the cut pool age (0: never remove rows).
+    pub fn with_pool_age(mut self, age: u32) -> Self {
+        self.pool_age = age;
         self
     }
     /// Sets the cut policy.

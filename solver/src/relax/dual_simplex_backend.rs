@@ -321,6 +321,41 @@ impl Relaxation for DualSimplexBackend {
         result
     }
 
+    fn remove_rows(&mut self, rows: &[usize]) -> bool {
+        let Some(simplex) = self.simplex.as_mut() else {
+            // Nothing loaded: the next solve builds from the model.
+            return true;
+        };
+        if rows.iter().any(|&row| row >= self.rows_loaded) {
+            self.simplex = None;
+            return true;
+        }
+        simplex.remove_rows(rows);
+        let mut new_index: Vec<Option<usize>> = vec![None; self.rows_loaded];
+        let mut removed = vec![false; self.rows_loaded];
+        for &row in rows {
+            removed[row] = true;
+        }
+        let mut next = 0;
+        for row in 0..self.rows_loaded {
+            if !removed[row] {
+                new_index[row] = Some(next);
+                next += 1;
+            }
+        }
+        for entries in &mut self.model_columns {
+            entries.retain_mut(|entry| match new_index[entry.0] {
+                Some(index) => {
+                    entry.0 = index;
+                    true
+                }
+                None => false,
+            });
+        }
+        self.rows_loaded = next;
+        true
+    }
+
     fn name(&self) -> &'static str {
         "dual simplex (own)"
     }

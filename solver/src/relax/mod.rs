@@ -1,9 +1,10 @@
 //! Linear relaxations: the model the search maintains ([`LpModel`]) and the
 //! backend trait that solves it ([`Relaxation`]).
 //!
-//! The search owns one [`LpModel`] and only ever appends rows and changes
-//! column bounds; a backend keeps whatever state it can between calls and
-//! re-solves in place where it is able to.
+//! The search owns one [`LpModel`], appends rows and changes column bounds,
+//! and removes rows only from a backend that agrees to follow
+//! ([`Relaxation::remove_rows`]); a backend keeps whatever state it can
+//! between calls and re-solves in place where it is able to.
 
 mod clarabel_backend;
 pub mod dual_simplex;
@@ -128,6 +129,16 @@ pub trait Relaxation {
         changed.lower[column] = value;
         changed.upper[column] = value;
         self.solve(&changed)
+    }
+
+    /// Tells the backend that the rows `rows` (distinct indices into the
+    /// model of the last solve) are about to be removed from the model, the
+    /// others keeping their order. Returns whether the backend follows the
+    /// removal; the caller removes the rows only then. Default: `false`
+    /// (backends that only ever append rows).
+    fn remove_rows(&mut self, rows: &[usize]) -> bool {
+        let _ = rows;
+        false
     }
 
     /// The backend's name, for logs.
