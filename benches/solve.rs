@@ -9,7 +9,9 @@ use std::path::Path;
 use covertour::cuts::separate_subtours;
 use covertour::formulation::Formulation;
 use covertour::generate::random_instance;
-use covertour::relax::{InteriorPointBackend, Relaxation, RelaxationOutcome, SimplexBackend};
+use covertour::relax::{
+    DualSimplexBackend, InteriorPointBackend, Relaxation, RelaxationOutcome, SimplexBackend,
+};
 use covertour::{io, solve, Instance, Settings};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -33,6 +35,10 @@ fn relaxation(criterion: &mut Criterion) {
     criterion.bench_function(
         &format!("root relaxation simplex ({columns} columns)"),
         |bench| bench.iter(|| SimplexBackend::new().solve(&formulation.model)),
+    );
+    criterion.bench_function(
+        &format!("root relaxation dual simplex ({columns} columns)"),
+        |bench| bench.iter(|| DualSimplexBackend::new().solve(&formulation.model)),
     );
     criterion.bench_function(
         &format!("root relaxation interior point ({columns} columns)"),

@@ -2,7 +2,9 @@
 //! of the root relaxation, then the root cutting loop (subtour cuts added
 //! round by round, each round one warm re-solve), then warm re-solves after
 //! fixing a fractional column to 0 and back. Every backend sees the same
-//! sequence of models (the cuts come from the dual simplex's points).
+//! sequence of models (the cuts come from the dual simplex's points):
+//! microlp, the dual simplex over every column, and the dual simplex from
+//! the search's candidate edges with pricing.
 //!
 //! ```sh
 //! cargo run --release --example lp_backends -- ../shared/refdata/rhtp/partition-levels-scene-6.json ../shared/refdata/tsplib/kroA100.tsp
@@ -71,11 +73,20 @@ fn main() {
             models.len() - 1,
             model.rows.len()
         );
+        // The default candidate set of the search (10 cheapest neighbours).
+        let candidates = formulation.candidate_columns(10);
         let backends: Vec<(&str, Factory)> = vec![
             ("microlp", Box::new(|| Box::new(SimplexBackend::new()))),
             (
                 "dual simplex",
                 Box::new(|| Box::new(DualSimplexBackend::new())),
+            ),
+            (
+                "dual+pricing",
+                Box::new(move || match candidates.clone() {
+                    Some(flags) => Box::new(DualSimplexBackend::with_candidates(flags)),
+                    None => Box::new(DualSimplexBackend::new()),
+                }),
             ),
         ];
         for (name, make) in backends {
