@@ -192,10 +192,6 @@ struct Factor {
     kernel_rows: Vec<usize>,
     /// Kernel column -> basis position (a structural column).
     kernel_positions: Vec<usize>,
-    /// Kernel column -> structural column at the factorisation.
-    kernel_columns: Vec<usize>,
-    /// Model row -> kernel row.
-    row_in_kernel: Vec<Option<usize>>,
     /// Model row -> basis position of its logical, when basic.
     logical_position: Vec<Option<usize>>,
     /// The unit lower factor `L` of the permuted kernel without its
@@ -210,6 +206,9 @@ struct Factor {
     /// LU row -> kernel row.
     permutation: Vec<usize>,
     etas: Vec<Eta>,
+    /// Per kernel column, its entries `(row, coefficient)` in the rows whose
+    /// logical is basic.
+    logical_entries: Vec<Vec<(usize, f64)>>,
 }
 
 impl Factor {
@@ -629,15 +628,8 @@ impl DualSimplex {
         self.weights.push(1.0);
         self.logical
             .push(lower, upper, activity, State::Basic(position));
-        // The kernel does not change (the new row's logical is basic); with
-        // updates on top the factor must be rebuilt.
-        match self.factor.as_mut() {
-            Some(factor) if factor.etas.is_empty() => {
-                factor.row_in_kernel.push(None);
-                factor.logical_position.push(Some(position));
-            }
-            _ => self.factor = None,
-        }
+        // The factor lists the kernel columns' entries per row: rebuild.
+        self.factor = None;
         self.status = None;
         row
     }
@@ -942,6 +934,7 @@ impl DualSimplex {
             .collect();
         let mut permutation: Vec<usize> = (0..height).collect();
         let mut dropped = Vec::new();
+        let mut pivot_row: Vec<(usize, f64)> = Vec::new();
         let mut slot = 0;
         for column_index in 0..width {
             let mut best = slot;
@@ -964,17 +957,20 @@ impl DualSimplex {
                 permutation.swap(best, slot);
             }
             let pivot = matrix[slot * width + column_index];
+            pivot_row.clear();
+            pivot_row.extend(
+                (column_index + 1..width)
+                    .filter(|&column| matrix[slot * width + column] != 0.0)
+                    .map(|column| (column, matrix[slot * width + column])),
+            );
             for row in slot + 1..height {
                 let factor = matrix[row * width + column_index] / pivot;
                 if factor == 0.0 {
                     continue;
                 }
                 matrix[row * width + column_index] = factor;
-                for column in column_index + 1..width {
-                    let above = matrix[slot * width + column];
-                    if above != 0.0 {
-                        matrix[row * width + column] -= factor * above;
-                    }
+                for &(column, above) in &pivot_row {
+                    matrix[row * width + column] -= factor * above;
                 }
             }
             slot += 1;
@@ -1012,6 +1008,16 @@ impl DualSimplex {
         let upper_by_row = Packed::from_triplets(height, &upper);
         let lower_by_column = Packed::from_triplets(height, &transpose(&lower));
         let upper_by_column = Packed::from_triplets(height, &transpose(&upper));
+        let logical_entries = kernel_columns
+            .iter()
+            .map(|&column| {
+                self.columns[column]
+                    .iter()
+                    .filter(|&&(row, _)| logical_position[row].is_some())
+                    .copied()
+                    .collect()
+            })
+            .collect();
         Factorisation::Done(Box::new(Factor {
             lower_by_column,
             lower_by_row,
@@ -1020,11 +1026,10 @@ impl DualSimplex {
             diagonal,
             kernel_rows,
             kernel_positions,
-            kernel_columns,
-            row_in_kernel,
             logical_position,
             permutation,
             etas: Vec::new(),
+            logical_entries,
         }))
     }
 
@@ -1131,11 +1136,8 @@ impl DualSimplex {
             if value == 0.0 {
                 continue;
             }
-            let column = factor.kernel_columns[index];
-            for &(row, coefficient) in &self.columns[column] {
-                if factor.logical_position[row].is_some() {
-                    activity[row] += coefficient * value;
-                }
+            for &(row, coefficient) in &factor.logical_entries[index] {
+                activity[row] += coefficient * value;
             }
         }
         for (row, position) in factor.logical_position.iter().enumerate() {
@@ -1175,12 +1177,9 @@ impl DualSimplex {
         }
         let mut kernel_rhs = vec![0.0; factor.size()];
         for (index, &position) in factor.kernel_positions.iter().enumerate() {
-            let column = factor.kernel_columns[index];
             let mut value = work[position];
-            for &(row, coefficient) in &self.columns[column] {
-                if factor.logical_position[row].is_some() {
-                    value -= coefficient * result[row];
-                }
+            for &(row, coefficient) in &factor.logical_entries[index] {
+                value -= coefficient * result[row];
             }
             kernel_rhs[index] = value;
         }
