@@ -9,7 +9,9 @@ mod common;
 
 use covertour::cuts::separate_subtours;
 use covertour::formulation::Formulation;
-use covertour::relax::{InteriorPointBackend, Relaxation, RelaxationOutcome, SimplexBackend};
+use covertour::relax::{
+    DualSimplexBackend, InteriorPointBackend, Relaxation, RelaxationOutcome, SimplexBackend,
+};
 use covertour::{solve, Settings};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -21,6 +23,9 @@ fn relaxation_and_separation(criterion: &mut Criterion) {
         let label = format!("{}, {columns} columns", named.label);
         group.bench_function(format!("relaxation simplex: {label}"), |bench| {
             bench.iter(|| SimplexBackend::new().solve(&formulation.model))
+        });
+        group.bench_function(format!("relaxation dual simplex: {label}"), |bench| {
+            bench.iter(|| DualSimplexBackend::new().solve(&formulation.model))
         });
         if named.label.starts_with("rhtp") {
             group.bench_function(format!("relaxation interior point: {label}"), |bench| {

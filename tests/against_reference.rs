@@ -101,6 +101,16 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
+    fn microlp_backend_agrees(
+        count in 1usize..=9, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        for settings in strategies() {
+            check(&instance, &settings.with_backend(Backend::Simplex))?;
+        }
+    }
+
+    #[test]
     fn interior_point_backend_agrees(
         count in 1usize..=8, kind in 0u8..3, seed in any::<u64>()
     ) {
@@ -145,6 +155,38 @@ proptest! {
                     "proved {best} but the optimum is {optimum} (incumbent {incumbent})"
                 );
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn dual_simplex_backend_agrees_for_every_strategy(
+        count in 1usize..=10, kind in 0u8..3, seed in any::<u64>()
+    ) {
+        let instance = random_instance(count, kind, seed);
+        // Two candidate neighbours: most edges are priced in, not loaded.
+        let mut all: Vec<Settings> = strategies()
+            .into_iter()
+            .map(|settings| settings.with_backend(Backend::DualSimplex).with_candidate_neighbours(2))
+            .collect();
+        all.push(Settings::default().with_enumeration_budget(0).with_backend(Backend::DualSimplex));
+        // Rows leave the LP after one slack solve: the pool path everywhere.
+        all.push(Settings::default().with_enumeration_budget(0).with_pool_age(1).with_candidate_neighbours(2));
+        all.push(Settings::default().with_enumeration_budget(0).with_pool_age(1).with_branching(Branching::MostFractional));
+        all.push(Settings::default().with_enumeration_budget(0).with_pool_age(0));
+        all.push(Settings::default().with_enumeration_budget(0).with_backend(Backend::DualSimplex).with_candidate_neighbours(1));
+        all.extend([
+            Settings::default().with_enumeration_budget(0).with_cut_policy(CutPolicy::RootOnly),
+            Settings::default().with_enumeration_budget(0).with_fractional_separation(false),
+            Settings::default().with_enumeration_budget(0).with_heuristics(false),
+            Settings::default().with_enumeration_budget(0).with_heuristics(false).with_branching(Branching::MostFractional)
+                .with_node_selection(NodeSelection::DepthFirst),
+        ].map(|settings| settings.with_backend(Backend::DualSimplex).with_candidate_neighbours(2)));
+        for settings in all {
+            check(&instance, &settings)?;
         }
     }
 }

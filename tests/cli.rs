@@ -226,7 +226,7 @@ fn bench_matrix_csv_is_reproducible_except_for_times() {
         );
         assert!(stdout.contains("shifted by 1 s"), "{stdout}");
         assert!(
-            stdout.contains("| best-bound/reliability/simplex/every-node/frac/no-heur/enum |"),
+            stdout.contains("| best-bound/reliability/dual-simplex/every-node/frac/no-heur/enum |"),
             "{stdout}"
         );
         tables.push(without_time_columns(
@@ -261,7 +261,7 @@ fn bench_keeps_the_readme_command_working() {
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         stdout.contains(
-            "| tiny-path | 4 | best-estimate/reliability/simplex/every-node/frac/heur/enum | Optimal |"
+            "| tiny-path | 4 | best-estimate/reliability/dual-simplex/every-node/frac/heur/enum | Optimal |"
         ),
         "{stdout}"
     );

@@ -38,6 +38,10 @@ pub enum Backend {
     Simplex,
     /// Interior point (the `clarabel` crate), rebuilt for every solve.
     InteriorPoint,
+    /// This crate's bounded dual simplex ([`crate::relax::DualSimplex`]),
+    /// re-solved in place, with duals; bounds are Lagrangian bounds at its
+    /// duals.
+    DualSimplex,
 }
 
 /// Where fractional subtour cuts are separated.
@@ -90,9 +94,18 @@ pub struct Settings {
     pub node_selection: NodeSelection,
     /// Branching rule. Default: [`Branching::Reliability`].
     pub branching: Branching,
-    /// Relaxation backend. Default: [`Backend::Simplex`] (measured faster; see
-    /// the README).
+    /// Relaxation backend. Default: [`Backend::DualSimplex`] (measured
+    /// faster than microlp on the shared instances; see the README).
     pub backend: Backend,
+    /// With [`Backend::DualSimplex`]: the LP starts from the edges to each
+    /// node's this many cheapest neighbours and prices in the others; 0
+    /// loads every edge. Default: 10.
+    pub candidate_neighbours: usize,
+    /// A cut row slack in this many consecutive relaxation solves leaves the
+    /// LP for the cut pool (with a backend that removes rows in place:
+    /// [`Backend::DualSimplex`]); pool rows are re-checked for violation
+    /// before new cuts are separated. 0 keeps every row. Default: 10.
+    pub pool_age: u32,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
     /// Whether fractional points are separated by minimum cuts at all
@@ -136,7 +149,9 @@ impl Default for Settings {
             gap_limit: 0.0,
             node_selection: NodeSelection::BestEstimate,
             branching: Branching::Reliability,
-            backend: Backend::Simplex,
+            backend: Backend::DualSimplex,
+            candidate_neighbours: 10,
+            pool_age: 10,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,
@@ -181,6 +196,16 @@ impl Settings {
     /// Sets the relaxation backend.
     pub fn with_backend(mut self, backend: Backend) -> Self {
         self.backend = backend;
+        self
+    }
+    /// Sets the number of candidate neighbours (0: every edge).
+    pub fn with_candidate_neighbours(mut self, neighbours: usize) -> Self {
+        self.candidate_neighbours = neighbours;
+        self
+    }
+    /// Sets the cut pool age (0: never remove rows).
+    pub fn with_pool_age(mut self, age: u32) -> Self {
+        self.pool_age = age;
         self
     }
     /// Sets the cut policy.

@@ -120,6 +120,7 @@ enum BranchingArg {
 enum BackendArg {
     Simplex,
     InteriorPoint,
+    DualSimplex,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -170,7 +171,7 @@ struct SolveOptions {
     #[arg(long, value_enum, default_value = "reliability")]
     branching: BranchingArg,
     /// Relaxation backend.
-    #[arg(long, value_enum, default_value = "simplex")]
+    #[arg(long, value_enum, default_value = "dual-simplex")]
     backend: BackendArg,
     /// Where fractional subtour cuts are separated.
     #[arg(long, value_enum, default_value = "every-node")]
@@ -226,6 +227,7 @@ impl BackendArg {
         match self {
             BackendArg::Simplex => Backend::Simplex,
             BackendArg::InteriorPoint => Backend::InteriorPoint,
+            BackendArg::DualSimplex => Backend::DualSimplex,
         }
     }
 }

@@ -1,14 +1,19 @@
 //! Linear relaxations: the model the search maintains ([`LpModel`]) and the
 //! backend trait that solves it ([`Relaxation`]).
 //!
-//! The search owns one [`LpModel`] and only ever appends rows and changes
-//! column bounds; a backend keeps whatever state it can between calls and
-//! re-solves in place where it is able to.
+//! The search owns one [`LpModel`], appends rows and changes column bounds,
+//! and removes rows only from a backend that agrees to follow
+//! ([`Relaxation::remove_rows`]); a backend keeps whatever state it can
+//! between calls and re-solves in place where it is able to.
 
 mod clarabel_backend;
+pub mod dual_simplex;
+mod dual_simplex_backend;
 mod microlp_backend;
 
 pub use clarabel_backend::InteriorPointBackend;
+pub use dual_simplex::{safe_bound, DualSimplex, SimplexStatus};
+pub use dual_simplex_backend::DualSimplexBackend;
 pub use microlp_backend::SimplexBackend;
 
 /// The sense of a row.
@@ -77,6 +82,16 @@ impl LpModel {
     }
 }
 
+/// Dual values of a solved relaxation (signs of a minimisation: `>= 0` on
+/// `>=` rows, `<= 0` on `<=` rows).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Duals {
+    /// One dual per row of the model.
+    pub rows: Vec<f64>,
+    /// `c - A^T y`, one per column.
+    pub reduced_costs: Vec<f64>,
+}
+
 /// What a relaxation solve found.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RelaxationOutcome {
@@ -88,6 +103,8 @@ pub enum RelaxationOutcome {
         bound: f64,
         /// Primal values, one per column.
         values: Vec<f64>,
+        /// Row duals and reduced costs, when the backend provides them.
+        duals: Option<Duals>,
     },
     /// The relaxation is infeasible.
     Infeasible,
@@ -112,6 +129,16 @@ pub trait Relaxation {
         changed.lower[column] = value;
         changed.upper[column] = value;
         self.solve(&changed)
+    }
+
+    /// Tells the backend that the rows `rows` (distinct indices into the
+    /// model of the last solve) are about to be removed from the model, the
+    /// others keeping their order. Returns whether the backend follows the
+    /// removal; the caller removes the rows only then. Default: `false`
+    /// (backends that only ever append rows).
+    fn remove_rows(&mut self, rows: &[usize]) -> bool {
+        let _ = rows;
+        false
     }
 
     /// The backend's name, for logs.

@@ -49,7 +49,7 @@ pub struct BenchOptions {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "reliability")]
     branching: Vec<BranchingArg>,
     /// Relaxation backends to sweep (comma-separated).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "simplex")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "dual-simplex")]
     backend: Vec<BackendArg>,
     /// Cut policies to sweep (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "every-node")]
@@ -73,7 +73,7 @@ pub struct BenchOptions {
     /// Same as `--heuristics off`.
     #[arg(long)]
     no_heuristics: bool,
-    /// Sweep every value of every axis (3 x 3 x 2 x 2 x 2 x 2 x 2 = 288
+    /// Sweep every value of every axis (3 x 3 x 3 x 2 x 2 x 2 x 2 = 432
     /// strategies), whatever the axis options say.
     #[arg(long)]
     full_matrix: bool,
@@ -120,7 +120,7 @@ impl Strategy {
     }
 
     /// A label such as
-    /// `best-estimate/reliability/simplex/every-node/frac/heur/enum`.
+    /// `best-estimate/reliability/dual-simplex/every-node/frac/heur/enum`.
     pub fn label(&self) -> String {
         format!(
             "{}/{}/{}/{}/{}/{}/{}",
@@ -476,7 +476,7 @@ mod tests {
     fn the_matrix_nests_the_axes_in_order_without_repeats() {
         assert_eq!(
             strategies(&[]),
-            vec!["best-estimate/reliability/simplex/every-node/frac/heur/enum"]
+            vec!["best-estimate/reliability/dual-simplex/every-node/frac/heur/enum"]
         );
         assert_eq!(
             strategies(&[
@@ -486,17 +486,17 @@ mod tests {
                 "on,off,on"
             ]),
             vec![
-                "depth-first/reliability/simplex/every-node/frac/heur/enum",
-                "depth-first/reliability/simplex/every-node/frac/no-heur/enum",
-                "best-bound/reliability/simplex/every-node/frac/heur/enum",
-                "best-bound/reliability/simplex/every-node/frac/no-heur/enum",
+                "depth-first/reliability/dual-simplex/every-node/frac/heur/enum",
+                "depth-first/reliability/dual-simplex/every-node/frac/no-heur/enum",
+                "best-bound/reliability/dual-simplex/every-node/frac/heur/enum",
+                "best-bound/reliability/dual-simplex/every-node/frac/no-heur/enum",
             ]
         );
         assert_eq!(
             strategies(&["--fractional-cuts", "on,off", "--no-fractional-cuts"]),
-            vec!["best-estimate/reliability/simplex/every-node/no-frac/heur/enum"]
+            vec!["best-estimate/reliability/dual-simplex/every-node/no-frac/heur/enum"]
         );
-        assert_eq!(strategies(&["--full-matrix"]).len(), 288);
+        assert_eq!(strategies(&["--full-matrix"]).len(), 432);
     }
 
     #[test]
