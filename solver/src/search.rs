@@ -100,6 +100,12 @@ struct Search<'a> {
     row_age: Vec<u32>,
     /// Rows of the root formulation (never removed).
     base_rows: usize,
+    /// Column bounds valid in the whole tree: the formulation's, tightened
+    /// by reduced-cost fixing at the root.
+    global_lower: Vec<f64>,
+    global_upper: Vec<f64>,
+    /// The root's Lagrangian bound and reduced costs, for re-fixing.
+    root_reduced: Option<(f64, Vec<f64>)>,
     next_id: u64,
     limit_hit: Option<Status>,
 }
@@ -117,6 +123,9 @@ impl<'a> Search<'a> {
             cut_pool: Vec::new(),
             row_age: Vec::new(),
             base_rows: 0,
+            global_lower: Vec::new(),
+            global_upper: Vec::new(),
+            root_reduced: None,
             next_id: 0,
             limit_hit: None,
         }
@@ -292,6 +301,8 @@ impl<'a> Search<'a> {
         let formulation = Formulation::new(self.instance);
         let mut model = formulation.model.clone();
         self.base_rows = model.rows.len();
+        self.global_lower.clone_from(&model.lower);
+        self.global_upper.clone_from(&model.upper);
         let mut backend: Box<dyn Relaxation> = match self.settings.backend {
             Backend::Simplex => Box::new(SimplexBackend::new()),
             Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
@@ -391,8 +402,9 @@ impl<'a> Search<'a> {
         node: &TreeNode,
     ) -> NodeOutcome {
         let integral_objective = formulation.integral_objective;
-        model.lower.clone_from(&formulation.model.lower);
-        model.upper.clone_from(&formulation.model.upper);
+        self.apply_root_fixings(formulation.integral_objective);
+        model.lower.clone_from(&self.global_lower);
+        model.upper.clone_from(&self.global_upper);
         for &(column, value) in &node.open.fixings {
             model.lower[column] = value;
             model.upper[column] = value;
@@ -508,6 +520,11 @@ impl<'a> Search<'a> {
             Some(duals) => self.reduced_cost_fixings(model, lp_bound, duals, integral_objective),
             None => Vec::new(),
         };
+        if is_root {
+            if let Some(duals) = duals {
+                self.root_reduced = Some((lp_bound, duals.reduced_costs));
+            }
+        }
         if implied.is_empty() {
             return self.branch(
                 formulation,
@@ -537,8 +554,16 @@ impl<'a> Search<'a> {
         for &(column, value) in &implied {
             model.lower[column] = value;
             model.upper[column] = value;
-            fixed.open.fixings.push((column, value));
+            if is_root {
+                // Valid in the whole tree: kept globally (and re-applied
+                // when the incumbent improves), not in every node's list.
+                self.global_lower[column] = value;
+                self.global_upper[column] = value;
+            } else {
+                fixed.open.fixings.push((column, value));
+            }
         }
+
         self.branch(
             formulation,
             model,
@@ -549,6 +574,30 @@ impl<'a> Search<'a> {
             bound,
             &values,
         )
+    }
+
+    /// Re-applies reduced-cost fixing with the root's Lagrangian bound and
+    /// reduced costs to the global bounds (the incumbent may have improved
+    /// since the root).
+    fn apply_root_fixings(&mut self, integral_objective: bool) {
+        let Some((root_bound, reduced)) = self.root_reduced.take() else {
+            return;
+        };
+        if self.incumbent.is_some() {
+            for (column, &cost) in reduced.iter().enumerate() {
+                if self.global_lower[column] != 0.0 || self.global_upper[column] != 1.0 {
+                    continue;
+                }
+                if cost > 0.0 && self.prunes(root_bound + cost, integral_objective) {
+                    self.global_upper[column] = 0.0;
+                    self.stats.reduced_cost_fixings += 1;
+                } else if cost < 0.0 && self.prunes(root_bound - cost, integral_objective) {
+                    self.global_lower[column] = 1.0;
+                    self.stats.reduced_cost_fixings += 1;
+                }
+            }
+        }
+        self.root_reduced = Some((root_bound, reduced));
     }
 
     /// Reduced-cost fixing: with the Lagrangian bound `lp_bound` at the
