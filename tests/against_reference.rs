@@ -67,7 +67,7 @@ fn strategies() -> Vec<Settings> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(48), ..ProptestConfig::default() })]
 
     #[test]
     fn every_node_selection_and_branching_rule_agrees(
@@ -98,7 +98,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(24), ..ProptestConfig::default() })]
 
     #[test]
     fn microlp_backend_agrees(
@@ -126,7 +126,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(64), ..ProptestConfig::default() })]
 
     /// The cardinality-bounded enumeration, started from any incumbent
     /// value at or above the optimum, proves the reference optimum (or
@@ -160,7 +160,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(48), ..ProptestConfig::default() })]
 
     #[test]
     fn dual_simplex_backend_agrees_for_every_strategy(

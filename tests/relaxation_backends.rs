@@ -43,7 +43,7 @@ fn agree(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(40), ..ProptestConfig::default() })]
 
     #[test]
     fn dual_simplex_bounds_equal_microlp_through_cuts_fixings_and_probes(

@@ -80,6 +80,50 @@ struct TreeNode {
     origin: Option<BranchOrigin>,
 }
 
+/// The open nodes, kept as the selectors see them (a slice of
+/// [`OpenNode`], never copied) with their branching origins beside them.
+struct OpenList {
+    nodes: Vec<OpenNode>,
+    origins: Vec<Option<BranchOrigin>>,
+}
+
+impl OpenList {
+    fn new(root: TreeNode) -> Self {
+        OpenList {
+            nodes: vec![root.open],
+            origins: vec![root.origin],
+        }
+    }
+
+    fn push(&mut self, node: TreeNode) {
+        self.nodes.push(node.open);
+        self.origins.push(node.origin);
+    }
+
+    fn take(&mut self, index: usize) -> TreeNode {
+        TreeNode {
+            open: self.nodes.swap_remove(index),
+            origin: self.origins.swap_remove(index),
+        }
+    }
+
+    /// Keeps the nodes for which `keep` holds, in their order.
+    fn retain(&mut self, keep: impl Fn(&OpenNode) -> bool) {
+        let kept: Vec<bool> = self.nodes.iter().map(keep).collect();
+        let mut flags = kept.iter();
+        self.nodes.retain(|_| *flags.next().unwrap_or(&true));
+        let mut flags = kept.iter();
+        self.origins.retain(|_| *flags.next().unwrap_or(&true));
+    }
+
+    fn lowest_bound(&self) -> f64 {
+        self.nodes
+            .iter()
+            .map(|node| node.bound)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 enum NodeOutcome {
     Done,
     Branch(Vec<TreeNode>),
@@ -355,7 +399,7 @@ impl<'a> Search<'a> {
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);
         let mut pseudocosts = Pseudocosts::new(model.column_count());
-        let mut open: Vec<TreeNode> = vec![TreeNode {
+        let mut open = OpenList::new(TreeNode {
             open: OpenNode {
                 id: self.fresh_id(),
                 bound: f64::NEG_INFINITY,
@@ -364,15 +408,12 @@ impl<'a> Search<'a> {
                 fixings: Vec::new(),
             },
             origin: None,
-        }];
+        });
         let mut last_children: Vec<u64> = Vec::new();
         loop {
-            open.retain(|node| !self.prunes(node.open.bound, formulation.integral_objective));
-            let global_bound = open
-                .iter()
-                .map(|node| node.open.bound)
-                .fold(f64::INFINITY, f64::min);
-            if open.is_empty() {
+            open.retain(|node| !self.prunes(node.bound, formulation.integral_objective));
+            let global_bound = open.lowest_bound();
+            if open.nodes.is_empty() {
                 return (self.exhausted_status(), self.upper());
             }
             let lower = global_bound.min(self.upper());
@@ -385,14 +426,13 @@ impl<'a> Search<'a> {
             if self.limit_reached() {
                 return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
             }
-            let plain: Vec<OpenNode> = open.iter().map(|node| node.open.clone()).collect();
             let context = SelectionContext {
                 last_children: &last_children,
                 incumbent: self.incumbent.as_ref().map(|incumbent| incumbent.objective),
                 global_bound,
             };
-            let index = selector.select(&plain, context);
-            let node = open.swap_remove(index);
+            let index = selector.select(&open.nodes, context);
+            let node = open.take(index);
             self.stats.nodes += 1;
             let outcome = self.process(
                 &formulation,
@@ -413,11 +453,7 @@ impl<'a> Search<'a> {
                 }
                 NodeOutcome::Stopped => {
                     open.push(node);
-                    let lower = open
-                        .iter()
-                        .map(|node| node.open.bound)
-                        .fold(f64::INFINITY, f64::min)
-                        .min(self.upper());
+                    let lower = open.lowest_bound().min(self.upper());
                     return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
                 }
             }

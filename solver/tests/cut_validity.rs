@@ -108,7 +108,7 @@ fn check_rows(rows: &[LpRow], point: &[f64], feasible: &[Vec<f64>]) -> Result<()
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(96), ..ProptestConfig::default() })]
 
     #[test]
     fn separated_cuts_are_violated_and_valid(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
