@@ -272,6 +272,17 @@ pub fn generate(config: &GeneratorConfig) -> Result<Instance, GenerateError> {
     .expect("the generator builds valid instances"))
 }
 
+/// The number of property-test cases: `PROPTEST_CASES` from the
+/// environment when it is set to a number, else `default`. Property tests
+/// that set their own case count use this so that the variable still runs
+/// them longer on demand (`PROPTEST_CASES=3000 cargo test --release`).
+pub fn cases_from_env(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|value| value.parse().ok())
+        .unwrap_or(default)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -356,15 +367,4 @@ mod tests {
         })
         .is_err());
     }
-}
-
-/// The number of property-test cases: `PROPTEST_CASES` from the
-/// environment when it is set to a number, else `default`. Property tests
-/// that set their own case count use this so that the variable still runs
-/// them longer on demand (`PROPTEST_CASES=3000 cargo test --release`).
-pub fn cases_from_env(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|value| value.parse().ok())
-        .unwrap_or(default)
 }
