@@ -2,6 +2,18 @@
 
 use std::path::PathBuf;
 
+/// A number as an error message shows it: plainly (`0.00001`, `-0.2`,
+/// `NaN`, `inf`) unless that takes more than 24 characters, then in
+/// scientific notation (`1e-300`, not three hundred zeros).
+pub fn display_number(value: f64) -> String {
+    let plain = value.to_string();
+    if plain.len() <= 24 {
+        plain
+    } else {
+        format!("{value:e}")
+    }
+}
+
 /// A scene file that cannot be used.
 ///
 /// Every variant names the file and, where there is one, the field and the
@@ -82,8 +94,9 @@ pub enum SceneError {
     /// The raster over the targets' base task spaces would be larger than
     /// the memory budget `planning.max_raster_cells`.
     #[error(
-        "{file}: planning.resolution = {resolution} needs a raster of {cells} cells, more than \
-         planning.max_raster_cells = {limit}: use a coarser resolution or raise the budget"
+        "{file}: planning.resolution = {shown} needs a raster of {cells} cells, more than \
+         planning.max_raster_cells = {limit}: use a coarser resolution or raise the budget",
+        shown = display_number(*resolution)
     )]
     RasterTooLarge {
         /// The scene file.

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::SceneError;
+use crate::error::{display_number, SceneError};
 use crate::geometry::Point;
 
 /// Default inner radius of the manipulation annulus, metres: the arm cannot
@@ -40,6 +40,39 @@ pub const DEFAULT_MIN_REGION_AREA: f64 = 4e-4;
 /// Default memory budget of the raster, in cells (each cell costs 4 bytes
 /// of region label while planning: 16 MiB at the default).
 pub const DEFAULT_MAX_RASTER_CELLS: u64 = 4_000_000;
+
+/// Largest scene file [`Scene::from_file`] reads, in bytes (16 MiB; the
+/// shipped scenes have a few kilobytes).
+pub const MAX_SCENE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// One line for a TOML error: `line L, column C: message (at `text`)` (the
+/// position and the text from the error's span; the message of the TOML
+/// reader without its multi-line source excerpt).
+fn toml_message(error: &toml::de::Error, text: &str) -> String {
+    let message = error.message().trim().replace('\n', " ");
+    match error.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = 1 + before.matches('\n').count();
+            let column = 1 + before
+                .rsplit('\n')
+                .next()
+                .map_or(0, |last| last.chars().count());
+            let spanned = text.get(span.clone()).unwrap_or("").trim();
+            if spanned.is_empty() || spanned.len() > 40 || spanned.contains('\n') {
+                format!("line {line}, column {column}: {message}")
+            } else {
+                format!("line {line}, column {column}: {message} (at `{spanned}`)")
+            }
+        }
+        None => message,
+    }
+}
+
+/// Largest absolute value of a coordinate in a scene, metres (1000 km):
+/// keeps every distance, raster index and squared distance far from
+/// overflow.
+pub const MAX_COORDINATE: f64 = 1e6;
 
 /// How the base task space is partitioned (see [`crate::partition`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -215,15 +248,22 @@ impl Checker<'_> {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(self.invalid(field, value, "a finite number"))
+            Err(self.invalid(field, display_number(value), "a finite number"))
         }
     }
 
     fn point(&self, field: &str, value: [f64; 2]) -> Result<Point, SceneError> {
-        if value.iter().all(|coordinate| coordinate.is_finite()) {
+        if value
+            .iter()
+            .all(|coordinate| coordinate.is_finite() && coordinate.abs() <= MAX_COORDINATE)
+        {
             Ok(Point::new(value[0], value[1]))
         } else {
-            Err(self.invalid(field, format!("{value:?}"), "two finite coordinates"))
+            Err(self.invalid(
+                field,
+                format!("{value:?}"),
+                &format!("two finite coordinates within +-{MAX_COORDINATE} m"),
+            ))
         }
     }
 
@@ -231,7 +271,7 @@ impl Checker<'_> {
         if value.is_finite() && value > 0.0 {
             Ok(value)
         } else {
-            Err(self.invalid(field, value, "a finite number > 0"))
+            Err(self.invalid(field, display_number(value), "a finite number > 0"))
         }
     }
 
@@ -261,21 +301,54 @@ impl Scene {
     /// # Errors
     /// A [`SceneError`] naming the file, the field and the value.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        use std::io::Read;
+        let io_error = |source| SceneError::Io {
             file: path.to_path_buf(),
             source,
+        };
+        let too_large = |size: u64| SceneError::Parse {
+            file: path.to_path_buf(),
+            message: format!("the file has {size} bytes, more than the accepted {MAX_SCENE_BYTES}"),
+        };
+        let file = std::fs::File::open(path).map_err(io_error)?;
+        let size = file.metadata().map_err(io_error)?.len();
+        if size > MAX_SCENE_BYTES {
+            return Err(too_large(size));
+        }
+        let mut bytes = Vec::new();
+        file.take(MAX_SCENE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io_error)?;
+        if bytes.len() as u64 > MAX_SCENE_BYTES {
+            return Err(too_large(bytes.len() as u64));
+        }
+        let text = String::from_utf8(bytes).map_err(|error| {
+            let valid = error.utf8_error().valid_up_to();
+            let line = 1 + error.as_bytes()[..valid]
+                .iter()
+                .filter(|&&byte| byte == b'\n')
+                .count();
+            SceneError::Parse {
+                file: path.to_path_buf(),
+                message: format!(
+                    "line {line}: the file is not UTF-8 text (invalid byte at offset {valid})"
+                ),
+            }
         })?;
         Scene::from_toml(&text, path)
     }
 
-    /// Parses and validates scene text; `file` names it in errors.
+    /// Parses and validates scene text; `file` names it in errors. A
+    /// leading UTF-8 byte order mark is ignored (TOML allows CRLF line
+    /// endings too).
     ///
     /// # Errors
     /// A [`SceneError`] naming the file, the field and the value.
     pub fn from_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let parsed: SceneFile = toml::from_str(text).map_err(|error| SceneError::Parse {
             file: file.to_path_buf(),
-            message: error.to_string().trim_end().replace('\n', " "),
+            message: toml_message(&error, text),
         })?;
         Scene::validate(parsed, file)
     }
@@ -300,7 +373,11 @@ impl Scene {
         };
         let reach_min = robot_file.reach_min.unwrap_or(DEFAULT_REACH_MIN);
         if !reach_min.is_finite() || reach_min < 0.0 {
-            return Err(check.invalid("robot.reach_min", reach_min, "a finite number >= 0"));
+            return Err(check.invalid(
+                "robot.reach_min",
+                display_number(reach_min),
+                "a finite number >= 0",
+            ));
         }
         let reach_max = check.positive(
             "robot.reach_max",
@@ -309,7 +386,7 @@ impl Scene {
         if reach_min >= reach_max {
             return Err(check.invalid(
                 "robot.reach_min",
-                reach_min,
+                display_number(reach_min),
                 &format!("less than robot.reach_max = {reach_max}"),
             ));
         }
@@ -341,12 +418,27 @@ impl Scene {
         )?;
         let delta = planning_file.delta.unwrap_or(DEFAULT_DELTA);
         if !(delta > 0.0 && delta <= 1.0) {
-            return Err(check.invalid("planning.delta", delta, "a probability in (0, 1]"));
+            return Err(check.invalid(
+                "planning.delta",
+                display_number(delta),
+                "a probability in (0, 1]",
+            ));
         }
         let resolution = check.positive(
             "planning.resolution",
             planning_file.resolution.unwrap_or(DEFAULT_RESOLUTION),
         )?;
+        if resolution >= reach_max - reach_min {
+            // A cell as wide as the manipulation annulus cannot resolve it.
+            return Err(check.invalid(
+                "planning.resolution",
+                display_number(resolution),
+                &format!(
+                    "a cell size below the width of the reach annulus, robot.reach_max - robot.reach_min = {}",
+                    display_number(reach_max - reach_min)
+                ),
+            ));
+        }
         let levels = planning_file.levels.unwrap_or_else(|| vec![delta]);
         if levels.is_empty() {
             return Err(check.invalid("planning.levels", "[]", "at least one level"));
@@ -355,14 +447,14 @@ impl Scene {
             if !(level > 0.0 && level <= 1.0) {
                 return Err(check.invalid(
                     &format!("planning.levels[{index}]"),
-                    level,
+                    display_number(level),
                     "a probability in (0, 1]",
                 ));
             }
             if index > 0 && level <= levels[index - 1] {
                 return Err(check.invalid(
                     &format!("planning.levels[{index}]"),
-                    level,
+                    display_number(level),
                     "levels in increasing order",
                 ));
             }
@@ -373,7 +465,7 @@ impl Scene {
         if !min_region_area.is_finite() || min_region_area < 0.0 {
             return Err(check.invalid(
                 "planning.min_region_area",
-                min_region_area,
+                display_number(min_region_area),
                 "a finite area >= 0",
             ));
         }

@@ -3,6 +3,18 @@
 
 use thiserror::Error;
 
+/// A number as an error message shows it: plainly (`0.5`, `-1.5`, `NaN`,
+/// `inf`) unless that takes more than 24 characters, then in scientific
+/// notation (`1e300`, not three hundred digits).
+pub fn display_number(value: f64) -> String {
+    let plain = value.to_string();
+    if plain.len() <= 24 {
+        plain
+    } else {
+        format!("{value:e}")
+    }
+}
+
 /// An instance that cannot be built: each variant names the offending item.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -19,7 +31,7 @@ pub enum ModelError {
         limit: usize,
     },
     /// A number that is NaN, infinite or out of its range.
-    #[error("{field} = {value} is invalid: expected {expected}")]
+    #[error("{field} = {shown} is invalid: expected {expected}", shown = display_number(*value))]
     InvalidNumber {
         /// The field, e.g. `nodes[3].cost`.
         field: String,

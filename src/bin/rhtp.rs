@@ -462,11 +462,30 @@ fn peak_memory_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
+/// The error and its causes as one line: `a: b: c`, leaving out a cause
+/// whose text the line already holds (library errors such as
+/// `covertour::ReadError` already show their source), with any line break
+/// of a message turned into a space.
+fn one_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string().replace(['\r', '\n'], " ");
+        if line.contains(text.trim()) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(text.trim());
+    }
+    line
+}
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("rhtp: {error:#}");
+            eprintln!("rhtp: {}", one_line(&error));
             ExitCode::FAILURE
         }
     }

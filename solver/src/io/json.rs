@@ -200,7 +200,10 @@ impl<'de> Deserialize<'de> for JsonDistance {
 /// near the error, when serde_json reports a position);
 /// [`ReadError::Model`] when the content does not validate
 /// (see [`Instance::new`]).
+///
+/// A leading UTF-8 byte order mark is ignored.
 pub fn read_json_str(text: &str, file: &str) -> Result<Instance, ReadError> {
+    let text = super::without_byte_order_mark(text);
     let parsed: JsonInstance =
         serde_json::from_str(text).map_err(|error| syntax_from_serde(&error, text, file))?;
     let route = route_of(parsed.route, parsed.start, parsed.end)

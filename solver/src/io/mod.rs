@@ -33,8 +33,16 @@ pub enum FileFormat {
     Gtsplib,
 }
 
+/// The text without a leading UTF-8 byte order mark (U+FEFF), which some
+/// editors write at the start of a file. Every reader accepts one and
+/// ignores it; it changes no line number.
+pub fn without_byte_order_mark(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 /// What the content of a file says about its format, if anything.
 fn format_from_content(text: &str) -> Option<FileFormat> {
+    let text = without_byte_order_mark(text);
     if text.trim_start().starts_with('{') {
         return Some(FileFormat::Json);
     }

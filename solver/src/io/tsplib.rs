@@ -7,7 +7,8 @@
 //! symmetric matrix) with an `EDGE_WEIGHT_SECTION` whose numbers may span
 //! lines arbitrarily. A `DISPLAY_DATA_SECTION` gives node positions to an
 //! explicit instance. Keys may be written `KEY: value` or `KEY : value`;
-//! `EOF` is optional. Unknown keywords and sections are errors.
+//! `EOF` is optional. Unknown keywords and sections are errors. A leading
+//! UTF-8 byte order mark is ignored and lines may end in CRLF.
 //!
 //! Every error is a [`ReadError::Syntax`] with the 1-based line and a message
 //! naming the keyword and the value. `DIMENSION` is checked against
@@ -142,6 +143,7 @@ struct Parser<'a> {
 }
 
 fn read_str(text: &str, file: &str, dialect: Dialect) -> Result<Instance, ReadError> {
+    let text = super::without_byte_order_mark(text);
     let mut parser = Parser {
         file,
         dialect,
@@ -294,6 +296,15 @@ impl<'a> Parser<'a> {
                 line,
                 format!("unexpected `{}` after {keyword}", shown(value)),
             ));
+        }
+        let already_read = match keyword {
+            "NODE_COORD_SECTION" => content.coordinates.is_some(),
+            "DISPLAY_DATA_SECTION" => content.display.is_some(),
+            "EDGE_WEIGHT_SECTION" => content.weights.is_some(),
+            _ => content.sets.is_some(),
+        };
+        if already_read {
+            return Err(self.error(line, format!("{keyword} is given twice")));
         }
         let dimension = content
             .dimension

@@ -49,7 +49,12 @@ pub struct BenchOptions {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "reliability")]
     branching: Vec<BranchingArg>,
     /// Relaxation backends to sweep (comma-separated).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "dual-simplex")]
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "dual-simplex"
+    )]
     backend: Vec<BackendArg>,
     /// Cut policies to sweep (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "every-node")]
