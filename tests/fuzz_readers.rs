@@ -30,7 +30,7 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 
 /// Cases per property when `PROPTEST_CASES` is not set.
-const DEFAULT_CASES: u32 = 192;
+const DEFAULT_CASES: u32 = 1000;
 
 /// The longest one case may take before it counts as a hang (generous:
 /// the machine is shared and tests run in parallel).

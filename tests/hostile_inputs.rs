@@ -173,7 +173,17 @@ const CORPUS: &[(&str, Expect)] = &[
     ),
     (
         "scene-delta-one-paper.rhtp",
-        PlanRejected(&["infeasible scene", "below delta = 1", "partition: paper"]),
+        PlanRejected(&[
+            "infeasible scene",
+            "below delta = 1 (partition: paper); try the `levels` partition",
+        ]),
+    ),
+    (
+        "scene-delta-one-levels.rhtp",
+        PlanRejected(&[
+            "infeasible scene",
+            "below delta = 1 (partition: levels); try a lower delta",
+        ]),
     ),
     (
         "scene-duplicate-table.rhtp",
@@ -194,6 +204,10 @@ const CORPUS: &[(&str, Expect)] = &[
     (
         "scene-huge-coordinates.rhtp",
         Rejected(&["field.max = [1e308, 1e308]", "within +-1000000 m"]),
+    ),
+    (
+        "scene-huge-gamma.rhtp",
+        Rejected(&["planning.gamma = 1e308", "(0, 1000000]"]),
     ),
     (
         "scene-huge-resolution.rhtp",
@@ -218,6 +232,13 @@ const CORPUS: &[(&str, Expect)] = &[
     (
         "scene-no-targets.rhtp",
         Rejected(&["targets = []", "at least one [[targets]] entry"]),
+    ),
+    (
+        "scene-raster-budget-overflow.rhtp",
+        Rejected(&[
+            "planning.max_raster_cells = 9223372036854775807",
+            "1..=1073741824",
+        ]),
     ),
     (
         "scene-tiny-resolution.rhtp",

@@ -117,8 +117,12 @@ pub enum PlanError {
     /// below delta: no plan exists under this partition.
     #[error(
         "infeasible scene: target {target} reaches at best probability {best:.4} with every region \
-         selected, below delta = {delta} (partition: {refinement}); try the `levels` partition \
-         or a lower delta"
+         selected, below delta = {delta} (partition: {refinement}); {hint}",
+        hint = if refinement == "paper" {
+            "try the `levels` partition or a lower delta"
+        } else {
+            "try a lower delta (or finer planning.levels)"
+        }
     )]
     Infeasible {
         /// The target.

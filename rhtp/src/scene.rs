@@ -69,6 +69,15 @@ fn toml_message(error: &toml::de::Error, text: &str) -> String {
     }
 }
 
+/// Hard ceiling of `planning.max_raster_cells` (2^30 cells, 4 GiB of
+/// region labels): raster cells are indexed by `u32`, and a larger budget
+/// would only let a typo allocate the machine's memory.
+pub const MAX_RASTER_CELLS_CEILING: u64 = 1 << 30;
+
+/// Largest accepted energy ratio gamma (the paper's is 1.12): beyond it the
+/// energies of eq. (2) lose all meaning and overflow.
+pub const MAX_GAMMA: f64 = 1e6;
+
 /// Largest absolute value of a coordinate in a scene, metres (1000 km):
 /// keeps every distance, raster index and squared distance far from
 /// overflow.
@@ -416,6 +425,13 @@ impl Scene {
             "planning.gamma",
             planning_file.gamma.unwrap_or(DEFAULT_GAMMA),
         )?;
+        if gamma > MAX_GAMMA {
+            return Err(check.invalid(
+                "planning.gamma",
+                display_number(gamma),
+                &format!("an energy ratio in (0, {}]", display_number(MAX_GAMMA)),
+            ));
+        }
         let delta = planning_file.delta.unwrap_or(DEFAULT_DELTA);
         if !(delta > 0.0 && delta <= 1.0) {
             return Err(check.invalid(
@@ -472,8 +488,12 @@ impl Scene {
         let max_raster_cells = planning_file
             .max_raster_cells
             .unwrap_or(DEFAULT_MAX_RASTER_CELLS);
-        if max_raster_cells == 0 {
-            return Err(check.invalid("planning.max_raster_cells", 0, "a budget >= 1"));
+        if !(1..=MAX_RASTER_CELLS_CEILING).contains(&max_raster_cells) {
+            return Err(check.invalid(
+                "planning.max_raster_cells",
+                max_raster_cells,
+                &format!("a budget in 1..={MAX_RASTER_CELLS_CEILING}"),
+            ));
         }
 
         let mut targets = Vec::with_capacity(parsed.targets.len());
