@@ -30,6 +30,10 @@ const CORPUS: &[(&str, Expect)] = &[
     ("json-bom.json", Accepted),
     ("json-crlf.json", Accepted),
     (
+        "json-cost-overflow.json",
+        Rejected(&["objective can overflow", "costs sum to inf"]),
+    ),
+    (
         "json-delta-one-no-certain-cover.json",
         Rejected(&["targets[0]", "demands probability 1", "0.99"]),
     ),
@@ -62,6 +66,14 @@ const CORPUS: &[(&str, Expect)] = &[
     (
         "json-node-out-of-range.json",
         Rejected(&["targets[0].cover[0]", "node 7"]),
+    ),
+    (
+        "json-objective-overflow.json",
+        Rejected(&[
+            "objective can overflow",
+            "travel_weight = 1e308",
+            "largest distance 2",
+        ]),
     ),
     (
         "json-probability-above-one.json",

@@ -92,6 +92,22 @@ pub enum ModelError {
         /// The node.
         node: usize,
     },
+    /// Costs, distances and travel weight so large that the objective of a
+    /// route could overflow to infinity.
+    #[error(
+        "the objective can overflow: the costs sum to {} and travel_weight = {} times the largest distance {} over {edges} edges is not finite; rescale the costs, the distances or travel_weight",
+        display_number(*total_cost), display_number(*travel_weight), display_number(*largest_distance)
+    )]
+    ObjectiveOverflow {
+        /// Sum of all node costs.
+        total_cost: f64,
+        /// The travel weight.
+        travel_weight: f64,
+        /// The largest distance between two nodes.
+        largest_distance: f64,
+        /// The number of edges of the longest route (nodes + 1).
+        edges: usize,
+    },
     /// A target whose demand is not met even with every node selected.
     #[error("targets[{target}] demands probability {delta} but selecting every node reaches only {best}")]
     UncoverableTarget {

@@ -249,8 +249,9 @@ impl Instance {
     /// non-finite travel weight, probabilities outside `[0, 1]`, a delta
     /// outside `(0, 1]`, an asymmetric or wrongly sized matrix, a missing
     /// position under a coordinate rule, out-of-range or repeated node
-    /// indices, route ends out of range, and a coverage demand that is not met
-    /// even with every node selected.
+    /// indices, route ends out of range, a coverage demand that is not met
+    /// even with every node selected, and numbers so large that a route's
+    /// objective would overflow ([`ModelError::ObjectiveOverflow`]).
     pub fn new(
         name: impl Into<String>,
         route: RouteKind,
@@ -398,6 +399,20 @@ impl Instance {
                 (matrix, spec)
             }
         };
+
+        // Every route's objective is at most the sum of all costs plus
+        // `count + 1` edges of the largest distance; it must stay finite.
+        let largest_distance = matrix.iter().copied().fold(0.0, f64::max);
+        let total_cost: f64 = nodes.iter().map(|node| node.cost).sum();
+        let worst_objective = total_cost + travel_weight * largest_distance * (count as f64 + 1.0);
+        if !worst_objective.is_finite() {
+            return Err(ModelError::ObjectiveOverflow {
+                total_cost,
+                travel_weight,
+                largest_distance,
+                edges: count + 1,
+            });
+        }
 
         let mut requirements = Vec::with_capacity(targets.len());
         let mut log_cover = Vec::with_capacity(targets.len());
