@@ -253,6 +253,14 @@ const CORPUS: &[(&str, Expect)] = &[
         ]),
     ),
     (
+        "scene-raster-work.rhtp",
+        Rejected(&[
+            "targets = 3 entries",
+            "at most 2 targets",
+            "coarser planning.resolution",
+        ]),
+    ),
+    (
         "scene-tiny-resolution.rhtp",
         Rejected(&["planning.resolution = 1e-300", "planning.max_raster_cells"]),
     ),

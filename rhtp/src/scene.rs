@@ -74,6 +74,13 @@ fn toml_message(error: &toml::de::Error, text: &str) -> String {
 /// would only let a typo allocate the machine's memory.
 pub const MAX_RASTER_CELLS_CEILING: u64 = 1 << 30;
 
+/// Largest number of target evaluations of one partition (raster cells
+/// times targets, 2e9: about a minute of work): the partition evaluates
+/// every target's PTRM in every cell and keeps per-region sums of every
+/// target, so a fine raster with many targets would otherwise hang or
+/// exhaust memory within the cell budget.
+pub const MAX_RASTER_WORK: u64 = 2_000_000_000;
+
 /// Largest accepted energy ratio gamma (the paper's is 1.12): beyond it the
 /// energies of eq. (2) lose all meaning and overflow.
 pub const MAX_GAMMA: f64 = 1e6;
@@ -630,6 +637,17 @@ impl Scene {
                 cells,
                 limit: scene.planning.max_raster_cells,
             });
+        }
+        let target_count = scene.targets.len() as u64;
+        if cells.saturating_mul(target_count) > MAX_RASTER_WORK {
+            return Err(check.invalid(
+                "targets",
+                format!("{target_count} entries"),
+                &format!(
+                    "at most {} targets on a raster of {cells} cells (the partition evaluates every target in every cell, at most {MAX_RASTER_WORK} evaluations): use a coarser planning.resolution",
+                    (MAX_RASTER_WORK / cells.max(1)).max(1)
+                ),
+            ));
         }
         Ok(scene)
     }
