@@ -100,7 +100,7 @@ const CORPUS: &[(&str, Expect)] = &[
         "tsp-duplicate-section.tsp",
         Rejected(&[":8:", "NODE_COORD_SECTION", "twice"]),
     ),
-    ("tsp-empty.tsp", Rejected(&[":0:", "DIMENSION is missing"])),
+    ("tsp-empty.tsp", Rejected(&[":1:", "the file is empty"])),
     (
         "tsp-ends-mid-section.tsp",
         Rejected(&[
@@ -327,6 +327,11 @@ fn message_problems(name: &str, what: &str, message: &str, fragments: &[&str]) -
     if message.matches(name).count() != 1 {
         problems.push(format!(
             "{name}: the {what} does not name the file exactly once: {message:?}"
+        ));
+    }
+    if message.contains(":0:") {
+        problems.push(format!(
+            "{name}: the {what} gives line 0 (unknown) as a line: {message:?}"
         ));
     }
     let parts: Vec<&str> = message.split(": ").collect();

@@ -120,6 +120,15 @@ pub enum ModelError {
     },
 }
 
+/// `:line` for a known (non-zero) line, nothing otherwise.
+fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
+}
+
 /// A file that cannot be read as an instance.
 #[derive(Debug, Error)]
 #[non_exhaustive]
@@ -133,8 +142,9 @@ pub enum ReadError {
         #[source]
         source: std::io::Error,
     },
-    /// A syntax or content error at a known place.
-    #[error("{file}:{line}: {message}")]
+    /// A syntax or content error at a known place (`file:line: message`,
+    /// or `file: message` when the line is unknown).
+    #[error("{file}{}: {message}", line_suffix(*line))]
     Syntax {
         /// The file.
         file: String,

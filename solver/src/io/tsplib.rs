@@ -144,6 +144,14 @@ struct Parser<'a> {
 
 fn read_str(text: &str, file: &str, dialect: Dialect) -> Result<Instance, ReadError> {
     let text = super::without_byte_order_mark(text);
+    if text.trim().is_empty() {
+        return Err(ReadError::Syntax {
+            file: file.to_string(),
+            line: 1,
+            message: "the file is empty (expected a TSPLIB header: NAME, TYPE, DIMENSION, ...)"
+                .into(),
+        });
+    }
     let mut parser = Parser {
         file,
         dialect,
