@@ -253,6 +253,13 @@ const CORPUS: &[(&str, Expect)] = &[
         ]),
     ),
     (
+        "scene-raster-index-overflow.rhtp",
+        Rejected(&[
+            "planning.resolution = 0.0000000000001",
+            "cell indices must stay below 2^52",
+        ]),
+    ),
+    (
         "scene-raster-work.rhtp",
         Rejected(&[
             "targets = 3 entries",

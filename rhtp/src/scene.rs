@@ -74,6 +74,10 @@ fn toml_message(error: &toml::de::Error, text: &str) -> String {
 /// would only let a typo allocate the machine's memory.
 pub const MAX_RASTER_CELLS_CEILING: u64 = 1 << 30;
 
+/// Largest raster cell index along an axis (2^52): cell indices are
+/// computed in `f64` and must stay exact.
+const MAX_CELL_INDEX: f64 = 4_503_599_627_370_496.0;
+
 /// Largest number of target evaluations of one partition (raster cells
 /// times targets, 2e9: about a minute of work): the partition evaluates
 /// every target's PTRM in every cell and keeps per-region sums of every
@@ -637,6 +641,28 @@ impl Scene {
                 cells,
                 limit: scene.planning.max_raster_cells,
             });
+        }
+        // Cell indices are computed in f64 and stored as i64: the farthest
+        // support edge, in cells, must stay exactly representable.
+        let extent = scene
+            .targets
+            .iter()
+            .map(|target| {
+                target.center.x.abs().max(target.center.y.abs())
+                    + scene.robot.reach_max
+                    + target.radius
+            })
+            .fold(0.0, f64::max);
+        if extent / scene.planning.resolution > MAX_CELL_INDEX {
+            return Err(check.invalid(
+                "planning.resolution",
+                display_number(scene.planning.resolution),
+                &format!(
+                    "a cell size of at least {} for supports reaching {} m from the origin (cell indices must stay below 2^52)",
+                    display_number(extent / MAX_CELL_INDEX),
+                    display_number(extent)
+                ),
+            ));
         }
         let target_count = scene.targets.len() as u64;
         if cells.saturating_mul(target_count) > MAX_RASTER_WORK {
