@@ -291,6 +291,8 @@ fn read_files(bytes: Vec<u8>) -> Result<(), String> {
             check_message(&message, &name).map_err(|problem| format!(".{extension}: {problem}"))?;
         }
     }
+    // Succeeds only once no other case is writing there.
+    let _ = std::fs::remove_dir(&folder);
     Ok(())
 }
 

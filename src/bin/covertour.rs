@@ -297,10 +297,10 @@ fn run(cli: Cli) -> Result<()> {
                 println!("instance   {}", instance.name());
                 println!("status     {:?}", solution.status);
                 match solution.objective {
-                    Some(objective) => println!("objective  {objective:.9}"),
+                    Some(objective) => println!("objective  {}", shown_value(objective)),
                     None => println!("objective  none"),
                 }
-                println!("bound      {:.9}", solution.bound);
+                println!("bound      {}", shown_value(solution.bound));
                 println!("route      {:?}", solution.route);
                 println!(
                     "nodes {}  lp solves {}  time {:.3} s",
@@ -351,6 +351,17 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
+/// An objective or bound for the text output: nine decimals, or nine
+/// significant digits in scientific notation from 1e15 on (not hundreds of
+/// digits for a huge value).
+fn shown_value(value: f64) -> String {
+    if value.is_finite() && value.abs() >= 1e15 {
+        format!("{value:.9e}")
+    } else {
+        format!("{value:.9}")
+    }
+}
+
 /// The error and its causes as one line: `a: b: c`, leaving out a cause
 /// whose text the line already holds (library errors such as
 /// `covertour::ReadError` already show their source), with any line break
@@ -377,5 +388,26 @@ fn main() -> ExitCode {
             eprintln!("error: {}", one_line(&error));
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn huge_values_are_shown_in_scientific_notation() {
+        assert_eq!(shown_value(1.5), "1.500000000");
+        assert_eq!(shown_value(2e300), "2.000000000e300");
+        assert_eq!(shown_value(-3e15), "-3.000000000e15");
+        assert_eq!(shown_value(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn one_line_leaves_out_causes_the_message_already_shows() {
+        let error = anyhow::Error::new(std::io::Error::other("disk on fire"))
+            .context("data.json: disk on fire")
+            .context("cannot solve");
+        assert_eq!(one_line(&error), "cannot solve: data.json: disk on fire");
     }
 }
