@@ -269,10 +269,10 @@ fn read_scene_text(text: &str) -> Result<Stage, String> {
 /// Writes bytes to a scratch file and reads it with the file readers
 /// (which also check UTF-8 and detect the format).
 fn read_files(bytes: Vec<u8>) -> Result<(), String> {
-    let folder = std::env::temp_dir().join(format!("fuzz-readers-{}", std::process::id()));
-    std::fs::create_dir_all(&folder).map_err(|error| error.to_string())?;
     let thread = format!("{:?}", std::thread::current().id());
     let stem: String = thread.chars().filter(char::is_ascii_alphanumeric).collect();
+    let folder = std::env::temp_dir().join(format!("fuzz-readers-{}-{stem}", std::process::id()));
+    std::fs::create_dir_all(&folder).map_err(|error| error.to_string())?;
     for extension in ["json", "tsp", "gtsp", "txt", "rhtp"] {
         let path = folder.join(format!("{FUZZ_FILE}-{stem}.{extension}"));
         std::fs::write(&path, &bytes).map_err(|error| error.to_string())?;
@@ -291,7 +291,7 @@ fn read_files(bytes: Vec<u8>) -> Result<(), String> {
             check_message(&message, &name).map_err(|problem| format!(".{extension}: {problem}"))?;
         }
     }
-    // Succeeds only once no other case is writing there.
+    // The folder is this thread's own, and empty again.
     let _ = std::fs::remove_dir(&folder);
     Ok(())
 }
