@@ -3,6 +3,18 @@
 
 use thiserror::Error;
 
+/// A number as an error message shows it: plainly (`0.5`, `-1.5`, `NaN`,
+/// `inf`) unless that takes more than 24 characters, then in scientific
+/// notation (`1e300`, not three hundred digits).
+pub fn display_number(value: f64) -> String {
+    let plain = value.to_string();
+    if plain.len() <= 24 {
+        plain
+    } else {
+        format!("{value:e}")
+    }
+}
+
 /// An instance that cannot be built: each variant names the offending item.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -19,7 +31,7 @@ pub enum ModelError {
         limit: usize,
     },
     /// A number that is NaN, infinite or out of its range.
-    #[error("{field} = {value} is invalid: expected {expected}")]
+    #[error("{field} = {shown} is invalid: expected {expected}", shown = display_number(*value))]
     InvalidNumber {
         /// The field, e.g. `nodes[3].cost`.
         field: String,
@@ -80,6 +92,22 @@ pub enum ModelError {
         /// The node.
         node: usize,
     },
+    /// Costs, distances and travel weight so large that the objective of a
+    /// route could overflow to infinity.
+    #[error(
+        "the objective can overflow: the costs sum to {} and travel_weight = {} times the largest distance {} over {edges} edges is not finite; rescale the costs, the distances or travel_weight",
+        display_number(*total_cost), display_number(*travel_weight), display_number(*largest_distance)
+    )]
+    ObjectiveOverflow {
+        /// Sum of all node costs.
+        total_cost: f64,
+        /// The travel weight.
+        travel_weight: f64,
+        /// The largest distance between two nodes.
+        largest_distance: f64,
+        /// The number of edges of the longest route (nodes + 1).
+        edges: usize,
+    },
     /// A target whose demand is not met even with every node selected.
     #[error("targets[{target}] demands probability {delta} but selecting every node reaches only {best}")]
     UncoverableTarget {
@@ -90,6 +118,15 @@ pub enum ModelError {
         /// The probability with every node selected.
         best: f64,
     },
+}
+
+/// `:line` for a known (non-zero) line, nothing otherwise.
+fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
 }
 
 /// A file that cannot be read as an instance.
@@ -105,8 +142,9 @@ pub enum ReadError {
         #[source]
         source: std::io::Error,
     },
-    /// A syntax or content error at a known place.
-    #[error("{file}:{line}: {message}")]
+    /// A syntax or content error at a known place (`file:line: message`,
+    /// or `file: message` when the line is unknown).
+    #[error("{file}{}: {message}", line_suffix(*line))]
     Syntax {
         /// The file.
         file: String,
