@@ -191,6 +191,11 @@ impl<'a> Search<'a> {
             return;
         }
         let objective = self.instance.objective_of(&route);
+        // A route whose objective overflowed is never an incumbent (the
+        // model refuses such data; this keeps "Optimal" meaningful anyway).
+        if !objective.is_finite() {
+            return;
+        }
         if self
             .incumbent
             .as_ref()
