@@ -6,11 +6,15 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
+
+#[path = "shared/errors.rs"]
+mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::generate::{generate, GeneratedRoute, GeneratorConfig};
 use covertour::io::milp::{build_milp, write_milp_file, MilpFormat};
 use covertour::settings::{Backend, Branching, CutPolicy, NodeSelection, Settings, Verbosity};
 use covertour::{io, Solution};
+use errors::one_line;
 
 /// Exact branch-and-cut for probabilistic set cover with an embedded TSP.
 #[derive(Parser)]
@@ -360,25 +364,6 @@ fn shown_value(value: f64) -> String {
     } else {
         format!("{value:.9}")
     }
-}
-
-/// The error and its causes as one line: `a: b: c`, leaving out a cause
-/// whose text the line already holds (library errors such as
-/// `covertour::ReadError` already show their source), with any line break
-/// of a message turned into a space.
-fn one_line(error: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for cause in error.chain() {
-        let text = cause.to_string().replace(['\r', '\n'], " ");
-        if line.contains(text.trim()) {
-            continue;
-        }
-        if !line.is_empty() {
-            line.push_str(": ");
-        }
-        line.push_str(text.trim());
-    }
-    line
 }
 
 fn main() -> ExitCode {

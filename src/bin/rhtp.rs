@@ -5,8 +5,12 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+
+#[path = "shared/errors.rs"]
+mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
+use errors::one_line;
 use rhtp::plan::{build_instance, plan, Plan, Request};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::scene::{Refinement, Scene};
@@ -460,25 +464,6 @@ fn peak_memory_mib() -> Option<f64> {
     let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
     let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib / 1024.0)
-}
-
-/// The error and its causes as one line: `a: b: c`, leaving out a cause
-/// whose text the line already holds (library errors such as
-/// `covertour::ReadError` already show their source), with any line break
-/// of a message turned into a space.
-fn one_line(error: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for cause in error.chain() {
-        let text = cause.to_string().replace(['\r', '\n'], " ");
-        if line.contains(text.trim()) {
-            continue;
-        }
-        if !line.is_empty() {
-            line.push_str(": ");
-        }
-        line.push_str(text.trim());
-    }
-    line
 }
 
 fn main() -> ExitCode {
