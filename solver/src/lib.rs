@@ -79,6 +79,6 @@ pub struct ReadmeDoctests;
 
 pub use error::{ModelError, ReadError};
 pub use model::Instance;
-pub use search::solve;
+pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;
 pub use solution::{Solution, Stats, Status};

@@ -61,6 +61,23 @@ pub fn solve(instance: &Instance, settings: &Settings) -> Result<Solution, Setti
     Ok(Search::new(instance, settings).run())
 }
 
+/// Solves an instance with a relaxation backend of the caller's (for
+/// backends outside this crate, and for tests that inject failures through
+/// the [`Relaxation`] trait); `settings.backend` is then ignored.
+///
+/// # Errors
+/// Only invalid settings are errors, as for [`solve`].
+pub fn solve_with_relaxation(
+    instance: &Instance,
+    settings: &Settings,
+    relaxation: Box<dyn Relaxation>,
+) -> Result<Solution, SettingsError> {
+    settings.validate()?;
+    let mut search = Search::new(instance, settings);
+    search.relaxation = Some(relaxation);
+    Ok(search.run())
+}
+
 struct Incumbent {
     route: Vec<usize>,
     objective: f64,
@@ -152,6 +169,9 @@ struct Search<'a> {
     root_reduced: Option<(f64, Vec<f64>)>,
     next_id: u64,
     limit_hit: Option<Status>,
+    /// A backend handed in by [`solve_with_relaxation`], used instead of
+    /// the one `settings.backend` names.
+    relaxation: Option<Box<dyn Relaxation>>,
 }
 
 impl<'a> Search<'a> {
@@ -172,6 +192,7 @@ impl<'a> Search<'a> {
             root_reduced: None,
             next_id: 0,
             limit_hit: None,
+            relaxation: None,
         }
     }
 
@@ -391,15 +412,20 @@ impl<'a> Search<'a> {
         self.base_rows = model.rows.len();
         self.global_lower.clone_from(&model.lower);
         self.global_upper.clone_from(&model.upper);
-        let mut backend: Box<dyn Relaxation> = match self.settings.backend {
-            Backend::Simplex => Box::new(SimplexBackend::new()),
-            Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
-            Backend::DualSimplex => Box::new(
-                match formulation.candidate_columns(self.settings.candidate_neighbours) {
-                    Some(candidates) => DualSimplexBackend::with_candidates(candidates),
-                    None => DualSimplexBackend::new(),
-                },
-            ),
+        let injected = self.relaxation.take();
+        let mut backend: Box<dyn Relaxation> = if let Some(backend) = injected {
+            backend
+        } else {
+            match self.settings.backend {
+                Backend::Simplex => Box::new(SimplexBackend::new()),
+                Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
+                Backend::DualSimplex => Box::new(
+                    match formulation.candidate_columns(self.settings.candidate_neighbours) {
+                        Some(candidates) => DualSimplexBackend::with_candidates(candidates),
+                        None => DualSimplexBackend::new(),
+                    },
+                ),
+            }
         };
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);
