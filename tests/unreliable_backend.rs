@@ -34,7 +34,7 @@ impl Flaky {
 
     fn fails_now(&mut self) -> bool {
         self.calls += 1;
-        self.calls % self.period == 0
+        self.calls.is_multiple_of(self.period)
     }
 }
 
