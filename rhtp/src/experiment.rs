@@ -178,7 +178,10 @@ pub struct ExperimentScene {
 }
 
 /// Runs both planners on `samples` draws of every scene. `progress` is
-/// called once per finished (scene, sample) pair.
+/// called once per finished (scene, sample) pair. When the solver settings
+/// carry an [`covertour::settings::Interrupt`] and it is raised, no new pair
+/// starts and pairs finishing after it are dropped: the records returned are
+/// complete runs only.
 pub fn run(
     scenes: &[ExperimentScene],
     samples: usize,
@@ -200,9 +203,19 @@ pub fn run(
     let pairs: Vec<(usize, usize)> = (0..scenes.len())
         .flat_map(|scene| (0..samples).map(move |sample| (scene, sample)))
         .collect();
+    let interrupted = || {
+        settings
+            .solver
+            .interrupt
+            .as_ref()
+            .is_some_and(|interrupt| interrupt.is_raised())
+    };
     pairs
         .par_iter()
-        .map(|&(index, sample)| {
+        .filter_map(|&(index, sample)| {
+            if interrupted() {
+                return None;
+            }
             let entry = &scenes[index];
             let scene = &entry.scene;
             let truth = sample_mpois(scene, run_seed(seed, index, sample));
@@ -230,7 +243,10 @@ pub fn run(
             };
             let naive = simulate_naive(scene, &truth, &prepared[index].naive);
             progress();
-            [rhtp, record("naive-capm", "ok", Some(&naive))]
+            // A pair that finished after an interrupt may hold a plan the
+            // solver stopped early: it is left out, so every record kept is
+            // a complete, regular run.
+            (!interrupted()).then(|| [rhtp, record("naive-capm", "ok", Some(&naive))])
         })
         .collect::<Vec<_>>()
         .into_iter()

@@ -250,6 +250,15 @@ impl<'a> Search<'a> {
     }
 
     fn limit_reached(&mut self) -> bool {
+        if self
+            .settings
+            .interrupt
+            .as_ref()
+            .is_some_and(|interrupt| interrupt.is_raised())
+        {
+            self.limit_hit = Some(Status::Interrupted);
+            return true;
+        }
         if let Some(limit) = self.settings.time_limit {
             if self.start.elapsed() >= limit {
                 self.limit_hit = Some(Status::TimeLimit);

@@ -79,6 +79,36 @@ pub enum SettingsError {
     },
 }
 
+/// A flag another thread (a Ctrl-C handler, a GUI) raises to stop a
+/// running search; the search then returns its best route with
+/// [`crate::Status::Interrupted`]. Clones share the flag.
+#[derive(Debug, Clone, Default)]
+pub struct Interrupt(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Interrupt {
+    /// A new, lowered flag.
+    pub fn new() -> Self {
+        Interrupt::default()
+    }
+
+    /// Raises the flag.
+    pub fn raise(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+    }
+
+    /// Whether the flag was raised.
+    pub fn is_raised(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::SeqCst)
+    }
+}
+
+impl PartialEq for Interrupt {
+    /// Two interrupts are equal when they share the flag.
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
 /// Solver settings. Build with [`Settings::default`] and the `with_*`
 /// methods, then [`Settings::validate`] (done by [`crate::solve`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -135,6 +165,9 @@ pub struct Settings {
     /// (about a second at most).
     #[serde(default = "default_enumeration_budget")]
     pub enumeration_budget: u64,
+    /// A flag that stops the search when raised. Default: none.
+    #[serde(skip)]
+    pub interrupt: Option<Interrupt>,
 }
 
 fn default_enumeration_budget() -> u64 {
@@ -163,6 +196,7 @@ impl Default for Settings {
             heuristic_frequency: 10,
             verbosity: Verbosity::Quiet,
             enumeration_budget: default_enumeration_budget(),
+            interrupt: None,
         }
     }
 }
@@ -223,6 +257,12 @@ impl Settings {
         self.heuristics = enabled;
         self
     }
+    /// Sets [`Settings::interrupt`].
+    pub fn with_interrupt(mut self, interrupt: Interrupt) -> Self {
+        self.interrupt = Some(interrupt);
+        self
+    }
+
     /// Sets [`Settings::enumeration_budget`] (0 disables the enumeration).
     pub fn with_enumeration_budget(mut self, budget: u64) -> Self {
         self.enumeration_budget = budget;

@@ -14,7 +14,7 @@ use covertour::generate::{generate, GeneratedRoute, GeneratorConfig};
 use covertour::io::milp::{build_milp, write_milp_file, MilpFormat};
 use covertour::settings::{Backend, Branching, CutPolicy, NodeSelection, Settings, Verbosity};
 use covertour::{io, Solution};
-use errors::one_line;
+use errors::{interrupt, one_line};
 
 /// Exact branch-and-cut for probabilistic set cover with an embedded TSP.
 #[derive(Parser)]
@@ -150,7 +150,9 @@ struct LimitOptions {
 impl LimitOptions {
     /// Applies the limits to settings.
     fn apply(&self, mut settings: Settings) -> Result<Settings> {
-        settings = settings.with_gap_limit(self.gap);
+        settings = settings
+            .with_gap_limit(self.gap)
+            .with_interrupt(interrupt());
         if let Some(seconds) = self.time_limit {
             let limit = Duration::try_from_secs_f64(seconds)
                 .with_context(|| format!("--time-limit {seconds} is not a valid duration"))?;

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
-use errors::one_line;
+use errors::{interrupt, one_line};
 use rhtp::plan::{build_instance, plan, Plan, Request};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::scene::{Refinement, Scene};
@@ -174,7 +174,7 @@ fn print_plan(plan: &Plan, scene: &Scene) {
 }
 
 fn settings(time_limit: Option<f64>) -> Result<Settings> {
-    let mut settings = Settings::default();
+    let mut settings = Settings::default().with_interrupt(interrupt());
     if let Some(seconds) = time_limit {
         anyhow::ensure!(
             seconds.is_finite() && seconds > 0.0,
@@ -393,6 +393,13 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
         })
     });
     bar.finish_and_clear();
+    if interrupt().is_raised() {
+        eprintln!(
+            "interrupted: {} of {} runs complete; the outputs hold complete runs only",
+            records.len() / 2,
+            total
+        );
+    }
     let seconds = clock.elapsed().as_secs_f64();
     let (sweep_name, sweep_label, sweep): (&str, &str, fn(&experiment::RunRecord) -> f64) =
         match options.sweep {
