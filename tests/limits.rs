@@ -113,3 +113,22 @@ fn a_gap_limit_stops_within_the_gap() {
     }
     assert!(hit >= 1, "the gap limit was never the reason to stop");
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_memory_limit_returns_the_incumbent_and_a_valid_bound() {
+    // One byte: any process is above it, so the search stops at its first
+    // check, after the heuristics, with a valid bound.
+    let mut hit = 0;
+    for seed in 0..4 {
+        for route in routes() {
+            let settings = Settings::default()
+                .with_enumeration_budget(0)
+                .with_memory_limit(1);
+            if check_limited(&instance(seed, route), &settings, Status::MemoryLimit) {
+                hit += 1;
+            }
+        }
+    }
+    assert!(hit >= 6, "the memory limit was hit only {hit} times");
+}

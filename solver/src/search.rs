@@ -61,6 +61,16 @@ pub fn solve(instance: &Instance, settings: &Settings) -> Result<Solution, Setti
     Ok(Search::new(instance, settings).run())
 }
 
+/// The process's resident memory in bytes (Linux `/proc/self/statm`,
+/// assuming 4 KiB pages), or `None` where it cannot be read.
+fn resident_memory() -> Option<u64> {
+    /// Page size assumed for `statm` (the size on the platforms this runs on).
+    const PAGE_BYTES: u64 = 4096;
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * PAGE_BYTES)
+}
+
 /// Solves an instance with a relaxation backend of the caller's (for
 /// backends outside this crate, and for tests that inject failures through
 /// the [`Relaxation`] trait); `settings.backend` is then ignored.
@@ -268,6 +278,12 @@ impl<'a> Search<'a> {
         if let Some(limit) = self.settings.node_limit {
             if self.stats.nodes >= limit {
                 self.limit_hit = Some(Status::NodeLimit);
+                return true;
+            }
+        }
+        if let Some(limit) = self.settings.memory_limit {
+            if resident_memory().is_some_and(|bytes| bytes > limit) {
+                self.limit_hit = Some(Status::MemoryLimit);
                 return true;
             }
         }

@@ -168,6 +168,12 @@ pub struct Settings {
     /// A flag that stops the search when raised. Default: none.
     #[serde(skip)]
     pub interrupt: Option<Interrupt>,
+    /// Stop with [`crate::Status::MemoryLimit`] once the process's resident
+    /// memory exceeds this many bytes (read from `/proc/self/statm`, checked
+    /// with the other limits; on systems without it the limit is not
+    /// enforced). Default: none.
+    #[serde(default)]
+    pub memory_limit: Option<u64>,
 }
 
 fn default_enumeration_budget() -> u64 {
@@ -197,6 +203,7 @@ impl Default for Settings {
             verbosity: Verbosity::Quiet,
             enumeration_budget: default_enumeration_budget(),
             interrupt: None,
+            memory_limit: None,
         }
     }
 }
@@ -257,6 +264,12 @@ impl Settings {
         self.heuristics = enabled;
         self
     }
+    /// Sets [`Settings::memory_limit`] (bytes of resident memory).
+    pub fn with_memory_limit(mut self, bytes: u64) -> Self {
+        self.memory_limit = Some(bytes);
+        self
+    }
+
     /// Sets [`Settings::interrupt`].
     pub fn with_interrupt(mut self, interrupt: Interrupt) -> Self {
         self.interrupt = Some(interrupt);

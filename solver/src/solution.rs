@@ -17,6 +17,8 @@ pub enum Status {
     NodeLimit,
     /// The requested gap was reached.
     GapLimit,
+    /// The memory limit was hit; the best route so far (if any) is returned.
+    MemoryLimit,
     /// The caller asked the search to stop ([`crate::settings::Interrupt`],
     /// e.g. Ctrl-C); the best route so far (if any) is returned.
     Interrupted,

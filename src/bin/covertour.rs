@@ -145,6 +145,10 @@ struct LimitOptions {
     /// Stop at this relative gap (default 0: prove optimality).
     #[arg(long, default_value_t = 0.0)]
     gap: f64,
+    /// Stop when the process's resident memory exceeds this many MiB
+    /// (default: none; Linux only).
+    #[arg(long, value_name = "MIB")]
+    memory_limit: Option<u64>,
 }
 
 impl LimitOptions {
@@ -160,6 +164,9 @@ impl LimitOptions {
         }
         if let Some(limit) = self.node_limit {
             settings = settings.with_node_limit(limit);
+        }
+        if let Some(mebibytes) = self.memory_limit {
+            settings = settings.with_memory_limit(mebibytes.saturating_mul(1 << 20));
         }
         settings.validate()?;
         Ok(settings)
