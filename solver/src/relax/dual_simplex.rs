@@ -808,33 +808,40 @@ impl DualSimplex {
     /// The Lagrangian bound at the current row duals over this problem's
     /// own rows and bounds (see [`safe_bound`]).
     pub fn safe_bound(&self) -> f64 {
-        let mut reduced = self.costs.clone();
-        let mut bound = 0.0;
+        self.row_lagrangian(self.costs.clone(), &self.logical.reduced)
+    }
+
+    /// `sum_rows min over the row's range of y_i * activity + sum_cols min
+    /// over the column's bounds of r_j * x_j` with `r = start - A^T y`, after
+    /// dropping multiplier entries of the wrong sign for their row (a free
+    /// row gets multiplier 0). With `start` the costs this is the Lagrangian
+    /// bound; with zeros, the Farkas slope of the direction `y`.
+    fn row_lagrangian(&self, mut reduced: Vec<f64>, multipliers: &[f64]) -> f64 {
+        let mut total = 0.0;
         for (row, data) in self.rows.iter().enumerate() {
-            let dual = self.logical.reduced[row];
-            let dual = if data.upper.is_infinite() {
-                dual.max(0.0)
-            } else if data.lower.is_infinite() {
-                dual.min(0.0)
-            } else {
-                dual
-            };
-            if dual == 0.0 {
+            let mut value = multipliers[row];
+            if data.upper.is_infinite() {
+                value = value.max(0.0);
+            }
+            if data.lower.is_infinite() {
+                value = value.min(0.0);
+            }
+            if value == 0.0 {
                 continue;
             }
-            bound += box_minimum(dual, data.lower, data.upper);
+            total += box_minimum(value, data.lower, data.upper);
             for &(column, coefficient) in &data.terms {
-                reduced[column] -= dual * coefficient;
+                reduced[column] -= value * coefficient;
             }
         }
         for (column, &value) in reduced.iter().enumerate() {
-            bound += box_minimum(
+            total += box_minimum(
                 value,
                 self.structural.lower[column],
                 self.structural.upper[column],
             );
         }
-        bound
+        total
     }
 
     // ----- variable access -------------------------------------------------
@@ -1211,33 +1218,7 @@ impl DualSimplex {
     /// this problem's true bounds (after dropping entries of the wrong sign
     /// for their row): a positive value proves infeasibility.
     pub fn farkas_slope(&self, ray: &[f64]) -> f64 {
-        let ray = normalised(ray);
-        let mut slope = 0.0;
-        let mut reduced = vec![0.0; self.costs.len()];
-        for (row, data) in self.rows.iter().enumerate() {
-            let mut value = ray[row];
-            if data.upper.is_infinite() {
-                value = value.max(0.0);
-            }
-            if data.lower.is_infinite() {
-                value = value.min(0.0);
-            }
-            if value == 0.0 {
-                continue;
-            }
-            slope += box_minimum(value, data.lower, data.upper);
-            for &(column, coefficient) in &data.terms {
-                reduced[column] -= value * coefficient;
-            }
-        }
-        for (column, &value) in reduced.iter().enumerate() {
-            slope += box_minimum(
-                value,
-                self.structural.lower[column],
-                self.structural.upper[column],
-            );
-        }
-        slope
+        self.row_lagrangian(vec![0.0; self.costs.len()], &normalised(ray))
     }
 
     /// Solves from the current basis. See [`SimplexStatus`].
