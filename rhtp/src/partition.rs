@@ -55,14 +55,26 @@ impl Raster {
     /// prior, clipped to the base area when the scene has one. It does not
     /// allocate: [`Raster::cell_count`] is what the memory budget checks.
     pub fn covering(scene: &Scene) -> Raster {
+        Raster::around_discs(
+            scene
+                .targets
+                .iter()
+                .map(|target| (target.center, scene.robot.reach_max + target.radius)),
+            scene,
+        )
+    }
+
+    /// The raster of the scene's resolution spanning the bounding box of
+    /// discs `(centre, radius)` (clipped to the base area when the scene has
+    /// one).
+    pub fn around_discs(discs: impl Iterator<Item = (Point, f64)>, scene: &Scene) -> Raster {
         let mut low = Point::new(f64::INFINITY, f64::INFINITY);
         let mut high = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for target in &scene.targets {
-            let outer = scene.robot.reach_max + target.radius;
-            low.x = low.x.min(target.center.x - outer);
-            low.y = low.y.min(target.center.y - outer);
-            high.x = high.x.max(target.center.x + outer);
-            high.y = high.y.max(target.center.y + outer);
+        for (center, radius) in discs {
+            low.x = low.x.min(center.x - radius);
+            low.y = low.y.min(center.y - radius);
+            high.x = high.x.max(center.x + radius);
+            high.y = high.y.max(center.y + radius);
         }
         Raster::spanning(low, high, scene)
     }
@@ -355,17 +367,12 @@ impl Partition {
 
 /// The raster covering the supports of a map's current beliefs.
 fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
-    let mut low = Point::new(f64::INFINITY, f64::INFINITY);
-    let mut high = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for target in map.targets() {
-        let (_, outer) = target.support();
-        let center = target.center();
-        low.x = low.x.min(center.x - outer);
-        low.y = low.y.min(center.y - outer);
-        high.x = high.x.max(center.x + outer);
-        high.y = high.y.max(center.y + outer);
-    }
-    Raster::spanning(low, high, scene)
+    Raster::around_discs(
+        map.targets()
+            .iter()
+            .map(|target| (target.center(), target.support().1)),
+        scene,
+    )
 }
 
 fn scan_row(
