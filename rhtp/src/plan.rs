@@ -261,6 +261,21 @@ pub fn plan(
     ptrm_seconds: f64,
 ) -> Result<Plan, PlanError> {
     let built = build_instance(request)?;
+    plan_built(request, &built, settings, ptrm_seconds)
+}
+
+/// Plans a request whose instance [`build_instance`] already built (so that
+/// a caller that also needs the partition, e.g. to draw it, builds it once).
+///
+/// # Errors
+/// [`PlanError::NoSolution`] when the solver stops at a limit without any
+/// route; invalid settings.
+pub fn plan_built(
+    request: &Request<'_>,
+    built: &PlanningInstance,
+    settings: &Settings,
+    ptrm_seconds: f64,
+) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     let solution = covertour::solve(&built.instance, settings)?;
     let solve_seconds = clock.elapsed().as_secs_f64();

@@ -11,7 +11,7 @@ mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
 use errors::{interrupt, one_line};
-use rhtp::plan::{build_instance, plan, Plan, Request};
+use rhtp::plan::{build_instance, plan, plan_built, Plan, Request};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::scene::{Refinement, Scene};
 
@@ -201,10 +201,11 @@ fn run(cli: Cli) -> Result<()> {
             let map = ReachabilityMap::initial(&scene);
             let ptrm_seconds = clock.elapsed().as_secs_f64();
             let request = Request::initial(&scene, &map);
-            let plan = plan(&request, &settings, ptrm_seconds)
+            let built = build_instance(&request)
+                .with_context(|| format!("{}: cannot plan", path.display()))?;
+            let plan = plan_built(&request, &built, &settings, ptrm_seconds)
                 .with_context(|| format!("{}: cannot plan", path.display()))?;
             if let Some(svg_path) = svg {
-                let built = build_instance(&request)?;
                 let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan));
                 std::fs::write(&svg_path, drawing)
                     .with_context(|| format!("cannot write {}", svg_path.display()))?;
