@@ -72,15 +72,6 @@ impl Formulation {
             let lower = if instance.is_required(node) { 1.0 } else { 0.0 };
             model.add_column(cost, lower, 1.0);
         }
-        let mut edges = Vec::with_capacity(node_count * node_count.saturating_sub(1) / 2);
-        for first in 0..node_count {
-            for second in first + 1..node_count {
-                let cost = instance.travel_weight() * instance.distance(first, second);
-                note(cost);
-                edges.push((first, second));
-                model.add_column(cost, 0.0, 1.0);
-            }
-        }
         let clusters: Vec<Vec<usize>> = instance
             .targets()
             .iter()
@@ -91,6 +82,22 @@ impl Formulation {
         for (index, members) in clusters.iter().enumerate() {
             for &member in members {
                 cluster_of[member].get_or_insert(index);
+            }
+        }
+        let conflicts = conflicting_pairs(node_count, &clusters);
+        let mut edges = Vec::with_capacity(node_count * node_count.saturating_sub(1) / 2);
+        for first in 0..node_count {
+            for second in first + 1..node_count {
+                let cost = instance.travel_weight() * instance.distance(first, second);
+                note(cost);
+                edges.push((first, second));
+                // Presolve: no route visits both ends of a conflicting pair.
+                let upper = if conflicts[first * node_count + second] {
+                    0.0
+                } else {
+                    1.0
+                };
+                model.add_column(cost, 0.0, upper);
             }
         }
         let mut formulation = Formulation {
@@ -300,6 +307,23 @@ impl Formulation {
 
 /// The anchor of the subtour cuts: the virtual root of a path, the depot, a
 /// mandatory node, the smallest exactly-one cluster, or none.
+/// Per ordered pair of nodes (row-major, `node_count` squared), whether
+/// the two nodes share an exactly-one cluster, so that no route visits both
+/// and the edge between them is never travelled.
+fn conflicting_pairs(node_count: usize, clusters: &[Vec<usize>]) -> Vec<bool> {
+    let mut conflicts = vec![false; node_count * node_count];
+    for members in clusters {
+        for &first in members {
+            for &second in members {
+                if first != second {
+                    conflicts[first * node_count + second] = true;
+                }
+            }
+        }
+    }
+    conflicts
+}
+
 fn choose_root(instance: &Instance) -> Root {
     match instance.route() {
         RouteKind::Path { start, end } => Root::Virtual { start, end },

@@ -17,7 +17,8 @@ use crate::branch::{
     INTEGRALITY_TOLERANCE,
 };
 use crate::cuts::{
-    separate_edge_node, separate_subtours, CutOrigin, SubtourCut, CUT_VIOLATION_TOLERANCE,
+    separate_edge_node, separate_node_cluster, separate_subtours, CutOrigin, SubtourCut,
+    CUT_VIOLATION_TOLERANCE,
 };
 use crate::formulation::{Formulation, Root};
 use crate::heur;
@@ -840,6 +841,11 @@ impl<'a> Search<'a> {
                 }
                 rows.push(row);
             }
+        }
+        if fractional_allowed {
+            let cluster_rows = separate_node_cluster(formulation, values, limit);
+            self.stats.cuts_subtour_fractional += cluster_rows.len() as u64;
+            rows.extend(cluster_rows);
         }
         if rows.is_empty() && (fractional_allowed || integral) {
             let edge_rows = separate_edge_node(formulation, values, limit);

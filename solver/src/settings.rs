@@ -134,7 +134,7 @@ pub struct Settings {
     /// A cut row slack in this many consecutive relaxation solves leaves the
     /// LP for the cut pool (with a backend that removes rows in place:
     /// [`Backend::DualSimplex`]); pool rows are re-checked for violation
-    /// before new cuts are separated. 0 keeps every row. Default: 10.
+    /// before new cuts are separated. 0 keeps every row. Default: 5.
     pub pool_age: u32,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
@@ -147,7 +147,7 @@ pub struct Settings {
     pub max_root_rounds: u32,
     /// Maximum cut rounds at other nodes. Default: 10.
     pub max_node_rounds: u32,
-    /// Maximum cuts added per round. Default: 50.
+    /// Maximum cuts added per round. Default: 100.
     pub max_cuts_per_round: usize,
     /// Number of strong-branching observations after which a variable's
     /// pseudocost counts as reliable (reliability branching). Default: 4.
@@ -190,13 +190,13 @@ impl Default for Settings {
             branching: Branching::Reliability,
             backend: Backend::DualSimplex,
             candidate_neighbours: 10,
-            pool_age: 10,
+            pool_age: 5,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,
             max_root_rounds: 200,
             max_node_rounds: 10,
-            max_cuts_per_round: 50,
+            max_cuts_per_round: 100,
             reliability_threshold: 4,
             strong_candidates: 8,
             heuristic_frequency: 10,

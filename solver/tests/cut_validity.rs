@@ -1,8 +1,11 @@
 //! Every separated cut is violated by the point it was separated from, and
 //! no separated cut removes a feasible route (checked against every route of
-//! small random instances).
+//! small random instances); no edge the formulation's presolve closes is
+//! travelled by a feasible route.
 
-use covertour::cuts::{separate_edge_node, separate_subtours, CUT_VIOLATION_TOLERANCE};
+use covertour::cuts::{
+    separate_edge_node, separate_node_cluster, separate_subtours, CUT_VIOLATION_TOLERANCE,
+};
 use covertour::formulation::Formulation;
 use covertour::generate::{random_instance, Rng};
 use covertour::model::{Instance, RouteKind};
@@ -138,7 +141,86 @@ proptest! {
                     .collect();
                 check_rows(&subtours, point, &feasible)?;
                 check_rows(&separate_edge_node(&formulation, point, 50), point, &feasible)?;
+                check_rows(&separate_node_cluster(&formulation, point, 50), point, &feasible)?;
             }
         }
+    }
+
+    #[test]
+    fn presolve_closes_only_edges_no_route_travels(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
+        let instance = random_instance(count, kind, seed);
+        let formulation = Formulation::new(&instance);
+        for route in all_routes(&instance) {
+            let closed = !matches!(instance.route(), RouteKind::Path { .. });
+            let mut pairs: Vec<(usize, usize)> = route.windows(2).map(|w| (w[0], w[1])).collect();
+            if closed && route.len() >= 2 {
+                pairs.push((route[route.len() - 1], route[0]));
+            }
+            for (a, b) in pairs {
+                let column = formulation.edge_column(formulation.edge_between(a, b));
+                prop_assert!(
+                    formulation.model.upper[column] >= 1.0,
+                    "route {route:?} travels the closed edge {a}-{b}"
+                );
+            }
+        }
+    }
+}
+
+/// A point where node 0 sends both its edges into the exactly-one cluster
+/// {1, 2} gets the node-cluster cut, which every route satisfies.
+#[test]
+fn a_node_with_both_edges_into_one_cluster_is_cut() {
+    use covertour::model::{Demand, Distances, Node, Target};
+    let count = 5;
+    let instance = Instance::new(
+        "node-cluster",
+        RouteKind::FreeTour,
+        (0..count).map(|_| Node::with_cost(0.0)).collect(),
+        Distances::Matrix(
+            vec![vec![1.0; count]; count]
+                .into_iter()
+                .enumerate()
+                .map(|(i, mut row)| {
+                    row[i] = 0.0;
+                    row
+                })
+                .collect(),
+        ),
+        1.0,
+        vec![
+            Target {
+                demand: Demand::ExactlyOne,
+                cover: vec![(1, 0.0), (2, 0.0)],
+            },
+            Target {
+                demand: Demand::ExactlyOne,
+                cover: vec![(0, 0.0), (3, 0.0)],
+            },
+            Target {
+                demand: Demand::ExactlyOne,
+                cover: vec![(4, 0.0)],
+            },
+        ],
+    )
+    .expect("valid instance");
+    let formulation = Formulation::new(&instance);
+    let mut point = vec![0.0; formulation.model.column_count()];
+    for node in [0, 1, 2, 3] {
+        point[node] = 0.5;
+    }
+    point[0] = 1.0;
+    for (a, b) in [(0, 1), (0, 2)] {
+        point[formulation.edge_column(formulation.edge_between(a, b))] = 1.0;
+    }
+    let rows = separate_node_cluster(&formulation, &point, 10);
+    assert_eq!(rows.len(), 1, "one cut: {rows:?}");
+    assert!(rows[0].violation(&point) > 0.5);
+    for route in all_routes(&instance)
+        .into_iter()
+        .filter(|route| route.len() >= 3)
+    {
+        let route_point = point_of(&formulation, std::slice::from_ref(&route), None);
+        assert!(rows[0].violation(&route_point) <= 1e-9, "{route:?}");
     }
 }

@@ -84,8 +84,13 @@ pub fn separate_subtours(
     limit: usize,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let mut found = component_cuts(formulation, values, limit);
-    if found.is_empty() && fractional {
-        found = minimum_cuts(formulation, values, limit);
+    if fractional && found.len() < limit {
+        for entry in minimum_cuts(formulation, values, limit - found.len()) {
+            if !found.iter().any(|known| known.0 == entry.0) {
+                found.push(entry);
+            }
+        }
+        other_root_cuts(formulation, values, limit, &mut found);
     }
     found
 }
@@ -344,4 +349,158 @@ pub fn separate_edge_node(formulation: &Formulation, values: &[f64], limit: usiz
         }
     }
     rows
+}
+
+/// The node-cluster cuts `x(j : C) <= phi_j` that `values` violates, at
+/// most `limit` of them: a route through at least three nodes leaves a
+/// node `j` along two edges to distinct nodes, and at most one member of an
+/// exactly-one cluster `C` is visited, so at most one of `j`'s edges goes
+/// into `C`. (Members of `C` itself have no edge into `C`: the formulation
+/// fixes those edges at 0.)
+pub fn separate_node_cluster(
+    formulation: &Formulation,
+    values: &[f64],
+    limit: usize,
+) -> Vec<LpRow> {
+    let mut rows = Vec::new();
+    if formulation.clusters.is_empty() {
+        return rows;
+    }
+    let count = formulation.node_count;
+    let mut incident: Vec<Vec<(usize, usize)>> = vec![Vec::new(); count];
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let column = formulation.edge_column(edge);
+        if values[column] > SUPPORT_EPSILON {
+            incident[first].push((second, column));
+            incident[second].push((first, column));
+        }
+    }
+    let mut into_cluster = vec![0.0; formulation.clusters.len()];
+    let mut touched: Vec<usize> = Vec::new();
+    for (node, edges) in incident.iter().enumerate() {
+        if edges.len() < 2 {
+            continue;
+        }
+        for &(other, column) in edges {
+            if let Some(cluster) = formulation.cluster_of[other] {
+                if into_cluster[cluster] == 0.0 {
+                    touched.push(cluster);
+                }
+                into_cluster[cluster] += values[column];
+            }
+        }
+        for &cluster in &touched {
+            if into_cluster[cluster] > values[node] + CUT_VIOLATION_TOLERANCE && rows.len() < limit
+            {
+                let members = &formulation.clusters[cluster];
+                let mut terms: Vec<(usize, f64)> = members
+                    .iter()
+                    .filter(|&&member| member != node)
+                    .map(|&member| {
+                        (
+                            formulation.edge_column(formulation.edge_between(node, member)),
+                            1.0,
+                        )
+                    })
+                    .collect();
+                terms.push((node, -1.0));
+                rows.push(LpRow {
+                    terms,
+                    sense: RowSense::LessEqual,
+                    rhs: 0.0,
+                });
+            }
+            into_cluster[cluster] = 0.0;
+        }
+        touched.clear();
+    }
+    rows
+}
+
+/// Minimum cuts from other exactly-one clusters than the formulation's
+/// root, when the root is a cluster: a set `S` that misses any cluster
+/// must be entered and left, so the cuts of sets that split the root
+/// cluster are found from a cluster they miss. Clusters are tried in
+/// decreasing order of their largest `phi` until `found` holds `limit`
+/// cuts.
+fn other_root_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+) {
+    let Root::Set(root) = &formulation.root else {
+        return;
+    };
+    if !formulation.clusters.iter().any(|members| members == root) {
+        return;
+    }
+    let count = formulation.node_count;
+    let mut base = FlowNetwork::new(count + 1);
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let value = values[formulation.edge_column(edge)];
+        if value > SUPPORT_EPSILON {
+            base.add_edge(first, second, value);
+        }
+    }
+    let largest = |members: &[usize]| {
+        members
+            .iter()
+            .map(|&node| values[node])
+            .fold(0.0f64, f64::max)
+    };
+    let mut order: Vec<usize> = (0..formulation.clusters.len())
+        .filter(|&cluster| formulation.clusters[cluster] != *root)
+        .collect();
+    order.sort_by(|&a, &b| {
+        largest(&formulation.clusters[b])
+            .total_cmp(&largest(&formulation.clusters[a]))
+            .then(a.cmp(&b))
+    });
+    let source = count;
+    for &cluster in &order {
+        if found.len() >= limit {
+            return;
+        }
+        let members = &formulation.clusters[cluster];
+        let mut network = base.clone();
+        for &member in members {
+            network.add_edge(source, member, f64::INFINITY);
+        }
+        let mut sinks: Vec<usize> = (0..count)
+            .filter(|node| values[*node] > SUPPORT_EPSILON && !members.contains(node))
+            .collect();
+        sinks.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+        let mut covered = vec![false; count];
+        for sink in sinks {
+            if found.len() >= limit {
+                return;
+            }
+            if covered[sink] {
+                continue;
+            }
+            let threshold = 2.0 * values[sink];
+            if threshold <= CUT_VIOLATION_TOLERANCE {
+                continue;
+            }
+            network.reset();
+            let flow = network.max_flow(source, sink, threshold);
+            if flow >= threshold - CUT_VIOLATION_TOLERANCE {
+                continue;
+            }
+            let source_side = network.source_side(source);
+            let set: Vec<usize> = (0..count).filter(|&node| !source_side[node]).collect();
+            for &node in &set {
+                covered[node] = true;
+            }
+            let strong = strongest(&set, values).unwrap_or(sink);
+            let anchor = formulation.anchor_set(&set, strong);
+            let cut = SubtourCut {
+                set,
+                anchor,
+                partner: None,
+            };
+            accept(formulation, values, cut, CutOrigin::MinimumCut, found);
+        }
+    }
 }
