@@ -16,6 +16,7 @@ use crate::branch::{
     rule_for, BranchContext, BranchingResult, BranchingRule, Candidate, ProbeResult, Pseudocosts,
     INTEGRALITY_TOLERANCE,
 };
+use crate::cuts::blossom::separate_blossoms;
 use crate::cuts::{
     separate_edge_node, separate_node_cluster, separate_subtours, CutOrigin, SubtourCut,
     CUT_VIOLATION_TOLERANCE,
@@ -356,7 +357,7 @@ impl<'a> Search<'a> {
         let solution = Solution::from_route(instance, status, route, bound, self.stats.clone());
         self.log(|| {
             format!(
-                "status {:?}  objective {:?}  bound {:.9}  nodes {}  lp solves {}  cuts {}+{}+{}  time {:.3}s",
+                "status {:?}  objective {:?}  bound {:.9}  nodes {}  lp solves {}  cuts {}+{}+{}+{}+{}  time {:.3}s",
                 solution.status,
                 solution.objective,
                 solution.bound,
@@ -365,6 +366,8 @@ impl<'a> Search<'a> {
                 solution.stats.cuts_subtour_integer,
                 solution.stats.cuts_subtour_fractional,
                 solution.stats.cuts_coverage,
+                solution.stats.cuts_node_cluster,
+                solution.stats.cuts_blossom,
                 solution.stats.time_seconds
             )
         });
@@ -844,8 +847,11 @@ impl<'a> Search<'a> {
         }
         if fractional_allowed {
             let cluster_rows = separate_node_cluster(formulation, values, limit);
-            self.stats.cuts_subtour_fractional += cluster_rows.len() as u64;
+            self.stats.cuts_node_cluster += cluster_rows.len() as u64;
             rows.extend(cluster_rows);
+            let blossoms = separate_blossoms(formulation, values, limit);
+            self.stats.cuts_blossom += blossoms.len() as u64;
+            rows.extend(blossoms);
         }
         if rows.is_empty() && (fractional_allowed || integral) {
             let edge_rows = separate_edge_node(formulation, values, limit);

@@ -37,6 +37,12 @@ pub struct Stats {
     pub cuts_subtour_fractional: u64,
     /// Coverage cover cuts (a selection that misses a demand).
     pub cuts_coverage: u64,
+    /// Node-cluster cuts `x(j : C) <= phi_j` of exactly-one clusters.
+    #[serde(default)]
+    pub cuts_node_cluster: u64,
+    /// Blossom inequalities (combs with single-edge teeth).
+    #[serde(default)]
+    pub cuts_blossom: u64,
     /// Lower bound at the end of the root node.
     pub root_bound: f64,
     /// Wall time in seconds.

@@ -3,6 +3,7 @@
 //! small random instances); no edge the formulation's presolve closes is
 //! travelled by a feasible route.
 
+use covertour::cuts::blossom::{blossom_row, separate_blossoms};
 use covertour::cuts::{
     separate_edge_node, separate_node_cluster, separate_subtours, CUT_VIOLATION_TOLERANCE,
 };
@@ -142,6 +143,52 @@ proptest! {
                 check_rows(&subtours, point, &feasible)?;
                 check_rows(&separate_edge_node(&formulation, point, 50), point, &feasible)?;
                 check_rows(&separate_node_cluster(&formulation, point, 50), point, &feasible)?;
+                check_rows(&separate_blossoms(&formulation, point, 50), point, &feasible)?;
+            }
+        }
+    }
+
+    /// Any handle whose virtual degree is even, with any odd number (at
+    /// least three) of edges leaving it as teeth, gives a row that every
+    /// route satisfies, whether or not the separator would pick it.
+    #[test]
+    fn every_blossom_row_is_valid(count in 4usize..=6, kind in 0u8..3, seed in any::<u64>()) {
+        let instance = random_instance(count, kind, seed);
+        let formulation = Formulation::new(&instance);
+        let feasible: Vec<Vec<f64>> = all_routes(&instance)
+            .into_iter()
+            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
+            .map(|route| match instance.route() {
+                RouteKind::Path { .. } => point_of(&formulation, &[], Some(&route)),
+                _ => point_of(&formulation, &[route], None),
+            })
+            .collect();
+        let mut rng = Rng::new(seed ^ 0xb105);
+        for _ in 0..8 {
+            let handle: Vec<bool> = (0..count).map(|_| rng.below(2) == 0).collect();
+            let virtual_degree: f64 = (0..count)
+                .filter(|&node| handle[node])
+                .map(|node| formulation.virtual_degree(node))
+                .sum();
+            if virtual_degree % 2.0 != 0.0 {
+                continue;
+            }
+            let leaving: Vec<usize> = (0..formulation.edges.len())
+                .filter(|&edge| {
+                    let (a, b) = formulation.edges[edge];
+                    handle[a] != handle[b]
+                })
+                .collect();
+            let mut teeth: Vec<usize> = leaving.into_iter().filter(|_| rng.below(2) == 0).collect();
+            if teeth.len().is_multiple_of(2) {
+                teeth.pop();
+            }
+            if teeth.len() < 3 {
+                continue;
+            }
+            let row = blossom_row(&formulation, &handle, &teeth);
+            for route_point in &feasible {
+                prop_assert!(row.violation(route_point) <= 1e-9, "blossom removes a route: {row:?}");
             }
         }
     }
@@ -222,5 +269,73 @@ fn a_node_with_both_edges_into_one_cluster_is_cut() {
     {
         let route_point = point_of(&formulation, std::slice::from_ref(&route), None);
         assert!(rows[0].violation(&route_point) <= 1e-9, "{route:?}");
+    }
+}
+
+/// The classic fractional 2-matching: two triangles at 1/2 joined by three
+/// edges at 1. It meets every subtour cut and is cut by the blossom on one
+/// triangle with the three joining edges as teeth, which no tour violates
+/// (checked for the TSP and for a free tour of optional nodes).
+#[test]
+fn two_half_triangles_joined_by_three_edges_get_a_blossom() {
+    use covertour::model::{Distances, Node};
+    let count = 6;
+    let matrix: Vec<Vec<f64>> = (0..count)
+        .map(|row| {
+            (0..count)
+                .map(|col| if row == col { 0.0 } else { 1.0 })
+                .collect()
+        })
+        .collect();
+    for mandatory in [true, false] {
+        let nodes = (0..count)
+            .map(|_| Node {
+                mandatory,
+                ..Node::with_cost(1.0)
+            })
+            .collect();
+        let instance = Instance::new(
+            "blossom",
+            RouteKind::FreeTour,
+            nodes,
+            Distances::Matrix(matrix.clone()),
+            1.0,
+            Vec::new(),
+        )
+        .expect("valid instance");
+        let formulation = Formulation::new(&instance);
+        let mut point = vec![0.0; formulation.model.column_count()];
+        point[..count].iter_mut().for_each(|value| *value = 1.0);
+        for (a, b, value) in [
+            (0, 1, 0.5),
+            (1, 2, 0.5),
+            (0, 2, 0.5),
+            (3, 4, 0.5),
+            (4, 5, 0.5),
+            (3, 5, 0.5),
+            (0, 3, 1.0),
+            (1, 4, 1.0),
+            (2, 5, 1.0),
+        ] {
+            point[formulation.edge_column(formulation.edge_between(a, b))] = value;
+        }
+        assert!(separate_subtours(&formulation, &point, true, 50).is_empty());
+        let rows = separate_blossoms(&formulation, &point, 50);
+        assert!(!rows.is_empty(), "no blossom found");
+        for row in &rows {
+            // 1 in the crossing form, 1/2 in the form over the handle's edges.
+            assert!(row.violation(&point) >= 0.5 - 1e-9, "{row:?}");
+        }
+        let routes: Vec<Vec<usize>> = all_routes(&instance)
+            .into_iter()
+            .filter(|route| route.len() >= 3)
+            .collect();
+        assert!(!routes.is_empty());
+        for route in routes {
+            let route_point = point_of(&formulation, std::slice::from_ref(&route), None);
+            for row in &rows {
+                assert!(row.violation(&route_point) <= 1e-9, "{route:?} {row:?}");
+            }
+        }
     }
 }

@@ -1,8 +1,10 @@
 //! Separation of generalized subtour elimination cuts: exactly on integer
 //! points (connected components of the support graph) and on fractional
 //! points (minimum cuts from the root), plus the two-node cuts
-//! `xi_jk <= phi_k`.
+//! `xi_jk <= phi_k`, the node-cluster cuts `x(j : C) <= phi_j` of
+//! exactly-one clusters and blossom inequalities ([`blossom`]).
 
+pub mod blossom;
 pub mod maxflow;
 
 use crate::formulation::{Formulation, Root};

@@ -239,7 +239,11 @@ struct Run {
 impl Run {
     fn cuts(&self) -> u64 {
         let stats = &self.solution.stats;
-        stats.cuts_subtour_integer + stats.cuts_subtour_fractional + stats.cuts_coverage
+        stats.cuts_subtour_integer
+            + stats.cuts_subtour_fractional
+            + stats.cuts_coverage
+            + stats.cuts_node_cluster
+            + stats.cuts_blossom
     }
 
     fn root_gap(&self) -> Option<f64> {
