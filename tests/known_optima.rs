@@ -9,25 +9,6 @@ use std::path::{Path, PathBuf};
 
 use covertour::{io, solve, Settings, Status};
 
-/// Instances this version does not yet prove optimal in CI time (see the
-/// README's measured table). They are run with [`SLOW_TIME_LIMIT`] and the
-/// test checks what a limit-stopped run promises: a legal route no better
-/// than the optimum and a bound no larger than it. The test names each of
-/// them in its output.
-const SLOW: &[&str] = &[
-    "pr76",
-    "14st70",
-    "16eil76",
-    "16pr76",
-    "20kroA100",
-    "20rat99",
-    "21eil101",
-    "21lin105",
-];
-
-/// Time limit of the [`SLOW`] instances, in seconds.
-const SLOW_TIME_LIMIT: f64 = 4.0;
-
 /// Relative tolerance when comparing a real-valued optimum with the table
 /// (the RHTP values are printed with 9 decimals).
 const VALUE_TOLERANCE: f64 = 1e-6;
@@ -77,13 +58,7 @@ fn check_folder(folder: &str, value_column: &str, extension: &str) {
     for row in rows {
         let file = folder_path.join(format!("{}.{extension}", row.name));
         let instance = io::read_instance_file(&file).expect("readable instance");
-        let slow = SLOW.contains(&row.name.as_str());
-        let settings = if slow {
-            Settings::default().with_time_limit(std::time::Duration::from_secs_f64(SLOW_TIME_LIMIT))
-        } else {
-            Settings::default()
-        };
-        let solution = solve(&instance, &settings).expect("valid settings");
+        let solution = solve(&instance, &Settings::default()).expect("valid settings");
         let objective = solution.objective.unwrap_or(f64::NAN);
         eprintln!(
             "{:<28} {:>8} nodes  expected {:>14.6}  got {:>14.6}  {:?}  {} B&B nodes  {:.3} s",
@@ -97,20 +72,6 @@ fn check_folder(folder: &str, value_column: &str, extension: &str) {
         );
         instance.check_route(&solution.route).expect("legal route");
         let tolerance = VALUE_TOLERANCE * row.value.abs().max(1.0);
-        if slow {
-            eprintln!("  (not required to finish: checked bound <= optimum <= objective only)");
-            let sound = solution.bound <= row.value + tolerance
-                && (!row.proven || objective >= row.value - tolerance);
-            if !sound
-                || (solution.status == Status::Optimal && (objective - row.value).abs() > tolerance)
-            {
-                failures.push(format!(
-                    "{}: bound {} objective {objective} vs {}",
-                    row.name, solution.bound, row.value
-                ));
-            }
-            continue;
-        }
         let agrees = if row.proven {
             (objective - row.value).abs() <= tolerance
         } else {
