@@ -206,13 +206,7 @@ fn minimum_cuts(
     let count = formulation.node_count;
     // Vertex `count` is a super source for the virtual and set roots, vertex
     // `count + 1` a super sink standing for a whole exactly-one cluster.
-    let mut network = FlowNetwork::new(count + 2);
-    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
-        let value = values[formulation.edge_column(edge)];
-        if value > SUPPORT_EPSILON {
-            network.add_edge(first, second, value);
-        }
-    }
+    let mut network = support_network(formulation, values, 2);
     let (source, free_partner) = match &formulation.root {
         Root::Virtual { start, end } => {
             network.add_edge(count, *start, 1.0);
@@ -238,16 +232,59 @@ fn minimum_cuts(
         .filter(|&node| !is_root_node(formulation, node))
         .collect();
     order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
-    let mut covered = vec![false; count];
     let mut found = Vec::new();
-    for sink in order {
+    sink_cuts(
+        formulation,
+        values,
+        &mut network,
+        (source, free_partner),
+        &order,
+        limit,
+        &mut found,
+    );
+    if free_partner.is_none() {
+        cluster_cuts(formulation, values, &network, source, limit, &mut found);
+    }
+    found
+}
+
+/// The support graph of `values` as a flow network, with `extra` more
+/// vertices after the nodes (super sources and sinks).
+fn support_network(formulation: &Formulation, values: &[f64], extra: usize) -> FlowNetwork {
+    let mut network = FlowNetwork::new(formulation.node_count + extra);
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let value = values[formulation.edge_column(edge)];
+        if value > SUPPORT_EPSILON {
+            network.add_edge(first, second, value);
+        }
+    }
+    network
+}
+
+/// Minimum cuts from `source` (with, for a free tour, its `partner`: the
+/// same node) to each of `sinks` in turn, skipping sinks already inside a
+/// cut found here: the sink side `S` of a cut below `2 phi_sink` (with a
+/// partner: `2 (phi_sink + phi_partner - 1)`) gives the subtour cut of `S`,
+/// anchored at its strongest node. Stops when `found` holds `limit` cuts.
+fn sink_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    network: &mut FlowNetwork,
+    (source, partner): (usize, Option<usize>),
+    sinks: &[usize],
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+) {
+    let count = formulation.node_count;
+    let mut covered = vec![false; count];
+    for &sink in sinks {
         if found.len() >= limit {
-            break;
+            return;
         }
         if covered[sink] {
             continue;
         }
-        let threshold = match free_partner {
+        let threshold = match partner {
             Some(partner) => 2.0 * (values[sink] + values[partner] - 1.0),
             None => 2.0 * values[sink],
         };
@@ -269,14 +306,10 @@ fn minimum_cuts(
         let cut = SubtourCut {
             set,
             anchor,
-            partner: free_partner,
+            partner,
         };
-        accept(formulation, values, cut, CutOrigin::MinimumCut, &mut found);
+        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
     }
-    if free_partner.is_none() {
-        cluster_cuts(formulation, values, &network, source, limit, &mut found);
-    }
-    found
 }
 
 /// Cuts separating the root from a whole exactly-one cluster `C` (one of
@@ -438,13 +471,7 @@ fn other_root_cuts(
         return;
     }
     let count = formulation.node_count;
-    let mut base = FlowNetwork::new(count + 1);
-    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
-        let value = values[formulation.edge_column(edge)];
-        if value > SUPPORT_EPSILON {
-            base.add_edge(first, second, value);
-        }
-    }
+    let base = support_network(formulation, values, 1);
     let largest = |members: &[usize]| {
         members
             .iter()
@@ -473,36 +500,14 @@ fn other_root_cuts(
             .filter(|node| values[*node] > SUPPORT_EPSILON && !members.contains(node))
             .collect();
         sinks.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
-        let mut covered = vec![false; count];
-        for sink in sinks {
-            if found.len() >= limit {
-                return;
-            }
-            if covered[sink] {
-                continue;
-            }
-            let threshold = 2.0 * values[sink];
-            if threshold <= CUT_VIOLATION_TOLERANCE {
-                continue;
-            }
-            network.reset();
-            let flow = network.max_flow(source, sink, threshold);
-            if flow >= threshold - CUT_VIOLATION_TOLERANCE {
-                continue;
-            }
-            let source_side = network.source_side(source);
-            let set: Vec<usize> = (0..count).filter(|&node| !source_side[node]).collect();
-            for &node in &set {
-                covered[node] = true;
-            }
-            let strong = strongest(&set, values).unwrap_or(sink);
-            let anchor = formulation.anchor_set(&set, strong);
-            let cut = SubtourCut {
-                set,
-                anchor,
-                partner: None,
-            };
-            accept(formulation, values, cut, CutOrigin::MinimumCut, found);
-        }
+        sink_cuts(
+            formulation,
+            values,
+            &mut network,
+            (source, None),
+            &sinks,
+            limit,
+            found,
+        );
     }
 }
