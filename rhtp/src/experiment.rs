@@ -463,9 +463,17 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
         let xs: Vec<f64> = rows.iter().map(|row| row.x).collect();
         let (x_low, x_high) = xs
             .iter()
+            .filter(|x| x.is_finite())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &x| {
                 (low.min(x), high.max(x))
             });
+        // No rows (an experiment interrupted before its first complete
+        // run): empty panels over a unit range.
+        let (x_low, x_high) = if x_low <= x_high {
+            (x_low, x_high)
+        } else {
+            (0.0, 1.0)
+        };
         let pad = ((x_high - x_low) * 0.08).max(0.01);
         for (panel, (label, metric)) in panels.iter().zip(metrics) {
             let low = rows

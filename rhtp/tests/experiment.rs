@@ -2,7 +2,8 @@
 //! outputs, and the generated instance set as the issue describes it.
 
 use rhtp::experiment::{
-    density_scenes, records_csv, run, summarise, write_atomically, ExperimentScene, RunRecord,
+    density_scenes, plot_svg, records_csv, run, summarise, write_atomically, ExperimentScene,
+    RunRecord,
 };
 use rhtp::simulate::SimulationSettings;
 
@@ -103,4 +104,18 @@ fn outputs_are_written_atomically() {
         .filter(|name| name.to_string_lossy().contains("partial"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// An experiment interrupted before its first complete run has nothing to
+/// summarise: the figure is drawn with empty panels (this once never
+/// returned: the axis range of no values was infinite).
+#[test]
+fn an_empty_summary_still_plots() {
+    let svg = plot_svg(
+        &summarise(&[], |record| record.density as f64),
+        "x",
+        "empty",
+    )
+    .expect("an empty figure");
+    assert!(svg.contains("<svg"));
 }

@@ -156,7 +156,9 @@ impl OpenList {
 enum NodeOutcome {
     Done,
     Branch(Vec<TreeNode>),
-    Stopped,
+    /// A limit stopped the node's cut loop; the best bound its relaxations
+    /// reached so far (the node's own bound when none was solved).
+    Stopped(f64),
 }
 
 struct Search<'a> {
@@ -511,7 +513,9 @@ impl<'a> Search<'a> {
                         open.push(child);
                     }
                 }
-                NodeOutcome::Stopped => {
+                NodeOutcome::Stopped(reached) => {
+                    let mut node = node;
+                    node.open.bound = node.open.bound.max(reached);
                     open.push(node);
                     let lower = open.lowest_bound().min(self.upper());
                     return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
@@ -555,9 +559,10 @@ impl<'a> Search<'a> {
         let mut rounds = 0u32;
         let mut stall_bound = f64::NEG_INFINITY;
         let mut stall_rounds = 0u32;
+        let mut reached = node.open.bound;
         let (bound, values, lp_bound, duals) = loop {
             if self.limit_reached() {
-                return NodeOutcome::Stopped;
+                return NodeOutcome::Stopped(reached);
             }
             self.stats.lp_solves += 1;
             let (lp_bound, values, duals) = match backend.solve(model) {
@@ -575,6 +580,7 @@ impl<'a> Search<'a> {
                 }
             };
             let bound = lp_bound.max(node.open.bound);
+            reached = reached.max(bound);
             if is_root {
                 self.stats.root_bound = bound;
             }
