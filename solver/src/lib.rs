@@ -25,7 +25,8 @@
 //!
 //! Connectivity is enforced by generalized subtour elimination constraints
 //! `x(delta(S)) >= 2 phi_k` (`k` in `S`, `S` not containing the depot),
-//! separated lazily.
+//! separated lazily; node-cluster cuts for exactly-one clusters and blossom
+//! inequalities tighten the relaxation ([`cuts`]).
 //!
 //! ## Example
 //! ```
@@ -50,6 +51,9 @@
 //! - M. Fischetti, J. J. Salazar-Gonzalez, P. Toth, "A branch-and-cut
 //!   algorithm for the symmetric generalized traveling salesman problem",
 //!   Operations Research 45(3), 1997.
+//! - M. W. Padberg, S. Hong, "On the symmetric travelling salesman problem:
+//!   a computational study", Mathematical Programming Study 12, 1980 (the
+//!   odd-component blossom heuristic).
 //! - Y. Xie, K. Goldberg, D. Song, "Energy-efficient planning for repetitive
 //!   heterogeneous tasks" (the application this crate was written for).
 #![deny(missing_docs)]
