@@ -190,3 +190,77 @@ proptest! {
         }
     }
 }
+
+/// A random generalized TSP: `count` nodes at random integer points split
+/// into `clusters` exactly-one clusters (some nodes, for `spare`, in no
+/// cluster), a free tour, no mandatory node. These exercise what only the
+/// generalized TSP reaches: the closed cluster edges, minimum cuts from
+/// every cluster, node-cluster cuts.
+fn random_gtsp(count: usize, clusters: usize, spare: bool, seed: u64) -> Instance {
+    use covertour::generate::Rng;
+    use covertour::model::{Demand, Distances, Node, RouteKind, Target};
+    let mut rng = Rng::new(seed);
+    let points: Vec<(f64, f64)> = (0..count)
+        .map(|_| (rng.below(50) as f64, rng.below(50) as f64))
+        .collect();
+    let matrix: Vec<Vec<f64>> = points
+        .iter()
+        .map(|a| {
+            points
+                .iter()
+                .map(|b| ((a.0 - b.0).hypot(a.1 - b.1)).round())
+                .collect()
+        })
+        .collect();
+    let mut members: Vec<Vec<(usize, f64)>> = vec![Vec::new(); clusters];
+    for node in 0..count {
+        // The first `clusters` nodes seed one cluster each.
+        let cluster = if node < clusters {
+            Some(node)
+        } else if spare && rng.below(4) == 0 {
+            None
+        } else {
+            Some(rng.below(clusters))
+        };
+        if let Some(cluster) = cluster {
+            members[cluster].push((node, 0.0));
+        }
+    }
+    let targets = members
+        .into_iter()
+        .map(|cover| Target {
+            demand: Demand::ExactlyOne,
+            cover,
+        })
+        .collect();
+    Instance::new(
+        "random-gtsp",
+        RouteKind::FreeTour,
+        (0..count)
+            .map(|_| Node::with_cost(rng.below(3) as f64))
+            .collect(),
+        Distances::Matrix(matrix),
+        1.0,
+        targets,
+    )
+    .expect("valid generalized TSP")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(64), ..ProptestConfig::default() })]
+
+    #[test]
+    fn generalized_tsp_instances_agree(
+        count in 4usize..=11, clusters in 3usize..=5, spare in any::<bool>(), seed in any::<u64>()
+    ) {
+        let instance = random_gtsp(count, clusters.min(count), spare, seed);
+        for settings in [
+            Settings::default().with_enumeration_budget(0),
+            Settings::default().with_enumeration_budget(0).with_candidate_neighbours(2),
+            Settings::default().with_enumeration_budget(0).with_cut_policy(CutPolicy::RootOnly),
+            Settings::default().with_enumeration_budget(0).with_backend(Backend::Simplex),
+        ] {
+            check(&instance, &settings)?;
+        }
+    }
+}
