@@ -80,6 +80,14 @@ pub const ARTIFICIAL_BOUND: f64 = 1e6;
 /// Number of product-form updates after which the basis is factorised anew.
 pub const REFACTOR_INTERVAL: usize = 64;
 
+/// Threshold pivoting of the basis factorisation: a pivot is at least this
+/// fraction of the largest entry of its column among the rows left.
+pub const MARKOWITZ_THRESHOLD: f64 = 0.5;
+
+/// Columns (of the fewest nonzeros) searched for each pivot of the basis
+/// factorisation.
+const MARKOWITZ_CANDIDATES: usize = 4;
+
 /// Default limit on simplex iterations per [`DualSimplex::solve`].
 pub const DEFAULT_ITERATION_LIMIT: u64 = 200_000;
 
@@ -185,7 +193,8 @@ struct Eta {
     entries: Vec<(usize, f64)>,
 }
 
-/// The factorised basis: a dense LU of the kernel plus etas.
+/// The factorised basis: a sparse LU of the kernel (Markowitz order) plus
+/// etas.
 #[derive(Debug, Clone)]
 struct Factor {
     /// Kernel row -> model row.
@@ -203,8 +212,10 @@ struct Factor {
     upper_by_row: Packed,
     /// The diagonal of `U`.
     diagonal: Vec<f64>,
-    /// LU row -> kernel row.
+    /// LU row (pivot step) -> kernel row.
     permutation: Vec<usize>,
+    /// LU column (pivot step) -> kernel column.
+    column_order: Vec<usize>,
     etas: Vec<Eta>,
     /// Per kernel column, its entries `(row, coefficient)` in the rows whose
     /// logical is basic.
@@ -241,13 +252,21 @@ impl Factor {
                 }
             }
         }
-        work
+        let mut result = vec![0.0; size];
+        for (step, &column) in self.column_order.iter().enumerate() {
+            result[column] = work[step];
+        }
+        result
     }
 
     /// Solves `K^T w = c` (`c` by kernel column, the result by kernel row).
     fn kernel_solve_transposed(&self, rhs: &[f64]) -> Vec<f64> {
         let size = self.size();
-        let mut work = rhs.to_vec();
+        let mut work: Vec<f64> = self
+            .column_order
+            .iter()
+            .map(|&column| rhs[column])
+            .collect();
         // U^T g = c, forward.
         for j in 0..size {
             let value = work[j] / self.diagonal[j];
@@ -939,72 +958,146 @@ impl DualSimplex {
                 Var::Logical(_) => unreachable!("kernel positions hold structural columns"),
             })
             .collect();
-        let mut permutation: Vec<usize> = (0..height).collect();
+        // Markowitz elimination with threshold pivoting on a dense working
+        // copy: each step takes, among the few active columns with the
+        // fewest nonzeros, the entry within MARKOWITZ_THRESHOLD of its
+        // column's largest that minimises (row count - 1) (column count - 1),
+        // which keeps the factors sparse (most basis columns of these LPs
+        // have a handful of entries).
+        let mut row_count = vec![0usize; height];
+        let mut column_count = vec![0usize; width];
+        for row in 0..height {
+            for column in 0..width {
+                if matrix[row * width + column] != 0.0 {
+                    row_count[row] += 1;
+                    column_count[column] += 1;
+                }
+            }
+        }
+        let mut row_active = vec![true; height];
+        let mut column_active = vec![true; width];
+        let mut row_step = vec![usize::MAX; height];
+        let mut column_step = vec![usize::MAX; width];
+        let mut permutation: Vec<usize> = Vec::with_capacity(height);
+        let mut column_order: Vec<usize> = Vec::with_capacity(width);
         let mut dropped = Vec::new();
+        // (kernel row, step, multiplier) and (step, kernel column, value).
+        let mut lower_entries: Vec<(usize, usize, f64)> = Vec::new();
+        let mut upper_entries: Vec<(usize, usize, f64)> = Vec::new();
+        let mut diagonal_by_step: Vec<f64> = Vec::with_capacity(height);
         let mut pivot_row: Vec<(usize, f64)> = Vec::new();
-        let mut slot = 0;
-        for column_index in 0..width {
-            let mut best = slot;
-            let mut best_value = 0.0;
-            for row in slot..height {
-                let value = matrix[row * width + column_index].abs();
-                if value > best_value {
-                    best_value = value;
-                    best = row;
+        let mut pivot_column: Vec<usize> = Vec::new();
+        let mut candidates: Vec<usize> = Vec::with_capacity(MARKOWITZ_CANDIDATES + 1);
+        loop {
+            if permutation.len() == height {
+                break;
+            }
+            // The active columns with the fewest nonzeros.
+            candidates.clear();
+            for column in (0..width).filter(|&column| column_active[column]) {
+                let position = candidates
+                    .iter()
+                    .position(|&other| column_count[column] < column_count[other])
+                    .unwrap_or(candidates.len());
+                if position < MARKOWITZ_CANDIDATES {
+                    candidates.insert(position, column);
+                    candidates.truncate(MARKOWITZ_CANDIDATES);
                 }
             }
-            if slot >= height || best_value < SINGULARITY_TOLERANCE {
-                dropped.push(kernel_positions[column_index]);
-                continue;
+            if candidates.is_empty() {
+                break;
             }
-            if best != slot {
-                for column in 0..width {
-                    matrix.swap(best * width + column, slot * width + column);
-                }
-                permutation.swap(best, slot);
-            }
-            let pivot = matrix[slot * width + column_index];
-            pivot_row.clear();
-            pivot_row.extend(
-                (column_index + 1..width)
-                    .filter(|&column| matrix[slot * width + column] != 0.0)
-                    .map(|column| (column, matrix[slot * width + column])),
-            );
-            for row in slot + 1..height {
-                let factor = matrix[row * width + column_index] / pivot;
-                if factor == 0.0 {
+            let mut best: Option<(usize, usize, usize)> = None;
+            for &column in &candidates {
+                let largest = (0..height)
+                    .filter(|&row| row_active[row])
+                    .map(|row| matrix[row * width + column].abs())
+                    .fold(0.0f64, f64::max);
+                if largest < SINGULARITY_TOLERANCE {
                     continue;
                 }
-                matrix[row * width + column_index] = factor;
-                for &(column, above) in &pivot_row {
-                    matrix[row * width + column] -= factor * above;
+                for row in (0..height).filter(|&row| row_active[row]) {
+                    let value = matrix[row * width + column].abs();
+                    if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
+                        continue;
+                    }
+                    let cost = (row_count[row] - 1) * (column_count[column] - 1);
+                    if best.is_none_or(|(_, _, known)| cost < known) {
+                        best = Some((row, column, cost));
+                    }
                 }
             }
-            slot += 1;
+            let Some((pivot_at_row, pivot_at_column, _)) = best else {
+                // Every candidate column is (numerically) zero on the
+                // active rows: dependent on the pivoted ones.
+                for &column in &candidates {
+                    column_active[column] = false;
+                    dropped.push(kernel_positions[column]);
+                }
+                continue;
+            };
+            let step = permutation.len();
+            permutation.push(pivot_at_row);
+            column_order.push(pivot_at_column);
+            row_step[pivot_at_row] = step;
+            column_step[pivot_at_column] = step;
+            row_active[pivot_at_row] = false;
+            column_active[pivot_at_column] = false;
+            let pivot = matrix[pivot_at_row * width + pivot_at_column];
+            diagonal_by_step.push(pivot);
+            pivot_row.clear();
+            pivot_row.extend(
+                (0..width)
+                    .filter(|&column| column_active[column])
+                    .map(|column| (column, matrix[pivot_at_row * width + column]))
+                    .filter(|&(_, value)| value != 0.0),
+            );
+            for &(column, value) in &pivot_row {
+                upper_entries.push((step, column, value));
+                column_count[column] -= 1;
+            }
+            pivot_column.clear();
+            pivot_column.extend(
+                (0..height)
+                    .filter(|&row| row_active[row])
+                    .filter(|&row| matrix[row * width + pivot_at_column] != 0.0),
+            );
+            for &row in &pivot_column {
+                let factor = matrix[row * width + pivot_at_column] / pivot;
+                matrix[row * width + pivot_at_column] = 0.0;
+                row_count[row] -= 1;
+                lower_entries.push((row, step, factor));
+                for &(column, above) in &pivot_row {
+                    let entry = &mut matrix[row * width + column];
+                    if *entry == 0.0 {
+                        row_count[row] += 1;
+                        column_count[column] += 1;
+                    }
+                    *entry -= factor * above;
+                }
+            }
         }
+        for column in (0..width).filter(|&column| column_active[column]) {
+            dropped.push(kernel_positions[column]);
+        }
+        let slot = permutation.len();
         if !dropped.is_empty() || slot < height {
-            let unpivoted = permutation[slot..]
-                .iter()
-                .map(|&kernel_row| kernel_rows[kernel_row])
+            let unpivoted = (0..height)
+                .filter(|&row| row_active[row])
+                .map(|kernel_row| kernel_rows[kernel_row])
                 .collect();
             return Factorisation::Singular { dropped, unpivoted };
         }
-        let mut lower = Vec::new();
-        let mut upper = Vec::new();
-        let mut diagonal = vec![0.0; height];
-        for row in 0..height {
-            for column in 0..width {
-                let value = matrix[row * width + column];
-                if value == 0.0 {
-                    continue;
-                }
-                match row.cmp(&column) {
-                    std::cmp::Ordering::Greater => lower.push((row, column, value)),
-                    std::cmp::Ordering::Less => upper.push((row, column, value)),
-                    std::cmp::Ordering::Equal => diagonal[row] = value,
-                }
-            }
-        }
+        // In step order: L below the diagonal, U above it.
+        let lower: Vec<(usize, usize, f64)> = lower_entries
+            .into_iter()
+            .map(|(row, step, value)| (row_step[row], step, value))
+            .collect();
+        let upper: Vec<(usize, usize, f64)> = upper_entries
+            .into_iter()
+            .map(|(step, column, value)| (step, column_step[column], value))
+            .collect();
+        let diagonal = diagonal_by_step;
         let transpose = |triplets: &[(usize, usize, f64)]| -> Vec<(usize, usize, f64)> {
             triplets
                 .iter()
@@ -1035,6 +1128,7 @@ impl DualSimplex {
             kernel_positions,
             logical_position,
             permutation,
+            column_order,
             etas: Vec::new(),
             logical_entries,
         }))
