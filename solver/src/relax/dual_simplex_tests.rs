@@ -459,3 +459,56 @@ fn iteration_limit_is_not_optimal() {
     let mut simplex = DualSimplex::from_model(&model).with_iteration_limit(1);
     assert_eq!(simplex.solve(), SimplexStatus::IterationLimit);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The Markowitz-ordered factorisation solves with the basis it
+    /// factorised: `B ftran(b) = b` and `btran(c) B = c`, for bases mixing
+    /// structural columns and logicals.
+    #[test]
+    fn factorised_solves_invert_the_basis(
+        size in 1usize..=10,
+        entries in proptest::collection::vec(-3i32..=3, 100),
+        logicals in proptest::collection::vec(any::<bool>(), 10),
+        rhs in proptest::collection::vec(-5i32..=5, 10),
+    ) {
+        let mut simplex = DualSimplex::new();
+        for row in 0..size {
+            simplex.add_row(&[], RowSense::Equal, row as f64);
+        }
+        let mut basis = Vec::new();
+        for column in 0..size {
+            let terms: Vec<(usize, f64)> = (0..size)
+                .map(|row| (row, f64::from(entries[row * 10 + column])))
+                .collect();
+            let index = simplex.add_column(0.0, 0.0, 1.0, &terms);
+            basis.push(if logicals[column] { Var::Logical(column) } else { Var::Column(index) });
+        }
+        simplex.basis = basis;
+        simplex.renumber_basis();
+        let Factorisation::Done(factor) = simplex.factorise() else {
+            // Singular: nothing to check here (the repair has its own tests).
+            return Ok(());
+        };
+        simplex.factor = Some(*factor);
+        let b: Vec<f64> = rhs[..size].iter().map(|&value| f64::from(value)).collect();
+        let x = simplex.ftran(&b);
+        let mut product = vec![0.0; size];
+        for (position, &var) in simplex.basis.iter().enumerate() {
+            let column = simplex.dense_column(var);
+            for row in 0..size {
+                product[row] += column[row] * x[position];
+            }
+        }
+        for row in 0..size {
+            prop_assert!((product[row] - b[row]).abs() <= 1e-8 * (1.0 + b[row].abs()), "B x != b: {product:?} vs {b:?}");
+        }
+        let y = simplex.btran(&b);
+        for (position, &var) in simplex.basis.iter().enumerate() {
+            let column = simplex.dense_column(var);
+            let value: f64 = (0..size).map(|row| y[row] * column[row]).sum();
+            prop_assert!((value - b[position]).abs() <= 1e-8 * (1.0 + b[position].abs()), "y B != c at {position}");
+        }
+    }
+}
