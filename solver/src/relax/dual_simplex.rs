@@ -27,7 +27,7 @@
 //!   simplex** (phase 2, the basis is then primal feasible for the true
 //!   bounds) finishes the job.
 //! - An infeasibility claim is **verified** by a Farkas certificate over the
-//!   true bounds ([`farkas_slope`]); a claim that fails the check is retried
+//!   true bounds ([`DualSimplex::farkas_slope`]); a claim that fails the check is retried
 //!   from the slack basis once and otherwise reported as
 //!   [`SimplexStatus::Numerical`].
 //! - **Basis factorisation**: the logical columns of the basis are unit
