@@ -147,7 +147,8 @@ pub struct Settings {
     pub max_root_rounds: u32,
     /// Maximum cut rounds at other nodes. Default: 10.
     pub max_node_rounds: u32,
-    /// Maximum cuts added per round. Default: 100.
+    /// Maximum cuts of each family (subtour, node-cluster, blossom,
+    /// two-node) added per round. Default: 100.
     pub max_cuts_per_round: usize,
     /// Number of strong-branching observations after which a variable's
     /// pseudocost counts as reliable (reliability branching). Default: 4.
