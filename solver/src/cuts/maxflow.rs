@@ -19,6 +19,7 @@ pub struct FlowNetwork {
     outgoing: Vec<Vec<usize>>,
     level: Vec<i64>,
     cursor: Vec<usize>,
+    queue: Vec<usize>,
 }
 
 impl FlowNetwork {
@@ -30,6 +31,7 @@ impl FlowNetwork {
             outgoing: vec![Vec::new(); vertices],
             level: vec![0; vertices],
             cursor: vec![0; vertices],
+            queue: Vec::with_capacity(vertices),
         }
     }
 
@@ -58,15 +60,23 @@ impl FlowNetwork {
 
     fn build_levels(&mut self, source: usize, sink: usize) -> bool {
         self.level.iter_mut().for_each(|level| *level = -1);
-        let mut queue = std::collections::VecDeque::new();
+        self.queue.clear();
         self.level[source] = 0;
-        queue.push_back(source);
-        while let Some(vertex) = queue.pop_front() {
+        self.queue.push(source);
+        let mut head = 0;
+        while head < self.queue.len() {
+            let vertex = self.queue[head];
+            head += 1;
+            // Vertices at the sink's level or beyond lie on no shortest
+            // augmenting path.
+            if self.level[sink] >= 0 && self.level[vertex] >= self.level[sink] {
+                break;
+            }
             for &arc in &self.outgoing[vertex] {
                 let next = self.arcs[arc].to;
                 if self.arcs[arc].capacity > FLOW_EPSILON && self.level[next] < 0 {
                     self.level[next] = self.level[vertex] + 1;
-                    queue.push_back(next);
+                    self.queue.push(next);
                 }
             }
         }
@@ -159,5 +169,53 @@ mod tests {
         network.add_edge(0, 1, 2.0);
         assert_eq!(network.max_flow(0, 2, f64::INFINITY), 0.0);
         assert!(!network.source_side(0)[2]);
+    }
+
+    proptest::proptest! {
+        /// The maximum flow equals the minimum cut found by brute force over
+        /// every vertex subset, the reported source side is such a cut, and
+        /// the network is reusable after `reset`.
+        #[test]
+        fn maximum_flow_equals_the_brute_force_minimum_cut(
+            vertices in 2usize..=7,
+            edges in proptest::collection::vec((0usize..7, 0usize..7, 0u32..=8), 0..18),
+        ) {
+            let mut network = FlowNetwork::new(vertices);
+            let mut list = Vec::new();
+            for &(a, b, quarters) in &edges {
+                let (a, b) = (a % vertices, b % vertices);
+                if a != b && quarters > 0 {
+                    let capacity = f64::from(quarters) * 0.25;
+                    network.add_edge(a, b, capacity);
+                    list.push((a, b, capacity));
+                }
+            }
+            let (source, sink) = (0, vertices - 1);
+            let mut best = f64::INFINITY;
+            for mask in 0u32..(1 << vertices) {
+                if mask & 1 == 0 || mask & (1 << sink) != 0 {
+                    continue;
+                }
+                let cut: f64 = list
+                    .iter()
+                    .filter(|&&(a, b, _)| ((mask >> a) & 1) != ((mask >> b) & 1))
+                    .map(|&(_, _, capacity)| capacity)
+                    .sum();
+                best = best.min(cut);
+            }
+            for _ in 0..2 {
+                let flow = network.max_flow(source, sink, f64::INFINITY);
+                proptest::prop_assert!((flow - best).abs() < 1e-9, "flow {flow} vs cut {best}");
+                let side = network.source_side(source);
+                proptest::prop_assert!(side[source] && !side[sink]);
+                let cut: f64 = list
+                    .iter()
+                    .filter(|&&(a, b, _)| side[a] != side[b])
+                    .map(|&(_, _, capacity)| capacity)
+                    .sum();
+                proptest::prop_assert!((cut - best).abs() < 1e-9);
+                network.reset();
+            }
+        }
     }
 }
