@@ -233,25 +233,14 @@ impl Factor {
     fn kernel_solve(&self, rhs: &[f64]) -> Vec<f64> {
         let size = self.size();
         let mut work: Vec<f64> = self.permutation.iter().map(|&row| rhs[row]).collect();
-        for j in 0..size {
-            let value = work[j];
-            if value != 0.0 {
-                let (indices, values) = self.lower_by_column.line(j);
-                for (&i, &l) in indices.iter().zip(values) {
-                    work[i] -= l * value;
-                }
-            }
-        }
-        for j in (0..size).rev() {
-            let value = work[j] / self.diagonal[j];
-            work[j] = value;
-            if value != 0.0 {
-                let (indices, values) = self.upper_by_column.line(j);
-                for (&i, &u) in indices.iter().zip(values) {
-                    work[i] -= u * value;
-                }
-            }
-        }
+        // L y = b, forward; U z = y, backward.
+        eliminate(&mut work, &self.lower_by_column, 0..size, None);
+        eliminate(
+            &mut work,
+            &self.upper_by_column,
+            (0..size).rev(),
+            Some(&self.diagonal),
+        );
         let mut result = vec![0.0; size];
         for (step, &column) in self.column_order.iter().enumerate() {
             result[column] = work[step];
@@ -267,32 +256,39 @@ impl Factor {
             .iter()
             .map(|&column| rhs[column])
             .collect();
-        // U^T g = c, forward.
-        for j in 0..size {
-            let value = work[j] / self.diagonal[j];
-            work[j] = value;
-            if value != 0.0 {
-                let (indices, values) = self.upper_by_row.line(j);
-                for (&i, &u) in indices.iter().zip(values) {
-                    work[i] -= u * value;
-                }
-            }
-        }
-        // L^T h = g, backward.
-        for j in (0..size).rev() {
-            let value = work[j];
-            if value != 0.0 {
-                let (indices, values) = self.lower_by_row.line(j);
-                for (&i, &l) in indices.iter().zip(values) {
-                    work[i] -= l * value;
-                }
-            }
-        }
+        // U^T g = c, forward; L^T h = g, backward.
+        eliminate(&mut work, &self.upper_by_row, 0..size, Some(&self.diagonal));
+        eliminate(&mut work, &self.lower_by_row, (0..size).rev(), None);
         let mut result = vec![0.0; size];
         for (i, &row) in self.permutation.iter().enumerate() {
             result[row] = work[i];
         }
         result
+    }
+}
+
+/// One triangular sweep over `work`, in the order `steps`: each step `j`
+/// divides `work[j]` by `diagonal[j]` (a unit diagonal when `None`) and
+/// subtracts its multiple of line `j` of `factor` from the later entries,
+/// skipping zeros.
+fn eliminate(
+    work: &mut [f64],
+    factor: &Packed,
+    steps: impl Iterator<Item = usize>,
+    diagonal: Option<&[f64]>,
+) {
+    for j in steps {
+        let value = match diagonal {
+            Some(diagonal) => work[j] / diagonal[j],
+            None => work[j],
+        };
+        work[j] = value;
+        if value != 0.0 {
+            let (indices, values) = factor.line(j);
+            for (&i, &entry) in indices.iter().zip(values) {
+                work[i] -= entry * value;
+            }
+        }
     }
 }
 
