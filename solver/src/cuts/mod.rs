@@ -87,12 +87,15 @@ pub fn separate_subtours(
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let mut found = component_cuts(formulation, values, limit);
     if fractional && found.len() < limit {
-        for entry in minimum_cuts(formulation, values, limit - found.len()) {
+        // Vertex `count` is a super source for the virtual and set roots,
+        // vertex `count + 1` a super sink standing for a whole cluster.
+        let support = support_network(formulation, values, 2);
+        for entry in minimum_cuts(formulation, values, &support, limit - found.len()) {
             if !found.iter().any(|known| known.0 == entry.0) {
                 found.push(entry);
             }
         }
-        other_root_cuts(formulation, values, limit, &mut found);
+        other_root_cuts(formulation, values, &support, limit, &mut found);
     }
     found
 }
@@ -198,15 +201,16 @@ fn component_cuts(
     found
 }
 
+/// Minimum cuts from the formulation's root over `support` (the support
+/// network of `values` with its two extra vertices).
 fn minimum_cuts(
     formulation: &Formulation,
     values: &[f64],
+    support: &FlowNetwork,
     limit: usize,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let count = formulation.node_count;
-    // Vertex `count` is a super source for the virtual and set roots, vertex
-    // `count + 1` a super sink standing for a whole exactly-one cluster.
-    let mut network = support_network(formulation, values, 2);
+    let mut network = support.clone();
     let (source, free_partner) = match &formulation.root {
         Root::Virtual { start, end } => {
             network.add_edge(count, *start, 1.0);
@@ -457,10 +461,12 @@ pub fn separate_node_cluster(
 /// must be entered and left, so the cuts of sets that split the root
 /// cluster are found from a cluster they miss. Clusters are tried in
 /// decreasing order of their largest `phi` until `found` holds `limit`
-/// cuts.
+/// cuts, each over a copy of `base` (the support network, whose vertex
+/// `node_count` becomes the cluster's super source).
 fn other_root_cuts(
     formulation: &Formulation,
     values: &[f64],
+    base: &FlowNetwork,
     limit: usize,
     found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
 ) {
@@ -471,7 +477,6 @@ fn other_root_cuts(
         return;
     }
     let count = formulation.node_count;
-    let base = support_network(formulation, values, 1);
     let largest = |members: &[usize]| {
         members
             .iter()
