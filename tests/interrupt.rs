@@ -12,12 +12,27 @@ fn scratch(name: &str) -> PathBuf {
     folder.join(name)
 }
 
-fn interrupt(child: &std::process::Child) {
+/// Runs `command` with piped output, sends it SIGINT after `delay` and
+/// waits for it; the command must exit successfully.
+fn interrupted_after(command: &mut Command, delay: Duration) -> std::process::Output {
+    let child = command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(delay);
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .expect("kill is available");
     assert!(status.success());
+    let output = child.wait_with_output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
 }
 
 #[test]
@@ -40,21 +55,12 @@ fn an_interrupted_solve_reports_its_incumbent() {
         .status()
         .unwrap();
     assert!(generated.success());
-    let child = Command::new(env!("CARGO_BIN_EXE_covertour"))
-        .arg("solve")
-        .arg(&instance)
-        .args(["--json", "--no-enumeration"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    interrupt(&child);
-    let output = child.wait_with_output().unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = interrupted_after(
+        Command::new(env!("CARGO_BIN_EXE_covertour"))
+            .arg("solve")
+            .arg(&instance)
+            .args(["--json", "--no-enumeration"]),
+        Duration::from_millis(1500),
     );
     let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     // The instance takes far longer than 1.5 s to prove; should the machine
@@ -73,20 +79,11 @@ fn an_interrupted_solve_reports_its_incumbent() {
 #[test]
 fn an_interrupted_experiment_writes_complete_runs_only() {
     let out = scratch("experiment");
-    let child = Command::new(env!("CARGO_BIN_EXE_rhtp"))
-        .args(["experiment", "density", "--samples", "1000", "--out"])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(2500));
-    interrupt(&child);
-    let output = child.wait_with_output().unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = interrupted_after(
+        Command::new(env!("CARGO_BIN_EXE_rhtp"))
+            .args(["experiment", "density", "--samples", "1000", "--out"])
+            .arg(&out),
+        Duration::from_millis(2500),
     );
     let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     let mut lines = runs.lines();
