@@ -541,6 +541,14 @@ impl Instance {
         self.distances[from * self.nodes.len() + to]
     }
 
+    /// Every travel cost as a full matrix (row `from`, column `to`).
+    pub fn distance_matrix(&self) -> Vec<Vec<f64>> {
+        self.distances
+            .chunks(self.nodes.len().max(1))
+            .map(<[f64]>::to_vec)
+            .collect()
+    }
+
     /// Whether a node must be on every route: mandatory, or an end of a path,
     /// or the depot.
     pub fn is_required(&self, node: usize) -> bool {

@@ -273,14 +273,7 @@ fn solve_file(
 
 /// The same instance with its distances as an explicit matrix.
 fn with_explicit_matrix(instance: &covertour::Instance) -> Result<covertour::Instance> {
-    let count = instance.node_count();
-    let rows = (0..count)
-        .map(|row| {
-            (0..count)
-                .map(|column| instance.distance(row, column))
-                .collect()
-        })
-        .collect();
+    let rows = instance.distance_matrix();
     Ok(covertour::Instance::new(
         instance.name(),
         instance.route(),

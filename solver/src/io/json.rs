@@ -282,17 +282,7 @@ fn distances_of(instance: &Instance) -> Distances {
     match instance.distance_spec() {
         DistanceSpec::Euclidean => Distances::Euclidean,
         DistanceSpec::Tsplib(rule) => Distances::Tsplib(*rule),
-        DistanceSpec::Matrix => {
-            let count = instance.node_count();
-            let rows = (0..count)
-                .map(|row| {
-                    (0..count)
-                        .map(|column| instance.distance(row, column))
-                        .collect()
-                })
-                .collect();
-            Distances::Matrix(rows)
-        }
+        DistanceSpec::Matrix => Distances::Matrix(instance.distance_matrix()),
     }
 }
 
