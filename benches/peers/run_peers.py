@@ -113,12 +113,8 @@ def run_highs(mps: Path, time_limit: float, threads: int) -> dict:
             "optimal": status == "Optimal"}
 
 
-def run_scip(mps: Path, time_limit: float, threads: int) -> dict:
-    from pyscipopt import Model
-
-    model = Model()
-    model.hideOutput()
-    model.readProblem(str(mps))
+def optimize_scip(model, time_limit: float, threads: int) -> dict:
+    """Solves a built SCIP model under the limits, timing only the solve."""
     model.setParam("limits/time", float(time_limit))
     model.setParam("parallel/maxnthreads", threads)
     started = time.perf_counter()
@@ -128,6 +124,15 @@ def run_scip(mps: Path, time_limit: float, threads: int) -> dict:
     objective = model.getObjVal() if model.getNSols() > 0 else None
     return {"status": status, "objective": objective, "time": elapsed,
             "optimal": status == "optimal"}
+
+
+def run_scip(mps: Path, time_limit: float, threads: int) -> dict:
+    from pyscipopt import Model
+
+    model = Model()
+    model.hideOutput()
+    model.readProblem(str(mps))
+    return optimize_scip(model, time_limit, threads)
 
 
 def instance_data(path: Path) -> dict:
@@ -380,15 +385,7 @@ def run_scip_lazy(json_path: Path, time_limit: float, threads: int) -> dict:
     handler = Subtours()
     model.includeConshdlr(handler, "subtours", "subtour elimination", chckpriority=-10,
                           needscons=False)
-    model.setParam("limits/time", float(time_limit))
-    model.setParam("parallel/maxnthreads", threads)
-    started = time.perf_counter()
-    model.optimize()
-    elapsed = time.perf_counter() - started
-    status = model.getStatus()
-    objective = model.getObjVal() if model.getNSols() > 0 else None
-    return {"status": status, "objective": objective, "time": elapsed,
-            "optimal": status == "optimal"}
+    return optimize_scip(model, time_limit, threads)
 
 
 def ratio(peer: dict, engine: dict) -> str:
