@@ -7,6 +7,15 @@ fn covertour() -> Command {
     Command::new(env!("CARGO_BIN_EXE_covertour"))
 }
 
+/// Fails with the command's stderr unless it exited successfully.
+fn assert_succeeded(output: &std::process::Output) {
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
 fn instance(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("instances")
@@ -21,11 +30,7 @@ fn solve_prints_a_json_solution() {
         .args(["solve", &instance("tiny-path.json"), "--json"])
         .output()
         .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    assert_succeeded(&output);
     let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(solution["status"], "Optimal");
     let objective = solution["objective"].as_f64().unwrap();
@@ -116,11 +121,7 @@ fn generate_is_seeded_and_export_writes_both_formats() {
             .arg(&file)
             .output()
             .unwrap();
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        assert_succeeded(&output);
         texts.push(std::fs::read_to_string(&file).unwrap());
     }
     assert_eq!(texts[0], texts[1], "same seed, same file");
@@ -138,11 +139,7 @@ fn generate_is_seeded_and_export_writes_both_formats() {
             .arg(&out)
             .output()
             .unwrap();
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        assert_succeeded(&output);
         let text = std::fs::read_to_string(&out).unwrap();
         assert!(text.contains(marker), "{format}: {text}");
         assert!(text.contains("deg0"), "{format}: degree rows");
@@ -214,11 +211,7 @@ fn bench_matrix_csv_is_reproducible_except_for_times() {
             .arg(&csv)
             .output()
             .unwrap();
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        assert_succeeded(&output);
         let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
         assert!(
             stdout.contains("| instance | nodes | strategy |"),
