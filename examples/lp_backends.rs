@@ -29,7 +29,7 @@ fn bound_of(outcome: &RelaxationOutcome) -> f64 {
     match outcome {
         RelaxationOutcome::Optimal { bound, .. } => *bound,
         RelaxationOutcome::Infeasible => f64::INFINITY,
-        RelaxationOutcome::Unreliable(_) => f64::NAN,
+        RelaxationOutcome::Unreliable(_) | RelaxationOutcome::Stopped(_) => f64::NAN,
     }
 }
 

@@ -19,7 +19,7 @@ fn bound(outcome: &RelaxationOutcome) -> Option<f64> {
     match outcome {
         RelaxationOutcome::Optimal { bound, .. } => Some(*bound),
         RelaxationOutcome::Infeasible => Some(f64::INFINITY),
-        RelaxationOutcome::Unreliable(_) => None,
+        RelaxationOutcome::Unreliable(_) | RelaxationOutcome::Stopped(_) => None,
     }
 }
 

@@ -23,10 +23,20 @@
 //! best; every route is costed by [`Instance::objective_of`], so the
 //! small-route conventions hold exactly. The pruning tests are conservative
 //! (a slack of [`PRUNING_SLACK`] on coverage), so no feasible subset is
-//! skipped. A work budget bounds the effort; when it runs out the best route
-//! found is still returned, without a proof.
+//! skipped. A work budget bounds the effort, and the time, interrupt and
+//! memory limits of a [`StopCheck`] are looked at every
+//! [`STOP_CHECK_WORK`] units of it; when either stops the enumeration the
+//! best route found is still returned, without a proof, with the lower
+//! bound the completed levels prove ([`Enumeration::bound`]).
 
+use crate::limits::StopCheck;
 use crate::model::{Demand, Instance, RouteKind, COVERAGE_TOLERANCE};
+use crate::solution::Status;
+
+/// The enumeration looks at its [`StopCheck`] once per this many units of
+/// work (a unit costs well under a microsecond, the check some
+/// nanoseconds).
+pub const STOP_CHECK_WORK: u32 = 1024;
 
 /// Largest number of nodes on an enumerated route (required nodes plus the
 /// optional ones).
@@ -49,6 +59,16 @@ pub struct Enumeration {
     pub subsets: u64,
     /// Routes costed.
     pub routes: u64,
+    /// The limit that stopped the enumeration before it finished, if one
+    /// did (`proven` is then false).
+    pub stopped: Option<Status>,
+    /// A lower bound on the optimum, valid whether or not the enumeration
+    /// finished: every level it completed excludes better routes with that
+    /// many optional nodes, so a better route costs at least the fixed and
+    /// cheapest optional costs of the first level not completed (and the
+    /// travel into the required nodes). At most the best objective found
+    /// minus the tolerance.
+    pub bound: f64,
 }
 
 struct Walker<'a> {
@@ -78,6 +98,8 @@ struct Walker<'a> {
     subsets: u64,
     routes: u64,
     work_left: u64,
+    /// The time, interrupt and memory limits.
+    stop: StopCheck,
     /// The exact coverage check of the current complete subset, once made.
     leaf_feasible: Option<bool>,
     /// Scratch: targets the chosen nodes leave short (see `last_level`).
@@ -89,12 +111,41 @@ struct Walker<'a> {
 }
 
 impl Walker<'_> {
+    /// Whether the work budget is spent or a limit was seen.
     fn out_of_work(&self) -> bool {
-        self.work_left == 0
+        self.work_left == 0 || self.stop.reached().is_some()
     }
 
+    /// Spends a unit of work (and looks at the limits every
+    /// [`STOP_CHECK_WORK`] units).
     fn spend(&mut self) {
         self.work_left = self.work_left.saturating_sub(1);
+        self.stop.poll();
+    }
+
+    /// The enumeration's result so far; `level` is the first level
+    /// (number of optional nodes) not completed, if any.
+    fn result(&self, level: Option<usize>) -> Enumeration {
+        let mut bound = self.threshold;
+        if let Some(size) = level {
+            if size < self.cheapest_costs.len() {
+                let nodes = self.required_count + size;
+                let travel = if nodes >= 2 {
+                    self.instance.travel_weight() * self.required_bound
+                } else {
+                    0.0
+                };
+                bound = bound.min(self.fixed_cost + self.cheapest_costs[size] + travel);
+            }
+        }
+        Enumeration {
+            improved: self.best.clone(),
+            proven: level.is_none(),
+            subsets: self.subsets,
+            routes: self.routes,
+            stopped: self.stop.reached(),
+            bound,
+        }
     }
 
     fn coverage_possible(&self, remaining: usize) -> bool {
@@ -371,6 +422,10 @@ impl Walker<'_> {
         node_cost: f64,
         open_travel: f64,
     ) {
+        // Up to 9! orders per subset: a limit must be able to stop them too.
+        if self.stop.reached().is_some() {
+            return;
+        }
         if sequence.len() == inner.len() + 1 {
             if let Some(end) = suffix {
                 sequence.push(end);
@@ -416,7 +471,8 @@ impl Walker<'_> {
 
 /// Enumerates, level by level, every route that could beat an incumbent of
 /// objective `incumbent` by more than `tolerance`, within `budget` units of
-/// work (one per search-tree node and per route costed).
+/// work (one per search-tree node and per route costed); no other limit
+/// applies (see [`enumerate_routes_until`]).
 ///
 /// Returns `None` when the enumeration does not apply (no bound on the
 /// number of optional nodes below [`MAX_ENUMERATED_ROUTE_NODES`]). With
@@ -427,6 +483,19 @@ pub fn enumerate_routes(
     incumbent: f64,
     tolerance: f64,
     budget: u64,
+) -> Option<Enumeration> {
+    enumerate_routes_until(instance, incumbent, tolerance, budget, StopCheck::never())
+}
+
+/// [`enumerate_routes`] that also stops when a limit of `stop` is reached
+/// (looked at every [`STOP_CHECK_WORK`] units of work and at each level);
+/// [`Enumeration::stopped`] then names it, and the result is no proof.
+pub fn enumerate_routes_until(
+    instance: &Instance,
+    incumbent: f64,
+    tolerance: f64,
+    budget: u64,
+    stop: StopCheck,
 ) -> Option<Enumeration> {
     if !incumbent.is_finite() || budget == 0 {
         return None;
@@ -465,6 +534,8 @@ pub fn enumerate_routes(
             proven: true,
             subsets: 0,
             routes: 0,
+            stopped: None,
+            bound: cutoff,
         });
     };
     if required.len() + first_limit > MAX_ENUMERATED_ROUTE_NODES {
@@ -569,6 +640,7 @@ pub fn enumerate_routes(
         subsets: 0,
         routes: 0,
         work_left: budget,
+        stop: stop.with_interval(STOP_CHECK_WORK),
         leaf_feasible: None,
         short: Vec::new(),
         inner_buffer: Vec::new(),
@@ -584,30 +656,18 @@ pub fn enumerate_routes(
             break;
         }
         if walker.required_count + size > MAX_ENUMERATED_ROUTE_NODES {
-            return Some(Enumeration {
-                improved: walker.best,
-                proven: false,
-                subsets: walker.subsets,
-                routes: walker.routes,
-            });
+            return Some(walker.result(Some(size)));
+        }
+        if walker.stop.check().is_some() {
+            return Some(walker.result(Some(size)));
         }
         walker.walk(0, size, 0.0, 0.0);
         if walker.out_of_work() {
-            return Some(Enumeration {
-                improved: walker.best,
-                proven: false,
-                subsets: walker.subsets,
-                routes: walker.routes,
-            });
+            return Some(walker.result(Some(size)));
         }
         size += 1;
     }
-    Some(Enumeration {
-        improved: walker.best,
-        proven: true,
-        subsets: walker.subsets,
-        routes: walker.routes,
-    })
+    Some(walker.result(None))
 }
 
 #[cfg(test)]

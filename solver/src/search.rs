@@ -21,14 +21,13 @@ use crate::cuts::{
     separate_edge_node, separate_node_cluster, separate_subtours, CutOrigin, SubtourCut,
     CUT_VIOLATION_TOLERANCE,
 };
+use crate::fallback::{build_backend, FallbackRelaxation};
 use crate::formulation::{Formulation, Root};
 use crate::heur;
+use crate::limits::{available_memory, resident_memory, StopCheck};
 use crate::model::{Demand, Instance, RouteKind};
 use crate::nodesel::{selector_for, OpenNode, SelectionContext};
-use crate::relax::{
-    DualSimplexBackend, InteriorPointBackend, LpModel, LpRow, Relaxation, RelaxationOutcome,
-    RowSense, SimplexBackend,
-};
+use crate::relax::{LpModel, LpRow, Relaxation, RelaxationOutcome, RowSense};
 use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
 use crate::solution::{relative_gap, Solution, Stats, Status};
 
@@ -53,6 +52,38 @@ pub const TAILING_OFF_ROUNDS: u32 = 8;
 /// cut pool.
 pub const POOL_SLACK: f64 = 1e-6;
 
+/// Bytes the search holds per formulation column whatever the backend: the
+/// formulation's and the working model's costs, bounds and degree-row
+/// entries, the global bounds, pseudocosts, edge list, conflict flags,
+/// relaxation values and reduced costs. Measured at about 170 on the
+/// 2,962-node `row-50` export (4.4 million columns); rounded up.
+pub const SEARCH_BYTES_PER_COLUMN: u64 = 192;
+
+/// Bytes a backend adds per formulation column (its own copy of the
+/// problem), measured on the same instance: about 60 for the dual simplex
+/// (which keeps a column-wise copy for pricing), about 350 for microlp;
+/// clarabel builds a sparse matrix and its factorisation, taken as
+/// microlp's.
+pub fn backend_bytes_per_column(backend: Backend) -> u64 {
+    match backend {
+        Backend::DualSimplex => 64,
+        Backend::Simplex | Backend::InteriorPoint => 384,
+    }
+}
+
+/// An estimate of the bytes the branch-and-cut allocates for the
+/// formulation of an instance of `node_count` nodes (one column per node
+/// and per edge) and its LP with `backend`, made before anything is
+/// allocated: columns times [`SEARCH_BYTES_PER_COLUMN`] plus
+/// [`backend_bytes_per_column`]. Cuts and open nodes come on top; they are
+/// bounded by the resident-memory check during the search
+/// ([`Settings::memory_limit`]).
+pub fn formulation_bytes(node_count: usize, backend: Backend) -> u64 {
+    let nodes = node_count as u64;
+    let columns = nodes.saturating_add(nodes.saturating_mul(nodes.saturating_sub(1)) / 2);
+    columns.saturating_mul(SEARCH_BYTES_PER_COLUMN + backend_bytes_per_column(backend))
+}
+
 /// Solves an instance.
 ///
 /// # Errors
@@ -61,16 +92,6 @@ pub const POOL_SLACK: f64 = 1e-6;
 pub fn solve(instance: &Instance, settings: &Settings) -> Result<Solution, SettingsError> {
     settings.validate()?;
     Ok(Search::new(instance, settings).run())
-}
-
-/// The process's resident memory in bytes (Linux `/proc/self/statm`,
-/// assuming 4 KiB pages), or `None` where it cannot be read.
-fn resident_memory() -> Option<u64> {
-    /// Page size assumed for `statm` (the size on the platforms this runs on).
-    const PAGE_BYTES: u64 = 4096;
-    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
-    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
-    Some(pages * PAGE_BYTES)
 }
 
 /// Solves an instance with a relaxation backend of the caller's (for
@@ -153,6 +174,16 @@ impl OpenList {
     }
 }
 
+/// How the cardinality-bounded enumeration ended.
+enum EnumerationEnd {
+    /// It finished: the incumbent is optimal.
+    Proven,
+    /// A limit stopped it, with this valid lower bound; the search stops.
+    Stopped(Status, f64),
+    /// It did not apply or spent its budget: branch-and-cut follows.
+    Inconclusive,
+}
+
 enum NodeOutcome {
     Done,
     Branch(Vec<TreeNode>),
@@ -183,6 +214,9 @@ struct Search<'a> {
     root_reduced: Option<(f64, Vec<f64>)>,
     next_id: u64,
     limit_hit: Option<Status>,
+    /// The time, interrupt and memory limits, as every long loop checks
+    /// them (copies go to the enumeration, the probes and the backend).
+    stop: StopCheck,
     /// A backend handed in by [`solve_with_relaxation`], used instead of
     /// the one `settings.backend` names.
     relaxation: Option<Box<dyn Relaxation>>,
@@ -190,10 +224,18 @@ struct Search<'a> {
 
 impl<'a> Search<'a> {
     fn new(instance: &'a Instance, settings: &'a Settings) -> Self {
+        let start = Instant::now();
+        let stop = StopCheck::new(
+            settings
+                .time_limit
+                .and_then(|limit| start.checked_add(limit)),
+            settings.interrupt.clone(),
+            settings.memory_limit,
+        );
         Search {
             instance,
             settings,
-            start: Instant::now(),
+            start,
             incumbent: None,
             history: Vec::new(),
             stats: Stats::default(),
@@ -206,6 +248,7 @@ impl<'a> Search<'a> {
             root_reduced: None,
             next_id: 0,
             limit_hit: None,
+            stop,
             relaxation: None,
         }
     }
@@ -263,33 +306,29 @@ impl<'a> Search<'a> {
         bound_reaches(bound, self.upper(), integral_objective)
     }
 
+    /// Whether the time, interrupt or memory limit is reached (recorded in
+    /// `limit_hit`). The node limit is not among them: it is checked
+    /// between nodes only ([`Search::node_limit_reached`]), so that a node
+    /// once started is processed to the end.
     fn limit_reached(&mut self) -> bool {
+        match self.stop.check() {
+            Some(status) => {
+                self.limit_hit = Some(status);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Whether [`Settings::node_limit`] nodes have been processed.
+    fn node_limit_reached(&mut self) -> bool {
         if self
             .settings
-            .interrupt
-            .as_ref()
-            .is_some_and(|interrupt| interrupt.is_raised())
+            .node_limit
+            .is_some_and(|limit| self.stats.nodes >= limit)
         {
-            self.limit_hit = Some(Status::Interrupted);
+            self.limit_hit = Some(Status::NodeLimit);
             return true;
-        }
-        if let Some(limit) = self.settings.time_limit {
-            if self.start.elapsed() >= limit {
-                self.limit_hit = Some(Status::TimeLimit);
-                return true;
-            }
-        }
-        if let Some(limit) = self.settings.node_limit {
-            if self.stats.nodes >= limit {
-                self.limit_hit = Some(Status::NodeLimit);
-                return true;
-            }
-        }
-        if let Some(limit) = self.settings.memory_limit {
-            if resident_memory().is_some_and(|bytes| bytes > limit) {
-                self.limit_hit = Some(Status::MemoryLimit);
-                return true;
-            }
         }
         false
     }
@@ -340,10 +379,12 @@ impl<'a> Search<'a> {
         let is_tour = !matches!(instance.route(), RouteKind::Path { .. });
         let (status, bound) = if is_tour && instance.node_count() < 3 {
             (self.exhausted_status(), self.upper())
-        } else if self.enumerate() {
-            (Status::Optimal, self.upper())
         } else {
-            self.branch_and_cut()
+            match self.enumerate() {
+                EnumerationEnd::Proven => (Status::Optimal, self.upper()),
+                EnumerationEnd::Stopped(status, bound) => (status, bound),
+                EnumerationEnd::Inconclusive => self.branch_and_cut(),
+            }
         };
         self.stats.time_seconds = self.elapsed();
         self.stats.primal_integral = self.primal_integral();
@@ -376,20 +417,20 @@ impl<'a> Search<'a> {
         solution
     }
 
-    /// Tries the cardinality-bounded enumeration; true when it ran to the
-    /// end, which proves the incumbent optimal.
-    fn enumerate(&mut self) -> bool {
+    /// Tries the cardinality-bounded enumeration.
+    fn enumerate(&mut self) -> EnumerationEnd {
         let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
-            return false;
+            return EnumerationEnd::Inconclusive;
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs().max(1.0);
-        let Some(found) = crate::enumerate::enumerate_routes(
+        let Some(found) = crate::enumerate::enumerate_routes_until(
             self.instance,
             upper,
             tolerance,
             self.settings.enumeration_budget,
+            self.stop.clone(),
         ) else {
-            return false;
+            return EnumerationEnd::Inconclusive;
         };
         self.stats.enumerated_subsets = found.subsets;
         if let Some((route, _)) = found.improved {
@@ -397,20 +438,28 @@ impl<'a> Search<'a> {
         }
         self.log(|| {
             format!(
-                "enumeration: {} subsets, {} routes: {}",
+                "{:9.3}s  enumeration: {} subsets, {} routes: {}",
+                self.elapsed(),
                 found.subsets,
                 found.routes,
-                if found.proven {
-                    "the incumbent is optimal"
-                } else {
-                    "budget spent, no proof"
+                match (found.proven, found.stopped) {
+                    (true, _) => "the incumbent is optimal".to_string(),
+                    (false, Some(status)) => format!("stopped by {status:?}, no proof"),
+                    (false, None) => "budget spent, no proof".to_string(),
                 }
             )
         });
         if found.proven {
             self.stats.root_bound = self.upper();
+            return EnumerationEnd::Proven;
         }
-        found.proven
+        match found.stopped {
+            Some(status) => {
+                self.limit_hit = Some(status);
+                EnumerationEnd::Stopped(status, found.bound.min(self.upper()))
+            }
+            None => EnumerationEnd::Inconclusive,
+        }
     }
 
     fn exhausted_status(&self) -> Status {
@@ -437,27 +486,86 @@ impl<'a> Search<'a> {
         integral + last_gap * (end - last_time)
     }
 
+    /// Whether the formulation and its LP would not fit: the resident
+    /// memory plus [`formulation_bytes`] above [`Settings::memory_limit`],
+    /// or, without a limit, the estimate above the memory the system
+    /// reports available. Logs the refusal.
+    fn formulation_too_big(&self) -> bool {
+        let estimate = formulation_bytes(self.instance.node_count(), self.settings.backend);
+        let (room, what) = match self.settings.memory_limit {
+            Some(limit) => (
+                limit.saturating_sub(resident_memory().unwrap_or(0)),
+                "the memory limit",
+            ),
+            None => match available_memory() {
+                Some(available) => (available, "the available memory"),
+                None => return false,
+            },
+        };
+        if estimate <= room {
+            return false;
+        }
+        self.log(|| {
+            format!(
+                "memory: the formulation needs about {estimate} bytes, {what} leaves {room}; not building it"
+            )
+        });
+        true
+    }
+
     fn branch_and_cut(&mut self) -> (Status, f64) {
+        if self.limit_reached() {
+            return (
+                self.limit_hit.unwrap_or(Status::TimeLimit),
+                f64::NEG_INFINITY,
+            );
+        }
+        if self.formulation_too_big() {
+            self.limit_hit = Some(Status::MemoryLimit);
+            return (Status::MemoryLimit, f64::NEG_INFINITY);
+        }
         let formulation = Formulation::new(self.instance);
+        self.log(|| {
+            format!(
+                "{:9.3}s  formulation: {} columns, {} rows",
+                self.elapsed(),
+                formulation.model.column_count(),
+                formulation.model.rows.len()
+            )
+        });
+        if self.limit_reached() {
+            return (
+                self.limit_hit.unwrap_or(Status::TimeLimit),
+                f64::NEG_INFINITY,
+            );
+        }
+        let (inner, kind): (Box<dyn Relaxation>, Option<Backend>) = match self.relaxation.take() {
+            Some(backend) => (backend, None),
+            None => (
+                build_backend(self.settings.backend, &formulation, self.settings),
+                Some(self.settings.backend),
+            ),
+        };
+        let mut backend = FallbackRelaxation::new(&formulation, self.settings, inner, kind);
+        backend.set_stop(self.stop.clone());
+        self.log(|| format!("{:9.3}s  backend: {}", self.elapsed(), backend.name()));
+        let result = self.search_tree(&formulation, &mut backend);
+        self.stats.unreliable_solves = backend.unreliable_solves;
+        self.stats.unreliable_probes = backend.unreliable_probes;
+        self.stats.backend_switches = std::mem::take(&mut backend.switches);
+        result
+    }
+
+    /// The tree search over a formulation with a backend.
+    fn search_tree(
+        &mut self,
+        formulation: &Formulation,
+        backend: &mut FallbackRelaxation<'_>,
+    ) -> (Status, f64) {
         let mut model = formulation.model.clone();
         self.base_rows = model.rows.len();
         self.global_lower.clone_from(&model.lower);
         self.global_upper.clone_from(&model.upper);
-        let injected = self.relaxation.take();
-        let mut backend: Box<dyn Relaxation> = if let Some(backend) = injected {
-            backend
-        } else {
-            match self.settings.backend {
-                Backend::Simplex => Box::new(SimplexBackend::new()),
-                Backend::InteriorPoint => Box::new(InteriorPointBackend::new()),
-                Backend::DualSimplex => Box::new(
-                    match formulation.candidate_columns(self.settings.candidate_neighbours) {
-                        Some(candidates) => DualSimplexBackend::with_candidates(candidates),
-                        None => DualSimplexBackend::new(),
-                    },
-                ),
-            }
-        };
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);
         let mut pseudocosts = Pseudocosts::new(model.column_count());
@@ -485,7 +593,7 @@ impl<'a> Search<'a> {
             {
                 return (Status::GapLimit, lower);
             }
-            if self.limit_reached() {
+            if self.node_limit_reached() || self.limit_reached() {
                 return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
             }
             let context = SelectionContext {
@@ -495,11 +603,12 @@ impl<'a> Search<'a> {
             };
             let index = selector.select(&open.nodes, context);
             let node = open.take(index);
+            backend.at_node(self.stats.nodes);
             self.stats.nodes += 1;
             let outcome = self.process(
-                &formulation,
+                formulation,
                 &mut model,
-                backend.as_mut(),
+                backend,
                 rule.as_mut(),
                 &mut pseudocosts,
                 &node,
@@ -577,6 +686,10 @@ impl<'a> Search<'a> {
                         format!("unreliable relaxation at node {}: {reason}", node.open.id)
                     });
                     return self.branch_unreliable(formulation, model, node);
+                }
+                RelaxationOutcome::Stopped(status) => {
+                    self.limit_hit = Some(status);
+                    return NodeOutcome::Stopped(reached);
                 }
             };
             let bound = lp_bound.max(node.open.bound);
@@ -982,7 +1095,15 @@ impl<'a> Search<'a> {
         let integral_objective = formulation.integral_objective;
         let upper = self.upper();
         let mut probes = 0u64;
+        // A limit reached during strong branching makes the remaining
+        // probes unknown (skipped by the rule); the node still branches, and
+        // the search stops before the next node.
+        let mut stop = self.stop.clone();
+        let mut stopped_by = None;
         let mut probe = |column: usize, value: f64| -> ProbeResult {
+            if stopped_by.is_some() || stop.check().is_some() {
+                return ProbeResult::Unknown;
+            }
             probes += 1;
             match backend.probe(model, column, value) {
                 RelaxationOutcome::Optimal { bound, .. } => {
@@ -994,6 +1115,10 @@ impl<'a> Search<'a> {
                 }
                 RelaxationOutcome::Infeasible => ProbeResult::Infeasible,
                 RelaxationOutcome::Unreliable(_) => ProbeResult::Unknown,
+                RelaxationOutcome::Stopped(status) => {
+                    stopped_by = Some(status);
+                    ProbeResult::Unknown
+                }
             }
         };
         let mut context = BranchContext {
@@ -1006,6 +1131,9 @@ impl<'a> Search<'a> {
         };
         let BranchingResult::Branched { column, down, up } = rule.choose(&mut context);
         self.stats.lp_solves += probes;
+        if let Some(status) = stopped_by.or(stop.reached()) {
+            self.limit_hit = Some(status);
+        }
         let integrality_cost: f64 = candidates
             .iter()
             .filter(|candidate| candidate.column != column)

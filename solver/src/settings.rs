@@ -170,11 +170,43 @@ pub struct Settings {
     #[serde(skip)]
     pub interrupt: Option<Interrupt>,
     /// Stop with [`crate::Status::MemoryLimit`] once the process's resident
-    /// memory exceeds this many bytes (read from `/proc/self/statm`, checked
-    /// with the other limits; on systems without it the limit is not
-    /// enforced). Default: none.
+    /// memory exceeds this many bytes (read from `/proc/self/statm`; on
+    /// systems without it only the estimate below is enforced). It is
+    /// checked
+    /// - before the branch-and-cut builds its formulation: the resident
+    ///   memory plus an estimate of the formulation and LP
+    ///   ([`crate::search::formulation_bytes`]) must fit, otherwise the
+    ///   search stops at once with the heuristic incumbent;
+    /// - with the time limit, between nodes, between cut rounds, inside the
+    ///   enumeration and the dual simplex (at most every
+    ///   [`crate::limits::MEMORY_CHECK_PERIOD`]), which bounds the open-node
+    ///   list and the cut pool, the structures that grow during the search.
+    ///
+    /// Default: none. A library cannot know what else its process holds, so
+    /// it sets no resident limit of its own; but with no limit set, the
+    /// formulation estimate is still checked against the memory the system
+    /// reports available (`MemAvailable` of `/proc/meminfo`), because
+    /// allocating more than that aborts the process instead of returning a
+    /// status.
     #[serde(default)]
     pub memory_limit: Option<u64>,
+    /// After this many unreliable relaxation answers in a row (solves and
+    /// strong-branching probes together), the search switches to the next
+    /// backend of the cycle dual simplex -> simplex (microlp) -> interior
+    /// point (clarabel) -> dual simplex, for the rest of the search (a
+    /// backend handed to [`crate::solve_with_relaxation`] falls back to
+    /// [`Settings::backend`] first). Each backend is used at most once; when
+    /// all have failed the last one stays and unreliable nodes are branched
+    /// on without pruning, as always. The node whose solve triggered the
+    /// switch is solved again by the new backend. Switches are recorded in
+    /// [`crate::Stats::backend_switches`] and logged. 0 never switches.
+    /// Default: 3.
+    #[serde(default = "default_unreliable_fallback")]
+    pub unreliable_fallback: u32,
+}
+
+fn default_unreliable_fallback() -> u32 {
+    3
 }
 
 fn default_enumeration_budget() -> u64 {
@@ -205,6 +237,7 @@ impl Default for Settings {
             enumeration_budget: default_enumeration_budget(),
             interrupt: None,
             memory_limit: None,
+            unreliable_fallback: default_unreliable_fallback(),
         }
     }
 }
@@ -268,6 +301,12 @@ impl Settings {
     /// Sets [`Settings::memory_limit`] (bytes of resident memory).
     pub fn with_memory_limit(mut self, bytes: u64) -> Self {
         self.memory_limit = Some(bytes);
+        self
+    }
+
+    /// Sets [`Settings::unreliable_fallback`] (0: never switch backends).
+    pub fn with_unreliable_fallback(mut self, answers: u32) -> Self {
+        self.unreliable_fallback = answers;
         self
     }
 

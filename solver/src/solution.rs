@@ -60,6 +60,28 @@ pub struct Stats {
     /// did not run).
     #[serde(default)]
     pub enumerated_subsets: u64,
+    /// Node relaxation solves the backend answered `Unreliable` (no bound
+    /// to prune with).
+    #[serde(default)]
+    pub unreliable_solves: u64,
+    /// Strong-branching probes the backend answered `Unreliable`.
+    #[serde(default)]
+    pub unreliable_probes: u64,
+    /// Backend switches after repeated unreliable answers
+    /// ([`crate::Settings::unreliable_fallback`]), in order.
+    #[serde(default)]
+    pub backend_switches: Vec<BackendSwitch>,
+}
+
+/// A switch of the relaxation backend during a search.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BackendSwitch {
+    /// Nodes processed when the switch happened.
+    pub node: u64,
+    /// The backend given up.
+    pub from: String,
+    /// The backend used from then on.
+    pub to: String,
 }
 
 /// The result of a solve.

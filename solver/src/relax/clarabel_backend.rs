@@ -10,16 +10,25 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::{LpModel, Relaxation, RelaxationOutcome, RowSense};
+use std::time::Instant;
 
-/// Interior point on `clarabel`, rebuilt for every solve.
+use super::{LpModel, Relaxation, RelaxationOutcome, RowSense};
+use crate::limits::StopCheck;
+use crate::solution::Status;
+
+/// Interior point on `clarabel`, rebuilt for every solve. Under a time
+/// limit each solve gets clarabel's own `time_limit` set to the time left,
+/// and answers [`RelaxationOutcome::Stopped`] when that runs out.
 #[derive(Debug, Default)]
-pub struct InteriorPointBackend;
+pub struct InteriorPointBackend {
+    /// The search's limits.
+    stop: StopCheck,
+}
 
 impl InteriorPointBackend {
     /// A new backend.
     pub fn new() -> Self {
-        InteriorPointBackend
+        InteriorPointBackend::default()
     }
 }
 
@@ -46,6 +55,14 @@ impl Triplets {
 
 impl Relaxation for InteriorPointBackend {
     fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
+        if let Some(status) = self.stop.check() {
+            return RelaxationOutcome::Stopped(status);
+        }
+        let time_left = self.stop.deadline().map_or(f64::INFINITY, |deadline| {
+            deadline
+                .saturating_duration_since(Instant::now())
+                .as_secs_f64()
+        });
         let columns = model.column_count();
         let mut equalities = Triplets::default();
         let mut inequalities = Triplets::default();
@@ -97,6 +114,7 @@ impl Relaxation for InteriorPointBackend {
         let settings = match DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
+            .time_limit(time_left)
             .build()
         {
             Ok(settings) => settings,
@@ -122,8 +140,13 @@ impl Relaxation for InteriorPointBackend {
                 duals: None,
             },
             SolverStatus::PrimalInfeasible => RelaxationOutcome::Infeasible,
+            SolverStatus::MaxTime => RelaxationOutcome::Stopped(Status::TimeLimit),
             other => RelaxationOutcome::Unreliable(format!("clarabel status {other:?}")),
         }
+    }
+
+    fn set_stop(&mut self, stop: StopCheck) {
+        self.stop = stop;
     }
 
     fn name(&self) -> &'static str {

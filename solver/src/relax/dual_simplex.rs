@@ -55,6 +55,8 @@
 // Index loops over parallel arrays are the clearest form of these kernels.
 #![allow(clippy::needless_range_loop)]
 
+use crate::limits::StopCheck;
+
 use super::{LpModel, RowSense};
 
 /// A basic variable may violate its bounds by this much (absolute) and
@@ -91,6 +93,10 @@ const MARKOWITZ_CANDIDATES: usize = 4;
 /// Default limit on simplex iterations per [`DualSimplex::solve`].
 pub const DEFAULT_ITERATION_LIMIT: u64 = 200_000;
 
+/// The simplex looks at its [`StopCheck`] every this many iterations (an
+/// iteration costs microseconds to milliseconds, the check nanoseconds).
+pub const STOP_CHECK_ITERATIONS: u32 = 16;
+
 /// Relative disagreement between the pivot element computed from the row
 /// and from the column beyond which the factorisation is refreshed.
 const PIVOT_CONSISTENCY_TOLERANCE: f64 = 1e-7;
@@ -113,6 +119,10 @@ pub enum SimplexStatus {
     Unbounded,
     /// The iteration limit stopped the solve; the point is not optimal.
     IterationLimit,
+    /// A limit of the [`StopCheck`] given to [`DualSimplex::set_stop`]
+    /// stopped the solve (looked at every [`STOP_CHECK_ITERATIONS`]
+    /// iterations); the point is not optimal, the basis stays usable.
+    Stopped,
     /// The method could not reach a reliable answer.
     Numerical,
 }
@@ -361,6 +371,7 @@ enum Phase {
     Infeasible { row_ray: Vec<f64> },
     Unbounded,
     IterationLimit,
+    Stopped,
     Numerical,
 }
 
@@ -396,6 +407,8 @@ pub struct DualSimplex {
     iteration_limit: u64,
     iterations: u64,
     total_iterations: u64,
+    /// The time, interrupt and memory limits (none by default).
+    stop: StopCheck,
     status: Option<SimplexStatus>,
     /// The verified Farkas ray of the last infeasible solve.
     ray: Option<Vec<f64>>,
@@ -534,6 +547,7 @@ impl DualSimplex {
             iteration_limit: DEFAULT_ITERATION_LIMIT,
             iterations: 0,
             total_iterations: 0,
+            stop: StopCheck::never(),
             status: None,
             ray: None,
         }
@@ -561,6 +575,19 @@ impl DualSimplex {
     pub fn with_iteration_limit(mut self, limit: u64) -> Self {
         self.iteration_limit = limit;
         self
+    }
+
+    /// The limit that stopped the last solve with
+    /// [`SimplexStatus::Stopped`], if one did.
+    pub fn stopped_by(&self) -> Option<crate::solution::Status> {
+        self.stop.reached()
+    }
+
+    /// Sets the limits the iterations look at (every
+    /// [`STOP_CHECK_ITERATIONS`]); a limit reached ends the solve with
+    /// [`SimplexStatus::Stopped`].
+    pub fn set_stop(&mut self, stop: StopCheck) {
+        self.stop = stop.with_interval(STOP_CHECK_ITERATIONS);
     }
 
     /// Number of rows.
@@ -1342,6 +1369,7 @@ impl DualSimplex {
                     continue;
                 }
                 Phase::IterationLimit => return SimplexStatus::IterationLimit,
+                Phase::Stopped => return SimplexStatus::Stopped,
                 Phase::Unbounded | Phase::Numerical => {
                     if restarted {
                         return SimplexStatus::Numerical;
@@ -1357,6 +1385,7 @@ impl DualSimplex {
                     Phase::Optimal => {}
                     Phase::Unbounded => return SimplexStatus::Unbounded,
                     Phase::IterationLimit => return SimplexStatus::IterationLimit,
+                    Phase::Stopped => return SimplexStatus::Stopped,
                     Phase::Infeasible { .. } | Phase::Numerical => {
                         if restarted {
                             return SimplexStatus::Numerical;
@@ -1550,6 +1579,9 @@ impl DualSimplex {
         loop {
             if self.iterations >= self.iteration_limit {
                 return Phase::IterationLimit;
+            }
+            if self.stop.poll().is_some() {
+                return Phase::Stopped;
             }
             self.maybe_refactor();
             // Pricing: the largest scaled primal infeasibility.
@@ -1812,6 +1844,9 @@ impl DualSimplex {
         loop {
             if self.iterations >= self.iteration_limit {
                 return Phase::IterationLimit;
+            }
+            if self.stop.poll().is_some() {
+                return Phase::Stopped;
             }
             self.maybe_refactor();
             self.recompute_duals();

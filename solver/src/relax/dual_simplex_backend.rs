@@ -22,6 +22,8 @@
 
 use super::dual_simplex::{lagrangian, DualSimplex, SimplexStatus, FARKAS_TOLERANCE};
 use super::{Duals, LpModel, Relaxation, RelaxationOutcome};
+use crate::limits::StopCheck;
+use crate::solution::Status;
 
 /// An inactive column is priced in when its reduced cost is below minus
 /// this.
@@ -48,6 +50,8 @@ pub struct DualSimplexBackend {
     /// `(row, coefficient)` (kept only when pricing).
     model_columns: Vec<Vec<(usize, f64)>>,
     priced: u64,
+    /// The search's limits, handed to every simplex built.
+    stop: StopCheck,
 }
 
 /// A column bound replaced for one solve (a probe).
@@ -125,6 +129,7 @@ impl DualSimplexBackend {
         }
         self.model_columns = vec![Vec::new(); if pricing { count } else { 0 }];
         let mut simplex = DualSimplex::new();
+        simplex.set_stop(self.stop.clone());
         self.active = vec![None; count];
         self.model_column.clear();
         for column in 0..count {
@@ -267,6 +272,11 @@ impl DualSimplexBackend {
                         self.activate(model, column, bounds(column));
                     }
                 }
+                SimplexStatus::Stopped => {
+                    return RelaxationOutcome::Stopped(
+                        simplex.stopped_by().unwrap_or(Status::TimeLimit),
+                    )
+                }
                 other => {
                     return RelaxationOutcome::Unreliable(format!(
                         "dual simplex stopped: {other:?}"
@@ -354,6 +364,13 @@ impl Relaxation for DualSimplexBackend {
         }
         self.rows_loaded = next;
         true
+    }
+
+    fn set_stop(&mut self, stop: StopCheck) {
+        if let Some(simplex) = self.simplex.as_mut() {
+            simplex.set_stop(stop.clone());
+        }
+        self.stop = stop;
     }
 
     fn name(&self) -> &'static str {

@@ -11,6 +11,7 @@
 use microlp::{ComparisonOp, OptimizationDirection, Problem, Variable};
 
 use super::{LpModel, LpRow, Relaxation, RelaxationOutcome, RowSense};
+use crate::limits::StopCheck;
 
 /// The loaded state of the backend.
 #[derive(Clone)]
@@ -33,6 +34,9 @@ pub struct SimplexBackend {
     loaded: Option<Loaded>,
     /// Number of cold builds, for statistics.
     cold_builds: u64,
+    /// The search's limits, looked at before every solve (microlp cannot
+    /// be stopped inside one).
+    stop: StopCheck,
 }
 
 impl std::fmt::Debug for SimplexBackend {
@@ -230,6 +234,9 @@ fn outcome_of(loaded: &Loaded) -> RelaxationOutcome {
 
 impl Relaxation for SimplexBackend {
     fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
+        if let Some(status) = self.stop.check() {
+            return RelaxationOutcome::Stopped(status);
+        }
         if self.base_lower.len() != model.column_count() {
             self.base_lower = model.lower.clone();
             self.base_upper = model.upper.clone();
@@ -269,6 +276,10 @@ impl Relaxation for SimplexBackend {
             Step::Infeasible => RelaxationOutcome::Infeasible,
             Step::Failed(message) => RelaxationOutcome::Unreliable(message),
         }
+    }
+
+    fn set_stop(&mut self, stop: StopCheck) {
+        self.stop = stop;
     }
 
     fn name(&self) -> &'static str {

@@ -16,6 +16,9 @@ pub use dual_simplex::{safe_bound, DualSimplex, SimplexStatus};
 pub use dual_simplex_backend::DualSimplexBackend;
 pub use microlp_backend::SimplexBackend;
 
+use crate::limits::StopCheck;
+use crate::solution::Status;
+
 /// The sense of a row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RowSense {
@@ -111,6 +114,10 @@ pub enum RelaxationOutcome {
     /// The backend could not produce a reliable answer (numerical trouble,
     /// iteration limit). The search must not prune on it.
     Unreliable(String),
+    /// A limit of the [`StopCheck`] handed to [`Relaxation::set_stop`]
+    /// stopped the solve (with that limit's status): not an answer, and
+    /// not the backend's trouble; the search stops.
+    Stopped(Status),
 }
 
 /// A relaxation backend.
@@ -139,6 +146,15 @@ pub trait Relaxation {
     fn remove_rows(&mut self, rows: &[usize]) -> bool {
         let _ = rows;
         false
+    }
+
+    /// Hands the backend the search's time, interrupt and memory limits. A
+    /// backend that can stop inside a solve looks at them there and then
+    /// answers [`RelaxationOutcome::Stopped`]; one that cannot (the
+    /// default ignores them) returns when its solve ends, and the search
+    /// looks at the limits itself before and after every solve.
+    fn set_stop(&mut self, stop: StopCheck) {
+        let _ = stop;
     }
 
     /// The backend's name, for logs.
