@@ -298,3 +298,16 @@ fn a_stopped_backend_stops_the_search() {
     assert_eq!(solution.stats.unreliable_solves, 0);
     assert!(solution.stats.backend_switches.is_empty());
 }
+
+/// Statistics written before the unreliability counters existed still
+/// read, with the counters at zero and no switches.
+#[test]
+fn old_statistics_still_read() {
+    let mut json = serde_json::to_value(covertour::Stats::default()).unwrap();
+    let object = json.as_object_mut().unwrap();
+    for field in ["unreliable_solves", "unreliable_probes", "backend_switches"] {
+        assert!(object.remove(field).is_some(), "{field} is serialised");
+    }
+    let stats: covertour::Stats = serde_json::from_value(json).unwrap();
+    assert_eq!(stats, covertour::Stats::default());
+}

@@ -18,7 +18,7 @@ use crate::branch::{
 };
 use crate::cuts::blossom::separate_blossoms;
 use crate::cuts::{
-    separate_edge_node, separate_node_cluster, separate_subtours, CutOrigin, SubtourCut,
+    separate_edge_node, separate_node_cluster, separate_subtours_until, CutOrigin, SubtourCut,
     CUT_VIOLATION_TOLERANCE,
 };
 use crate::fallback::{build_backend, FallbackRelaxation};
@@ -414,6 +414,16 @@ impl<'a> Search<'a> {
                 solution.stats.time_seconds
             )
         });
+        if solution.stats.unreliable_solves + solution.stats.unreliable_probes > 0 {
+            self.log(|| {
+                format!(
+                    "unreliable relaxations: {} solves, {} probes; {} backend switches",
+                    solution.stats.unreliable_solves,
+                    solution.stats.unreliable_probes,
+                    solution.stats.backend_switches.len()
+                )
+            });
+        }
         solution
     }
 
@@ -954,8 +964,13 @@ impl<'a> Search<'a> {
         if integral {
             rows.extend(self.coverage_cuts(formulation, values));
         }
-        for (cut, row, origin) in separate_subtours(formulation, values, fractional_allowed, limit)
-        {
+        for (cut, row, origin) in separate_subtours_until(
+            formulation,
+            values,
+            fractional_allowed,
+            limit,
+            &mut self.stop,
+        ) {
             if self.pool.insert(cut) {
                 match origin {
                     CutOrigin::Component if integral => self.stats.cuts_subtour_integer += 1,
@@ -964,7 +979,9 @@ impl<'a> Search<'a> {
                 rows.push(row);
             }
         }
-        if fractional_allowed {
+        // A limit reached during separation leaves the other families for
+        // the next round, which the limit then stops.
+        if fractional_allowed && self.stop.check().is_none() {
             let cluster_rows = separate_node_cluster(formulation, values, limit);
             self.stats.cuts_node_cluster += cluster_rows.len() as u64;
             rows.extend(cluster_rows);
@@ -972,7 +989,7 @@ impl<'a> Search<'a> {
             self.stats.cuts_blossom += blossoms.len() as u64;
             rows.extend(blossoms);
         }
-        if rows.is_empty() && (fractional_allowed || integral) {
+        if rows.is_empty() && (fractional_allowed || integral) && self.stop.check().is_none() {
             let edge_rows = separate_edge_node(formulation, values, limit);
             self.stats.cuts_subtour_fractional += edge_rows.len() as u64;
             rows.extend(edge_rows);

@@ -110,3 +110,48 @@ fn a_stopped_enumeration_is_no_proof_and_its_bound_is_valid() {
         "only {bounded} positive bounds from partial enumerations"
     );
 }
+
+/// Two disjoint triangles on six mandatory nodes: an integer point that is
+/// not a tour, which the component cuts separate. A past deadline stops
+/// the separation before it builds any cut; no deadline finds them.
+#[test]
+fn a_past_deadline_stops_subtour_separation() {
+    use covertour::cuts::separate_subtours_until;
+    use covertour::formulation::Formulation;
+    use covertour::model::{Distances, Instance, Node, RouteKind};
+    let nodes: Vec<Node> = (0..6)
+        .map(|index| Node {
+            position: Some((index as f64, (index % 2) as f64)),
+            mandatory: true,
+            ..Node::with_cost(0.0)
+        })
+        .collect();
+    let instance = Instance::new(
+        "two-triangles",
+        RouteKind::FreeTour,
+        nodes,
+        Distances::Euclidean,
+        1.0,
+        Vec::new(),
+    )
+    .unwrap();
+    let formulation = Formulation::new(&instance);
+    let mut point = vec![0.0; formulation.model.column_count()];
+    point[..6].iter_mut().for_each(|value| *value = 1.0);
+    for triangle in [[0, 1, 2], [3, 4, 5]] {
+        for (first, second) in [(0, 1), (1, 2), (0, 2)] {
+            let edge = formulation.edge_between(triangle[first], triangle[second]);
+            point[formulation.edge_column(edge)] = 1.0;
+        }
+    }
+    let free = separate_subtours_until(&formulation, &point, true, 50, &mut StopCheck::never());
+    assert!(!free.is_empty());
+    let mut past = StopCheck::new(Some(Instant::now()), None, None);
+    let stopped = separate_subtours_until(&formulation, &point, true, 50, &mut past);
+    assert!(
+        stopped.is_empty(),
+        "{} cuts after the deadline",
+        stopped.len()
+    );
+    assert_eq!(past.reached(), Some(Status::TimeLimit));
+}

@@ -198,6 +198,10 @@ struct SolveOptions {
     /// Do not try the cardinality-bounded enumeration before branch-and-cut.
     #[arg(long)]
     no_enumeration: bool,
+    /// Switch to the next relaxation backend after this many unreliable
+    /// answers in a row (0: never switch).
+    #[arg(long, value_name = "ANSWERS", default_value_t = 3)]
+    unreliable_fallback: u32,
 }
 
 impl SolveOptions {
@@ -211,7 +215,10 @@ impl SolveOptions {
             heuristics: !self.no_heuristics,
             enumeration: !self.no_enumeration,
         };
-        self.limits.apply(strategy.settings())
+        let settings = strategy
+            .settings()
+            .with_unreliable_fallback(self.unreliable_fallback);
+        self.limits.apply(settings)
     }
 }
 
@@ -312,6 +319,19 @@ fn run(cli: Cli) -> Result<()> {
                     "nodes {}  lp solves {}  time {:.3} s",
                     solution.stats.nodes, solution.stats.lp_solves, solution.stats.time_seconds
                 );
+                let stats = &solution.stats;
+                if stats.unreliable_solves + stats.unreliable_probes > 0 {
+                    println!(
+                        "unreliable relaxations: {} solves, {} probes",
+                        stats.unreliable_solves, stats.unreliable_probes
+                    );
+                }
+                for switch in &stats.backend_switches {
+                    println!(
+                        "backend switch at node {}: {} -> {}",
+                        switch.node, switch.from, switch.to
+                    );
+                }
             }
         }
         Command::Bench { files, options } => bench::run(&files, &options)?,

@@ -8,6 +8,7 @@ pub mod blossom;
 pub mod maxflow;
 
 use crate::formulation::{Formulation, Root};
+use crate::limits::StopCheck;
 use crate::relax::{LpRow, RowSense};
 use maxflow::FlowNetwork;
 
@@ -85,17 +86,37 @@ pub fn separate_subtours(
     fractional: bool,
     limit: usize,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
-    let mut found = component_cuts(formulation, values, limit);
-    if fractional && found.len() < limit {
+    separate_subtours_until(
+        formulation,
+        values,
+        fractional,
+        limit,
+        &mut StopCheck::never(),
+    )
+}
+
+/// [`separate_subtours`] that looks at `stop` before each connected
+/// component and each minimum cut (a round over thousands of nodes can take
+/// a second) and returns the cuts found so far once a limit is reached:
+/// every one of them is valid, the round is only incomplete.
+pub fn separate_subtours_until(
+    formulation: &Formulation,
+    values: &[f64],
+    fractional: bool,
+    limit: usize,
+    stop: &mut StopCheck,
+) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
+    let mut found = component_cuts(formulation, values, limit, stop);
+    if fractional && found.len() < limit && stop.check().is_none() {
         // Vertex `count` is a super source for the virtual and set roots,
         // vertex `count + 1` a super sink standing for a whole cluster.
         let support = support_network(formulation, values, 2);
-        for entry in minimum_cuts(formulation, values, &support, limit - found.len()) {
+        for entry in minimum_cuts(formulation, values, &support, limit - found.len(), stop) {
             if !found.iter().any(|known| known.0 == entry.0) {
                 found.push(entry);
             }
         }
-        other_root_cuts(formulation, values, &support, limit, &mut found);
+        other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
 }
@@ -125,6 +146,7 @@ fn component_cuts(
     formulation: &Formulation,
     values: &[f64],
     limit: usize,
+    stop: &mut StopCheck,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let count = formulation.node_count;
     let mut components = Components::new(count);
@@ -156,7 +178,7 @@ fn component_cuts(
         return found;
     }
     for group in &groups {
-        if found.len() >= limit {
+        if found.len() >= limit || stop.check().is_some() {
             break;
         }
         let Some(strong) = strongest(group, values) else {
@@ -208,6 +230,7 @@ fn minimum_cuts(
     values: &[f64],
     support: &FlowNetwork,
     limit: usize,
+    stop: &mut StopCheck,
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let count = formulation.node_count;
     let mut network = support.clone();
@@ -245,9 +268,18 @@ fn minimum_cuts(
         &order,
         limit,
         &mut found,
+        stop,
     );
     if free_partner.is_none() {
-        cluster_cuts(formulation, values, &network, source, limit, &mut found);
+        cluster_cuts(
+            formulation,
+            values,
+            &network,
+            source,
+            limit,
+            &mut found,
+            stop,
+        );
     }
     found
 }
@@ -270,6 +302,7 @@ fn support_network(formulation: &Formulation, values: &[f64], extra: usize) -> F
 /// cut found here: the sink side `S` of a cut below `2 phi_sink` (with a
 /// partner: `2 (phi_sink + phi_partner - 1)`) gives the subtour cut of `S`,
 /// anchored at its strongest node. Stops when `found` holds `limit` cuts.
+#[allow(clippy::too_many_arguments)]
 fn sink_cuts(
     formulation: &Formulation,
     values: &[f64],
@@ -278,11 +311,12 @@ fn sink_cuts(
     sinks: &[usize],
     limit: usize,
     found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+    stop: &mut StopCheck,
 ) {
     let count = formulation.node_count;
     let mut covered = vec![false; count];
     for &sink in sinks {
-        if found.len() >= limit {
+        if found.len() >= limit || stop.check().is_some() {
             return;
         }
         if covered[sink] {
@@ -327,11 +361,12 @@ fn cluster_cuts(
     source: usize,
     limit: usize,
     found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+    stop: &mut StopCheck,
 ) {
     let count = formulation.node_count;
     let super_sink = count + 1;
     for members in &formulation.clusters {
-        if found.len() >= limit {
+        if found.len() >= limit || stop.check().is_some() {
             break;
         }
         if members.iter().any(|&node| is_root_node(formulation, node)) {
@@ -469,6 +504,7 @@ fn other_root_cuts(
     base: &FlowNetwork,
     limit: usize,
     found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+    stop: &mut StopCheck,
 ) {
     let Root::Set(root) = &formulation.root else {
         return;
@@ -493,7 +529,7 @@ fn other_root_cuts(
     });
     let source = count;
     for &cluster in &order {
-        if found.len() >= limit {
+        if found.len() >= limit || stop.check().is_some() {
             return;
         }
         let members = &formulation.clusters[cluster];
@@ -513,6 +549,7 @@ fn other_root_cuts(
             &sinks,
             limit,
             found,
+            stop,
         );
     }
 }

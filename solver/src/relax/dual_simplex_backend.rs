@@ -289,6 +289,10 @@ impl DualSimplexBackend {
 
 impl Relaxation for DualSimplexBackend {
     fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
+        // Loading a large model takes a while of its own: not after a limit.
+        if let Some(status) = self.stop.check() {
+            return RelaxationOutcome::Stopped(status);
+        }
         self.load(model, None);
         let result = self.evaluate(model, None, true);
         if matches!(result, RelaxationOutcome::Unreliable(_)) {
