@@ -382,3 +382,27 @@ fn the_command_line_node_limit_of_one_solves_the_root() {
         .unwrap()
         .is_empty());
 }
+
+/// An interrupt raised while the enumeration runs stops it with status
+/// `Interrupted` (the enumeration looks at the flag as it looks at the
+/// clock), keeping the incumbent.
+#[test]
+fn an_interrupt_stops_the_enumeration() {
+    let instance = many_optional_nodes();
+    let interrupt = covertour::settings::Interrupt::new();
+    let settings = Settings::default()
+        .with_enumeration_budget(u64::MAX)
+        .with_interrupt(interrupt.clone());
+    let raiser = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(100));
+        interrupt.raise();
+    });
+    let clock = std::time::Instant::now();
+    let solution = solve(&instance, &settings).unwrap();
+    raiser.join().unwrap();
+    assert!(clock.elapsed().as_secs_f64() < 0.1 + GENEROUS_OVERSHOOT);
+    assert_eq!(solution.status, Status::Interrupted);
+    assert_eq!(solution.stats.nodes, 0);
+    assert!(solution.objective.is_some());
+    assert!(solution.bound <= solution.objective.unwrap() + TOLERANCE);
+}
