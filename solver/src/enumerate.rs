@@ -12,9 +12,9 @@
 //! - cost: `fixed + chosen costs + remaining cheapest costs + gamma * sum of
 //!   each route node's cheapest incident edge` (each node after the first is
 //!   entered by a distinct edge of any route with two or more nodes);
-//! - coverage: a probability target whose accumulated (capped, log-space)
-//!   coverage plus the best `r` coefficients it could still receive stays
-//!   below its requirement, with `r` the nodes still to choose; an
+//! - coverage: a probability target whose accumulated (normalised, capped,
+//!   log-space) coverage plus the best `r` coefficients it could still receive stays
+//!   below 1 (the normalised demand), with `r` the nodes still to choose; an
 //!   exactly-one target with two chosen members.
 //!
 //! A complete subset is closed into its best route by enumerating the
@@ -32,10 +32,15 @@ use crate::model::{Demand, Instance, RouteKind, COVERAGE_TOLERANCE};
 /// optional ones).
 pub const MAX_ENUMERATED_ROUTE_NODES: usize = 10;
 
-/// Relative slack of the coverage pruning test on top of
-/// [`COVERAGE_TOLERANCE`], so that summation order never prunes a subset
-/// the exact check would accept.
+/// Slack of the coverage pruning tests on top of [`COVERAGE_TOLERANCE`]
+/// (both relative to the demand: coverage coefficients are normalised), so
+/// that summation order never prunes a subset the exact check would accept.
 pub const PRUNING_SLACK: f64 = 1e-9;
+
+/// The normalised coverage below which a target cannot be met: the pruning
+/// tests compare with it ([`COVERAGE_TOLERANCE`] lowered by
+/// [`PRUNING_SLACK`]).
+const NEEDED_COVERAGE: f64 = 1.0 - COVERAGE_TOLERANCE - PRUNING_SLACK;
 
 /// What an enumeration found.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +59,7 @@ pub struct Enumeration {
 struct Walker<'a> {
     instance: &'a Instance,
     optional: Vec<usize>,
-    /// Per node: `(target, capped log-coefficient)` of its probability
+    /// Per node: `(target, normalised coefficient)` of its probability
     /// targets, and the exactly-one targets it belongs to.
     terms: Vec<Vec<(usize, f64)>>,
     clusters: Vec<Vec<usize>>,
@@ -102,15 +107,8 @@ impl Walker<'_> {
             if sums.is_empty() {
                 continue; // exactly-one target
             }
-            let requirement = self.instance.requirement(target);
             let reachable = self.coverage[target] + sums[remaining.min(sums.len() - 1)];
-            if requirement.is_infinite() {
-                if !reachable.is_infinite() {
-                    return false;
-                }
-            } else if reachable
-                < requirement - (COVERAGE_TOLERANCE + PRUNING_SLACK) * requirement.max(1.0)
-            {
+            if reachable < NEEDED_COVERAGE {
                 return false;
             }
         }
@@ -180,17 +178,6 @@ impl Walker<'_> {
         }
     }
 
-    /// The coverage a probability target needs, lowered by the tolerance and
-    /// the pruning slack (infinite for delta = 1).
-    fn needed(&self, target: usize) -> f64 {
-        let requirement = self.instance.requirement(target);
-        if requirement.is_infinite() {
-            requirement
-        } else {
-            requirement - (COVERAGE_TOLERANCE + PRUNING_SLACK) * requirement.max(1.0)
-        }
-    }
-
     /// The last node of a subset: the same tests as [`Walker::walk`] with
     /// `remaining = 0`, made per candidate without recursing. A candidate
     /// must on its own complete every target the chosen nodes leave short.
@@ -207,7 +194,7 @@ impl Walker<'_> {
                     *is_short = true;
                     empty_clusters += 1;
                 }
-            } else if self.coverage[target] < self.needed(target) {
+            } else if self.coverage[target] < NEEDED_COVERAGE {
                 *is_short = true;
                 short_count += 1;
             }
@@ -232,7 +219,7 @@ impl Walker<'_> {
             }
             let mut completed = 0;
             for &(target, coefficient) in &self.terms[node] {
-                if short[target] && self.coverage[target] + coefficient >= self.needed(target) {
+                if short[target] && self.coverage[target] + coefficient >= NEEDED_COVERAGE {
                     completed += 1;
                 }
             }
@@ -288,7 +275,7 @@ impl Walker<'_> {
 
     fn base_coverage(&self, target: usize) -> f64 {
         self.instance
-            .log_cover(target)
+            .coverage_terms(target)
             .iter()
             .filter(|&&(node, _)| self.selected[node])
             .map(|&(_, coefficient)| coefficient)
@@ -510,14 +497,14 @@ pub fn enumerate_routes(
     for (target, entry) in instance.targets().iter().enumerate() {
         match entry.demand {
             Demand::ExactlyOne => {
-                for &(node, _) in instance.log_cover(target) {
+                for &(node, _) in instance.coverage_terms(target) {
                     clusters[node].push(target);
                 }
                 best_sums.push(Vec::new());
             }
             Demand::Probability(_) => {
                 let mut coefficients = Vec::new();
-                for &(node, coefficient) in instance.log_cover(target) {
+                for &(node, coefficient) in instance.coverage_terms(target) {
                     terms[node].push((target, coefficient));
                     if !instance.is_required(node) {
                         coefficients.push(coefficient);

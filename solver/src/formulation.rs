@@ -40,8 +40,14 @@ pub struct Formulation {
     /// The cut anchor.
     pub root: Root,
     /// The root model: bounds, objective, degree, coverage and exactly-one
-    /// rows.
+    /// rows. Its objective is the instance's divided by
+    /// [`Formulation::objective_scale`].
     pub model: LpModel,
+    /// The power of two that the model's objective coefficients were divided
+    /// by, so that the largest is about 1 whatever the units of the input
+    /// (exact in floating point); every bound and reduced cost of the model
+    /// is multiplied by it to give the instance's units.
+    pub objective_scale: f64,
     /// Whether every objective coefficient is an integer, so that every
     /// route's objective is one (bounds may then be rounded up).
     pub integral_objective: bool,
@@ -100,11 +106,16 @@ impl Formulation {
                 model.add_column(cost, 0.0, upper);
             }
         }
+        let objective_scale = power_of_two_near(instance.objective_scale());
+        for cost in &mut model.costs {
+            *cost /= objective_scale;
+        }
         let mut formulation = Formulation {
             node_count,
             edges,
             root,
             model,
+            objective_scale,
             integral_objective: integral,
             clusters,
             cluster_of,
@@ -305,8 +316,13 @@ impl Formulation {
     }
 }
 
-/// The anchor of the subtour cuts: the virtual root of a path, the depot, a
-/// mandatory node, the smallest exactly-one cluster, or none.
+/// The power of two nearest to a positive finite value in log scale, kept
+/// within the normal range so that dividing by it is exact.
+fn power_of_two_near(value: f64) -> f64 {
+    let exponent = value.log2().round().clamp(-1000.0, 1000.0);
+    2f64.powi(exponent as i32)
+}
+
 /// Per ordered pair of nodes (row-major, `node_count` squared), whether
 /// the two nodes share an exactly-one cluster, so that no route visits both
 /// and the edge between them is never travelled.
@@ -324,6 +340,8 @@ fn conflicting_pairs(node_count: usize, clusters: &[Vec<usize>]) -> Vec<bool> {
     conflicts
 }
 
+/// The anchor of the subtour cuts: the virtual root of a path, the depot, a
+/// mandatory node, the smallest exactly-one cluster, or none.
 fn choose_root(instance: &Instance) -> Root {
     match instance.route() {
         RouteKind::Path { start, end } => Root::Virtual { start, end },

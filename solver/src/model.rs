@@ -9,14 +9,39 @@
 
 use crate::error::ModelError;
 
-/// Relative slack allowed when a selected set is checked against a coverage
-/// demand in log space: a target with requirement `b` is covered when the
-/// summed log-coefficients reach `b - COVERAGE_TOLERANCE * max(1, b)`.
+/// The one tolerance of "covered", relative to each target's demand.
 ///
-/// The same constant is used by the validation of an instance, by the
-/// branch-and-cut, by the heuristics and by the reference solver, so they all
-/// agree on what "covered" means.
+/// With `a_ij = -ln(1 - P_ij)` and `b_i = -ln(1 - delta_i)` (both computed
+/// with `ln_1p`, so that deltas down to the smallest positive double and
+/// probabilities within one ulp of 1 keep their full precision), node `j`
+/// gives target `i` the normalised coefficient `min(a_ij / b_i, 1)` (1 when
+/// `a_ij >= b_i`, which includes `P_ij = 1`; for `delta_i = 1` only nodes
+/// with `P_ij = 1` count). A selection covers target `i` when its
+/// coefficients sum to at least `1 - COVERAGE_TOLERANCE`: in probability
+/// terms the miss probability `prod_j (1 - P_ij)` may exceed `1 - delta_i`
+/// by at most the factor `(1 - delta_i)^(-COVERAGE_TOLERANCE)`. Rounding in
+/// the sums is below `1e-12` relative for the largest instances accepted, so
+/// this tolerance only absorbs products that equal `1 - delta_i` in exact
+/// arithmetic (`0.5` and `0.4` against `delta = 0.7`).
+///
+/// Heuristics, enumeration, branch-and-cut (whose coverage rows are exactly
+/// these coefficients, solved to a primal feasibility of the same size), the
+/// reference solver, the MILP export and the route check all use this
+/// definition through [`Instance::coverage_terms`] and
+/// [`Instance::coverage_satisfied`]. A target with `delta > 0` is never met
+/// by the empty selection.
 pub const COVERAGE_TOLERANCE: f64 = 1e-9;
+
+/// Coefficients this small are dropped from a coverage row, smallest first,
+/// as long as their total stays at most this (relative to the row's
+/// right-hand side of 1). Dropping only removes coverage, so every selection
+/// the solver accepts is covered by the full row too; and since the total
+/// dropped is below [`COVERAGE_TOLERANCE`], every selection that meets the
+/// full row exactly still meets the kept one within the tolerance. The
+/// optimum therefore lies between the exact optimum with zero tolerance and
+/// the one with [`COVERAGE_TOLERANCE`]. It keeps coefficients such as
+/// `1e-15` out of the relaxations, whose pivots they would spoil.
+pub const NEGLIGIBLE_COVERAGE: f64 = COVERAGE_TOLERANCE / 10.0;
 
 /// Largest number of nodes an instance may have. Refused before any matrix of
 /// that size is allocated.
@@ -96,8 +121,11 @@ pub struct Target {
 /// `sum_j coefficient_j phi_j >= 1`, each coefficient in `(0, 1]`.
 ///
 /// With `a_ij = -ln(1 - P_ij)` and `b_i = -ln(1 - delta_i)`, the coefficient
-/// is `min(a_ij, b_i) / b_i` (a node that alone satisfies the target gets 1).
-/// For `delta_i = 1` only nodes with `P_ij = 1` count, each with coefficient 1.
+/// is `min(a_ij / b_i, 1)` (a node that alone satisfies the target gets 1).
+/// For `delta_i = 1` only nodes with `P_ij = 1` count, each with coefficient
+/// 1. Negligible coefficients are dropped ([`NEGLIGIBLE_COVERAGE`]); a
+/// selection meets the row when its coefficients sum to at least
+/// `1 - COVERAGE_TOLERANCE` ([`COVERAGE_TOLERANCE`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoverageRow {
     /// Index of the target.
@@ -121,8 +149,16 @@ pub struct Instance {
     targets: Vec<Target>,
     /// Per target: the log-space requirement `b_i` (infinite for delta 1).
     requirements: Vec<f64>,
-    /// Per target: `(node, min(a_ij, b_i))`, zero entries dropped.
-    log_cover: Vec<Vec<(usize, f64)>>,
+    /// Per target: `(node, min(a_ij / b_i, 1))` with negligible entries
+    /// dropped ([`NEGLIGIBLE_COVERAGE`]); 1 for every member of an
+    /// exactly-one target.
+    coverage_terms: Vec<Vec<(usize, f64)>>,
+    /// The largest node cost or weighted distance (1 when every one is 0):
+    /// the unit in which objective tolerances are relative.
+    objective_scale: f64,
+    /// The largest distance (1 when every one is 0): the unit in which
+    /// travel tolerances are relative.
+    travel_scale: f64,
     /// The distance rule the instance was written with, kept so that a file
     /// round-trips losslessly.
     distance_spec: DistanceSpec,
@@ -226,7 +262,8 @@ pub enum Distances {
     Tsplib(TsplibRule),
 }
 
-/// Relative tolerance used to decide whether an explicit matrix is symmetric.
+/// Relative tolerance used to decide whether an explicit matrix is symmetric
+/// (relative to the larger of the two entries, whatever the units).
 pub const SYMMETRY_TOLERANCE: f64 = 1e-9;
 
 fn check_finite_nonnegative(value: f64, field: impl Fn() -> String) -> Result<(), ModelError> {
@@ -350,7 +387,7 @@ impl Instance {
                     for column in row + 1..count {
                         let forward = matrix[row * count + column];
                         let backward = matrix[column * count + row];
-                        let scale = forward.abs().max(backward.abs()).max(1.0);
+                        let scale = forward.abs().max(backward.abs());
                         if (forward - backward).abs() > SYMMETRY_TOLERANCE * scale {
                             return Err(ModelError::Asymmetric {
                                 row,
@@ -415,7 +452,7 @@ impl Instance {
         }
 
         let mut requirements = Vec::with_capacity(targets.len());
-        let mut log_cover = Vec::with_capacity(targets.len());
+        let mut coverage_terms = Vec::with_capacity(targets.len());
         for (index, target) in targets.iter().enumerate() {
             let mut seen = vec![false; count];
             for (position, &(node, probability)) in target.cover.iter().enumerate() {
@@ -445,22 +482,9 @@ impl Instance {
                         });
                     }
                     let requirement = -(-delta).ln_1p();
-                    let entries: Vec<(usize, f64)> = target
-                        .cover
-                        .iter()
-                        .filter(|&&(_, probability)| probability > 0.0)
-                        .map(|&(node, probability)| {
-                            let log = -(-probability).ln_1p();
-                            (node, log.min(requirement))
-                        })
-                        .collect();
-                    let total: f64 = entries.iter().map(|entry| entry.1).sum();
-                    let reachable = if requirement.is_infinite() {
-                        entries.iter().any(|entry| entry.1.is_infinite())
-                    } else {
-                        total >= requirement - COVERAGE_TOLERANCE * requirement.max(1.0)
-                    };
-                    if !reachable {
+                    let terms = normalised_coverage(&target.cover, requirement);
+                    let total: f64 = terms.iter().map(|entry| entry.1).sum();
+                    if total < 1.0 - COVERAGE_TOLERANCE {
                         let best = 1.0
                             - target
                                 .cover
@@ -474,17 +498,23 @@ impl Instance {
                         });
                     }
                     requirements.push(requirement);
-                    log_cover.push(entries);
+                    coverage_terms.push(terms);
                 }
                 Demand::ExactlyOne => {
                     if target.cover.is_empty() {
                         return Err(ModelError::EmptyExactlyOne { target: index });
                     }
                     requirements.push(1.0);
-                    log_cover.push(target.cover.iter().map(|&(node, _)| (node, 1.0)).collect());
+                    coverage_terms
+                        .push(target.cover.iter().map(|&(node, _)| (node, 1.0)).collect());
                 }
             }
         }
+        let largest_cost = nodes.iter().map(|node| node.cost).fold(0.0, f64::max);
+        let objective_scale = match largest_cost.max(travel_weight * largest_distance) {
+            scale if scale > 0.0 => scale,
+            _ => 1.0,
+        };
 
         Ok(Instance {
             name,
@@ -494,7 +524,13 @@ impl Instance {
             distances: matrix,
             targets,
             requirements,
-            log_cover,
+            coverage_terms,
+            objective_scale,
+            travel_scale: if largest_distance > 0.0 {
+                largest_distance
+            } else {
+                1.0
+            },
             distance_spec,
         })
     }
@@ -566,34 +602,41 @@ impl Instance {
         self.requirements[target]
     }
 
-    /// The capped log-coefficients `min(a_ij, b_i)` of a target, positive
-    /// entries only (1 for every member of an exactly-one target).
-    pub fn log_cover(&self, target: usize) -> &[(usize, f64)] {
-        &self.log_cover[target]
+    /// The normalised coverage coefficients `min(a_ij / b_i, 1)` of a target
+    /// (see [`COVERAGE_TOLERANCE`]), positive and not negligible entries only
+    /// ([`NEGLIGIBLE_COVERAGE`]); 1 for every member of an exactly-one
+    /// target.
+    pub fn coverage_terms(&self, target: usize) -> &[(usize, f64)] {
+        &self.coverage_terms[target]
     }
 
-    /// Whether the nodes marked in `selected` meet target `target`'s demand.
-    /// For an exactly-one target this checks that exactly one member is
-    /// selected.
+    /// The largest node cost or weighted distance of the instance (1 when all
+    /// are 0). Objective tolerances (pruning, improvement tests) are relative
+    /// to it or to the objective itself, so that the solver's answers do not
+    /// depend on the units of the input.
+    pub fn objective_scale(&self) -> f64 {
+        self.objective_scale
+    }
+
+    /// The largest distance of the instance (1 when all are 0), the unit of
+    /// the travel tolerances of the heuristics.
+    pub fn travel_scale(&self) -> f64 {
+        self.travel_scale
+    }
+
+    /// Whether the nodes marked in `selected` meet target `target`'s demand:
+    /// for a probability target, whether the coverage coefficients of the
+    /// selected nodes sum to at least `1 - COVERAGE_TOLERANCE` (the one
+    /// definition of "covered", see [`COVERAGE_TOLERANCE`]); for an
+    /// exactly-one target, whether exactly one member is selected.
     pub fn coverage_satisfied(&self, target: usize, selected: &[bool]) -> bool {
+        let chosen = self.coverage_terms[target]
+            .iter()
+            .filter(|&&(node, _)| selected[node]);
         match self.targets[target].demand {
-            Demand::ExactlyOne => {
-                self.log_cover[target]
-                    .iter()
-                    .filter(|&&(node, _)| selected[node])
-                    .count()
-                    == 1
-            }
+            Demand::ExactlyOne => chosen.count() == 1,
             Demand::Probability(_) => {
-                let requirement = self.requirements[target];
-                let entries = self.log_cover[target]
-                    .iter()
-                    .filter(|&&(node, _)| selected[node]);
-                if requirement.is_infinite() {
-                    return entries.clone().any(|entry| entry.1.is_infinite());
-                }
-                let total: f64 = entries.map(|entry| entry.1).sum();
-                total >= requirement - COVERAGE_TOLERANCE * requirement.max(1.0)
+                chosen.map(|entry| entry.1).sum::<f64>() >= 1.0 - COVERAGE_TOLERANCE
             }
         }
     }
@@ -625,30 +668,13 @@ impl Instance {
     /// The normalised coverage rows of the probability targets (see
     /// [`CoverageRow`]). Exactly-one targets are not included.
     pub fn coverage_rows(&self) -> Vec<CoverageRow> {
-        let mut rows = Vec::new();
-        for (target, entries) in self.log_cover.iter().enumerate() {
-            if self.targets[target].demand == Demand::ExactlyOne {
-                continue;
-            }
-            let requirement = self.requirements[target];
-            let terms = entries
-                .iter()
-                .filter_map(|&(node, log)| {
-                    let coefficient = if requirement.is_infinite() {
-                        if log.is_infinite() {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    } else {
-                        (log / requirement).min(1.0)
-                    };
-                    (coefficient > 0.0).then_some((node, coefficient))
-                })
-                .collect();
-            rows.push(CoverageRow { target, terms });
-        }
-        rows
+        (0..self.targets.len())
+            .filter(|&target| self.targets[target].demand != Demand::ExactlyOne)
+            .map(|target| CoverageRow {
+                target,
+                terms: self.coverage_terms[target].clone(),
+            })
+            .collect()
     }
 
     /// Travel length (unweighted) of a route given as a node sequence.
@@ -724,4 +750,42 @@ impl Instance {
         }
         Ok(())
     }
+}
+
+/// The normalised coverage coefficients of a cover list against the
+/// log-space requirement `requirement` (see [`COVERAGE_TOLERANCE`]), zero
+/// entries and the negligible ones ([`NEGLIGIBLE_COVERAGE`]) dropped, in
+/// the order of the cover list.
+fn normalised_coverage(cover: &[(usize, f64)], requirement: f64) -> Vec<(usize, f64)> {
+    let mut terms: Vec<(usize, f64)> = cover
+        .iter()
+        .filter(|&&(_, probability)| probability > 0.0)
+        .map(|&(node, probability)| {
+            let log = -(-probability).ln_1p();
+            // `log >= requirement` also covers `P = 1` (infinite log) and a
+            // delta of 1 met by `P = 1`; a finite log against an infinite
+            // requirement gives 0.
+            let coefficient = if log >= requirement {
+                1.0
+            } else {
+                log / requirement
+            };
+            (node, coefficient)
+        })
+        .filter(|entry| entry.1 > 0.0)
+        .collect();
+    let mut by_size: Vec<usize> = (0..terms.len()).collect();
+    by_size.sort_by(|&first, &second| terms[first].1.total_cmp(&terms[second].1));
+    let mut dropped = 0.0;
+    let mut keep = vec![true; terms.len()];
+    for index in by_size {
+        if dropped + terms[index].1 > NEGLIGIBLE_COVERAGE {
+            break;
+        }
+        dropped += terms[index].1;
+        keep[index] = false;
+    }
+    let mut flags = keep.iter();
+    terms.retain(|_| *flags.next().unwrap_or(&true));
+    terms
 }

@@ -33,9 +33,11 @@ use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
 use crate::solution::{relative_gap, Solution, Stats, Status};
 
 /// Relative tolerance of pruning by bound: a node whose bound reaches
-/// `incumbent - PRUNE_TOLERANCE * max(1, |incumbent|)` is discarded. It covers
-/// the feasibility tolerance of the relaxation backends (about `1e-7`
-/// absolute on rows); an "optimal" route is optimal within it.
+/// `incumbent - PRUNE_TOLERANCE * |incumbent|` is discarded. It covers the
+/// feasibility tolerance of the relaxation backends (about `1e-7` on rows,
+/// whose objective is scaled to the unit [`Instance::objective_scale`]); an
+/// "optimal" route is optimal within this relative tolerance, whatever the
+/// units of the input (objectives of `1e-9` as well as `1e9`).
 pub const PRUNE_TOLERANCE: f64 = 1e-6;
 
 /// A bound within this relative distance below an integer is rounded up to
@@ -234,7 +236,7 @@ impl<'a> Search<'a> {
         if self
             .incumbent
             .as_ref()
-            .is_some_and(|incumbent| objective >= incumbent.objective - 1e-12)
+            .is_some_and(|incumbent| objective >= incumbent.objective)
         {
             return;
         }
@@ -382,7 +384,7 @@ impl<'a> Search<'a> {
         let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
             return false;
         };
-        let tolerance = PRUNE_TOLERANCE * upper.abs().max(1.0);
+        let tolerance = PRUNE_TOLERANCE * upper.abs();
         let Some(found) = crate::enumerate::enumerate_routes(
             self.instance,
             upper,
@@ -432,7 +434,7 @@ impl<'a> Search<'a> {
         for &(time, value) in &self.history {
             integral += last_gap * (time - last_time);
             last_time = time;
-            last_gap = ((value - best) / value.abs().max(best.abs()).max(1e-9)).min(1.0);
+            last_gap = relative_gap(value, best).min(1.0);
         }
         integral + last_gap * (end - last_time)
     }
@@ -444,7 +446,7 @@ impl<'a> Search<'a> {
         self.global_lower.clone_from(&model.lower);
         self.global_upper.clone_from(&model.upper);
         let injected = self.relaxation.take();
-        let mut backend: Box<dyn Relaxation> = if let Some(backend) = injected {
+        let backend: Box<dyn Relaxation> = if let Some(backend) = injected {
             backend
         } else {
             match self.settings.backend {
@@ -458,6 +460,10 @@ impl<'a> Search<'a> {
                 ),
             }
         };
+        let mut backend: Box<dyn Relaxation> = Box::new(InstanceUnits {
+            inner: backend,
+            scale: formulation.objective_scale,
+        });
         let mut rule = rule_for(self.settings.branching);
         let mut selector = selector_for(self.settings.node_selection);
         let mut pseudocosts = Pseudocosts::new(model.column_count());
@@ -622,7 +628,7 @@ impl<'a> Search<'a> {
                 break (bound, values, lp_bound, duals);
             }
             if is_root {
-                if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs().max(1.0) {
+                if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs() {
                     stall_bound = bound;
                     stall_rounds = 0;
                 } else {
@@ -884,7 +890,7 @@ impl<'a> Search<'a> {
             }
             let terms: Vec<(usize, f64)> = self
                 .instance
-                .log_cover(target)
+                .coverage_terms(target)
                 .iter()
                 .filter(|&&(node, _)| !selected[node])
                 .map(|&(node, _)| (node, 1.0))
@@ -1049,7 +1055,7 @@ impl<'a> Search<'a> {
 
 /// Whether a lower bound prunes against the incumbent value `upper`: the
 /// bound, rounded up first when every objective coefficient is an integer,
-/// reaches `upper - PRUNE_TOLERANCE * max(1, |upper|)`.
+/// reaches `upper - PRUNE_TOLERANCE * |upper|`.
 fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
     if upper.is_infinite() {
         return false;
@@ -1059,7 +1065,61 @@ fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
     } else {
         bound
     };
-    effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+    effective >= upper - PRUNE_TOLERANCE * upper.abs()
+}
+
+/// A backend seen in the instance's units: the formulation's objective is
+/// divided by [`Formulation::objective_scale`] (a power of two, so that every
+/// backend works with coefficients of about 1 and its tolerances mean the
+/// same at any scale), and this multiplies the bounds and reduced costs
+/// back.
+struct InstanceUnits {
+    inner: Box<dyn Relaxation>,
+    scale: f64,
+}
+
+impl InstanceUnits {
+    fn unscale(&self, outcome: RelaxationOutcome) -> RelaxationOutcome {
+        match outcome {
+            RelaxationOutcome::Optimal {
+                bound,
+                values,
+                duals,
+            } => RelaxationOutcome::Optimal {
+                bound: bound * self.scale,
+                values,
+                duals: duals.map(|mut duals| {
+                    duals.rows.iter_mut().for_each(|dual| *dual *= self.scale);
+                    duals
+                        .reduced_costs
+                        .iter_mut()
+                        .for_each(|cost| *cost *= self.scale);
+                    duals
+                }),
+            },
+            other => other,
+        }
+    }
+}
+
+impl Relaxation for InstanceUnits {
+    fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
+        let outcome = self.inner.solve(model);
+        self.unscale(outcome)
+    }
+
+    fn probe(&mut self, model: &LpModel, column: usize, value: f64) -> RelaxationOutcome {
+        let outcome = self.inner.probe(model, column, value);
+        self.unscale(outcome)
+    }
+
+    fn remove_rows(&mut self, rows: &[usize]) -> bool {
+        self.inner.remove_rows(rows)
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
 }
 
 /// How far a point is inside a row (0 for an equality).

@@ -72,8 +72,8 @@ pub struct Solution {
     pub objective: Option<f64>,
     /// A proven lower bound on the optimum (`+inf` when infeasible).
     pub bound: f64,
-    /// Relative gap `(objective - bound) / max(|objective|, 1e-9)`, if an
-    /// objective exists.
+    /// Relative gap `(objective - bound) / |objective|` ([`relative_gap`]),
+    /// if an objective exists.
     pub gap: Option<f64>,
     /// The route as a node sequence: for a path from start to end, for a tour
     /// the cyclic order starting at the depot (or at any node).
@@ -110,10 +110,19 @@ impl Solution {
     }
 }
 
-/// `(upper - lower) / max(|upper|, 1e-9)`, clamped at 0.
+/// `(upper - lower) / |upper|`, clamped at 0: a ratio, the same whatever
+/// the units of the objective. An objective of 0 has gap 0 when the bound
+/// reaches it and an infinite gap otherwise; an infinite objective or bound
+/// gives an infinite gap.
 pub fn relative_gap(upper: f64, lower: f64) -> f64 {
     if upper.is_infinite() || lower.is_infinite() && lower < 0.0 {
         return f64::INFINITY;
     }
-    ((upper - lower) / upper.abs().max(1e-9)).max(0.0)
+    if lower >= upper {
+        return 0.0;
+    }
+    if upper == 0.0 {
+        return f64::INFINITY;
+    }
+    (upper - lower) / upper.abs()
 }

@@ -1,8 +1,8 @@
 //! Building a covering selection: greedy by coverage ratio, or by rounding a
 //! relaxation; both finish with a drop step.
 
+use super::objective_epsilon;
 use super::route::{cheapest_insertion, improve_route, removal_saving, route_through};
-use super::IMPROVEMENT_EPSILON;
 use crate::model::{Demand, Instance};
 
 /// Denominator floor of the greedy ratio, so that free nodes with free
@@ -235,7 +235,7 @@ pub fn greedy_cover(instance: &Instance) -> Option<Vec<usize>> {
         let mut any_empty = false;
         for target in state.empty_clusters() {
             any_empty = true;
-            for &(node, _) in instance.log_cover(target) {
+            for &(node, _) in instance.coverage_terms(target) {
                 if state.blocked(node) {
                     continue;
                 }
@@ -319,7 +319,7 @@ fn finish(instance: &Instance, state: &mut CoverState<'_>, route: &mut Vec<usize
 }
 
 /// Repeatedly removes the non-required node whose removal saves the most
-/// (cost plus weighted travel, by more than [`IMPROVEMENT_EPSILON`]) while the
+/// (cost plus weighted travel, by more than [`IMPROVEMENT_EPSILON`](super::IMPROVEMENT_EPSILON)) while the
 /// selection stays feasible. A tour is never emptied. Returns whether any node
 /// was dropped.
 pub(crate) fn drop_nodes(
@@ -335,7 +335,7 @@ pub(crate) fn drop_nodes(
             let node = route[position];
             let saving =
                 instance.nodes()[node].cost + weight * removal_saving(instance, route, position);
-            if saving > IMPROVEMENT_EPSILON
+            if saving > objective_epsilon(instance)
                 && best.is_none_or(|entry| saving > entry.0)
                 && state.removable(node)
             {

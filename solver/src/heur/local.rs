@@ -3,7 +3,7 @@
 
 use super::cover::CoverState;
 use super::route::{cheapest_insertion, improve_route, removal_saving};
-use super::{IMPROVEMENT_EPSILON, LOCAL_SEARCH_MAX_PASSES};
+use super::{objective_epsilon, LOCAL_SEARCH_MAX_PASSES};
 use crate::model::Instance;
 
 /// Improves a valid route by node-level moves that keep it feasible.
@@ -14,7 +14,7 @@ use crate::model::Instance;
 /// change its cluster representatives). A move is screened by its exact
 /// local delta (removal, then cheapest insertion); a move that passes is
 /// built, routed by [`improve_route`], and accepted when
-/// [`Instance::objective_of`] decreases by more than [`IMPROVEMENT_EPSILON`].
+/// [`Instance::objective_of`] decreases by more than [`IMPROVEMENT_EPSILON`](super::IMPROVEMENT_EPSILON).
 /// First improvement, at most [`LOCAL_SEARCH_MAX_PASSES`] passes.
 ///
 /// The input must pass [`Instance::check_route`]; so does the output, whose
@@ -62,7 +62,7 @@ impl Search<'_> {
     fn try_candidate(&mut self) -> bool {
         improve_route(self.instance, &mut self.candidate);
         let value = self.instance.objective_of(&self.candidate);
-        if value < self.objective - IMPROVEMENT_EPSILON {
+        if value < self.objective - objective_epsilon(self.instance) {
             std::mem::swap(&mut self.route, &mut self.candidate);
             self.objective = value;
             true
@@ -77,7 +77,9 @@ impl Search<'_> {
         let mut position = 0;
         while position < self.route.len() && self.route.len() > 1 {
             let node = self.route[position];
-            if self.removal_value(position) > IMPROVEMENT_EPSILON && self.state.removable(node) {
+            if self.removal_value(position) > objective_epsilon(self.instance)
+                && self.state.removable(node)
+            {
                 self.candidate.clear();
                 self.candidate.extend_from_slice(&self.route[..position]);
                 self.candidate
@@ -108,12 +110,12 @@ impl Search<'_> {
             let saving = self.removal_value(position - 1);
             let cluster = self.state.clusters[out].first().copied();
             let candidates = match cluster {
-                Some(target) => self.instance.log_cover(target).len(),
+                Some(target) => self.instance.coverage_terms(target).len(),
                 None => count,
             };
             for index in 0..candidates {
                 let into = match cluster {
-                    Some(target) => self.instance.log_cover(target)[index].0,
+                    Some(target) => self.instance.coverage_terms(target)[index].0,
                     None => index,
                 };
                 if self.state.selected[into] {
@@ -122,7 +124,9 @@ impl Search<'_> {
                 let (insertion, at) =
                     cheapest_insertion(self.instance, &self.route, Some(position - 1), into);
                 let added = self.instance.nodes()[into].cost + weight * insertion;
-                if added - saving >= -IMPROVEMENT_EPSILON || !self.state.swap_feasible(out, into) {
+                if added - saving >= -objective_epsilon(self.instance)
+                    || !self.state.swap_feasible(out, into)
+                {
                     continue;
                 }
                 self.candidate.clear();

@@ -18,10 +18,27 @@ pub use cover::{greedy_cover, round_relaxation};
 pub use local::local_search;
 pub use route::{improve_route, route_through};
 
-/// A move "improves" when it lowers the travel or the objective by more than
-/// this absolute amount; smaller changes are treated as round-off, which also
-/// guarantees that every improvement loop terminates.
+use crate::model::Instance;
+
+/// A move "improves" when it lowers the travel by more than this times the
+/// instance's largest distance ([`travel_epsilon`]), or the objective by more
+/// than this times its objective scale ([`objective_epsilon`]); smaller
+/// changes are treated as round-off, which also guarantees that every
+/// improvement loop terminates. Relative, so that the heuristics behave the
+/// same whatever the units of the input.
 pub const IMPROVEMENT_EPSILON: f64 = 1e-9;
+
+/// The smallest travel change that counts as an improvement (see
+/// [`IMPROVEMENT_EPSILON`]).
+pub(crate) fn travel_epsilon(instance: &Instance) -> f64 {
+    IMPROVEMENT_EPSILON * instance.travel_scale()
+}
+
+/// The smallest objective change that counts as an improvement (see
+/// [`IMPROVEMENT_EPSILON`]).
+pub(crate) fn objective_epsilon(instance: &Instance) -> f64 {
+    IMPROVEMENT_EPSILON * instance.objective_scale()
+}
 
 /// Maximum number of passes of [`local_search`]. A pass scans every drop and
 /// every swap once, applying each improving move as soon as it is found; the

@@ -1,7 +1,7 @@
 //! Routing through a fixed node set: cheapest insertion, then 2-opt and
 //! Or-opt.
 
-use super::IMPROVEMENT_EPSILON;
+use super::travel_epsilon;
 use crate::model::{Instance, RouteKind};
 
 /// Marks "no successor" (the end of a path) in the linked route.
@@ -181,7 +181,7 @@ pub fn route_through(instance: &Instance, selected: &[usize]) -> Vec<usize> {
 
 /// Improves a route in place by 2-opt and Or-opt (moving segments of 1 to 3
 /// nodes, in both orientations) until no move shortens the travel by more
-/// than [`IMPROVEMENT_EPSILON`].
+/// than [`IMPROVEMENT_EPSILON`](super::IMPROVEMENT_EPSILON).
 ///
 /// The node set and the fixed ends (path start and end, the depot at position
 /// 0) never change, and the travel never increases. Deltas are exact, so
@@ -226,7 +226,7 @@ fn two_opt_pass(instance: &Instance, route: &mut [usize], closed: bool) -> bool 
             let delta = instance.distance(a, c) + instance.distance(b, d)
                 - instance.distance(a, b)
                 - instance.distance(c, d);
-            if delta < -IMPROVEMENT_EPSILON {
+            if delta < -travel_epsilon(instance) {
                 route[i + 1..=j].reverse();
                 improved = true;
             }
@@ -254,7 +254,7 @@ fn or_opt_pass(instance: &Instance, route: &mut [usize], closed: bool) -> bool {
             let before = route[start - 1];
             let after = route[(stop + 1) % length];
             let saving = distance(before, first) + distance(last, after) - distance(before, after);
-            let mut best = (-IMPROVEMENT_EPSILON, NONE, false);
+            let mut best = (-travel_epsilon(instance), NONE, false);
             for edge in (0..edges).filter(|&edge| edge + 1 < start || edge > stop) {
                 let (u, v) = (route[edge], route[(edge + 1) % length]);
                 let base = distance(u, v) + saving;

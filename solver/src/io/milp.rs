@@ -13,8 +13,9 @@
 //! - `deg<j>`: `x(delta(j)) = 2 y_j`, or `= 1` at the ends of a path;
 //! - `cov<i>`: the capped, log-transformed coverage row of probability
 //!   target `i` exactly as [`Instance::coverage_rows`] gives it,
-//!   `sum_j min(a_ij / b_i, 1) y_j >= 1 - COVERAGE_TOLERANCE * max(1, b_i) / b_i`
-//!   (the tolerance the solver and the reference solver accept);
+//!   `sum_j min(a_ij / b_i, 1) y_j >= 1 - COVERAGE_TOLERANCE` (the one
+//!   definition of "covered" that the solver, the reference solver and the
+//!   route check use, see [`COVERAGE_TOLERANCE`]);
 //! - `one<i>`: `sum_{j in C_i} y_j = 1` for an exactly-one target;
 //! - connectivity: the source (path start, depot, or for a free tour the one
 //!   node with `r<j> = 1`, `sum_j r_j = 1`, `r_j <= y_j`) sends one unit to
@@ -463,12 +464,7 @@ pub fn build_milp(instance: &Instance) -> Milp {
     }
     // Coverage and exactly-one rows.
     for row in instance.coverage_rows() {
-        let requirement = instance.requirement(row.target);
-        let rhs = if requirement.is_finite() {
-            1.0 - COVERAGE_TOLERANCE * requirement.max(1.0) / requirement
-        } else {
-            1.0
-        };
+        let rhs = 1.0 - COVERAGE_TOLERANCE;
         let terms = row
             .terms
             .iter()
