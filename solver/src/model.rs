@@ -122,10 +122,11 @@ pub struct Target {
 ///
 /// With `a_ij = -ln(1 - P_ij)` and `b_i = -ln(1 - delta_i)`, the coefficient
 /// is `min(a_ij / b_i, 1)` (a node that alone satisfies the target gets 1).
-/// For `delta_i = 1` only nodes with `P_ij = 1` count, each with coefficient
-/// 1. Negligible coefficients are dropped ([`NEGLIGIBLE_COVERAGE`]); a
-/// selection meets the row when its coefficients sum to at least
-/// `1 - COVERAGE_TOLERANCE` ([`COVERAGE_TOLERANCE`]).
+/// For `delta_i = 1` only nodes with `P_ij = 1` count, each with
+/// coefficient one. Negligible coefficients are dropped
+/// ([`NEGLIGIBLE_COVERAGE`]); a selection meets the row when its
+/// coefficients sum to at least `1 - COVERAGE_TOLERANCE`
+/// ([`COVERAGE_TOLERANCE`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoverageRow {
     /// Index of the target.
