@@ -2,8 +2,7 @@
 //! is in each bench name): one cold relaxation solve of the root model per
 //! backend, one round of subtour separation at the root relaxation's
 //! solution, and one full solve with the default settings. Generated
-//! instances always run; the shared reference files join when
-//! `../shared/refdata` is present (otherwise the benches say `SKIPPED`).
+//! instances and the reference files of `instances/reference` run.
 
 mod common;
 

@@ -5,9 +5,8 @@
 //!   input is covered too, and through the text readers), and
 //! * structured mutations of the shipped files (`instances/*.json`, the
 //!   small `instances/rhtp-exports/*.json`, `instances/*.rhtp`,
-//!   `instances/experiments/*.rhtp`) and of the shared reference files
-//!   `../shared/refdata/tsplib/*.tsp` and `gtsplib/*.gtsp` when that folder
-//!   exists: lines deleted, duplicated and swapped, bytes flipped, numbers
+//!   `instances/experiments/*.rhtp`) and of the reference files
+//!   `instances/reference/tsplib/*.tsp` and `gtsplib/*.gtsp`: lines deleted, duplicated and swapped, bytes flipped, numbers
 //!   replaced by NaN, inf, -1, 1e308, huge integers and the like, the text
 //!   truncated.
 //!
@@ -150,24 +149,17 @@ fn seeds() -> &'static [Seed] {
                     .map(|path| (path, Kind::Scene)),
             );
         }
-        let shared = root.join("..").join("shared").join("refdata");
-        if shared.is_dir() {
-            found.extend(
-                files_in(&shared.join("tsplib"), "tsp")
-                    .into_iter()
-                    .map(|path| (path, Kind::Instance(FileFormat::Tsplib))),
-            );
-            found.extend(
-                files_in(&shared.join("gtsplib"), "gtsp")
-                    .into_iter()
-                    .map(|path| (path, Kind::Instance(FileFormat::Gtsplib))),
-            );
-        } else {
-            eprintln!(
-                "SKIPPED: {} is missing; TSPLIB/GTSPLIB seeds are not mutated",
-                shared.display()
-            );
-        }
+        let reference = instances.join("reference");
+        found.extend(
+            files_in(&reference.join("tsplib"), "tsp")
+                .into_iter()
+                .map(|path| (path, Kind::Instance(FileFormat::Tsplib))),
+        );
+        found.extend(
+            files_in(&reference.join("gtsplib"), "gtsp")
+                .into_iter()
+                .map(|path| (path, Kind::Instance(FileFormat::Gtsplib))),
+        );
         found
             .into_iter()
             .map(|(path, kind)| Seed {

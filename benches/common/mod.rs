@@ -1,6 +1,5 @@
 //! Instance loaders shared by the benches: generated instances (always
-//! available) and the shared reference files (when `../shared/refdata` is
-//! present beside the checkout).
+//! available) and the reference files shipped in `instances/reference`.
 
 use std::path::Path;
 
@@ -22,17 +21,12 @@ fn named(class: &str, name: &str, instance: Instance) -> Named {
     }
 }
 
-/// A shared reference instance, or `None` (with a note on stderr) when
-/// `../shared/refdata` is absent.
+/// A reference instance shipped in `instances/reference`.
 pub fn shared(relative: &str) -> Option<Instance> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/refdata")
+        .join("instances/reference")
         .join(relative);
-    if !path.exists() {
-        eprintln!("SKIPPED: benches on {relative}: ../shared/refdata is absent");
-        return None;
-    }
-    Some(io::read_instance_file(&path).expect("readable shared instance"))
+    Some(io::read_instance_file(&path).expect("readable reference instance"))
 }
 
 /// Small, medium and RHTP-sized instances: generated ones always, shared

@@ -1,7 +1,7 @@
-//! Reads every reference file in `shared/refdata` and checks known values:
-//! TSPLIB distances, optimal tour lengths recomputed by dynamic programming
-//! on the small instances, GTSP clusters, and lossless JSON round trips.
-//! Skips (with a message) when the reference data is absent.
+//! Reads every reference file in `instances/reference` (shipped with the
+//! repository) and checks known values: TSPLIB distances, optimal tour
+//! lengths recomputed by dynamic programming on the small instances, GTSP
+//! clusters, and lossless JSON round trips.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -10,16 +10,12 @@ use covertour::io::{read_instance_file, read_json_str, to_json_string};
 use covertour::model::{Demand, RouteKind};
 use covertour::Instance;
 
-const REFDATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/refdata");
+const REFDATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../instances/reference");
 
 fn refdata() -> Option<PathBuf> {
     let path = PathBuf::from(REFDATA);
-    if path.is_dir() {
-        Some(path)
-    } else {
-        eprintln!("skipping: reference data not found at {REFDATA}");
-        None
-    }
+    assert!(path.is_dir(), "reference data not found at {REFDATA}");
+    Some(path)
 }
 
 fn files_with_extension(directory: &Path, extension: &str) -> Vec<PathBuf> {

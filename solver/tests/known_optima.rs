@@ -1,9 +1,7 @@
-//! Known optima: every instance of `../shared/refdata/{tsplib,gtsplib,rhtp}`
-//! is solved to proven optimality with exactly the value of its
-//! `optimal.tsv` (for a `best_known` value: no worse than it).
-//!
-//! The shared folder sits beside the checkout; a test says that it skipped
-//! when the folder is absent (a user's fresh clone).
+//! Known optima: every instance of `instances/reference/{tsplib,gtsplib,rhtp}`
+//! (shipped with the repository) is solved to proven optimality with exactly
+//! the value of its `optimal.tsv` (for a `best_known` value: no worse than
+//! it).
 
 use std::path::{Path, PathBuf};
 
@@ -13,9 +11,8 @@ use covertour::{io, solve, Settings, Status};
 /// (the RHTP values are printed with 9 decimals).
 const VALUE_TOLERANCE: f64 = 1e-6;
 
-fn refdata() -> Option<PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/refdata");
-    path.is_dir().then_some(path)
+fn refdata() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../instances/reference")
 }
 
 struct Row {
@@ -47,11 +44,7 @@ fn table(folder: &Path, value_column: &str) -> Vec<Row> {
 }
 
 fn check_folder(folder: &str, value_column: &str, extension: &str) {
-    let Some(root) = refdata() else {
-        eprintln!("SKIPPED: ../shared/refdata is absent, known optima of {folder} not checked");
-        return;
-    };
-    let folder_path = root.join(folder);
+    let folder_path = refdata().join(folder);
     let rows = table(&folder_path, value_column);
     assert!(!rows.is_empty());
     let mut failures = Vec::new();
