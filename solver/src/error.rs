@@ -15,6 +15,54 @@ pub fn display_number(value: f64) -> String {
     }
 }
 
+/// Why a node sequence is not a legal route of an instance
+/// ([`crate::Instance::check_route`]): the first problem found.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum RouteError {
+    /// A node index past the last node.
+    #[error("node {node} out of range")]
+    NodeOutOfRange {
+        /// The index.
+        node: usize,
+    },
+    /// A node that appears twice.
+    #[error("node {node} visited twice")]
+    VisitedTwice {
+        /// The node.
+        node: usize,
+    },
+    /// A path that does not run from its start to its end.
+    #[error("the path must run from {start} to {end}")]
+    WrongEnds {
+        /// The path's start.
+        start: usize,
+        /// The path's end.
+        end: usize,
+    },
+    /// A depot tour that does not start at its depot.
+    #[error("the tour must start at depot {depot}")]
+    DepotNotFirst {
+        /// The depot.
+        depot: usize,
+    },
+    /// A free tour with no node.
+    #[error("the tour is empty")]
+    Empty,
+    /// A required node (mandatory, a path end, the depot) that is missing.
+    #[error("required node {node} is not visited")]
+    RequiredMissing {
+        /// The node.
+        node: usize,
+    },
+    /// A target whose demand the visited nodes do not meet.
+    #[error("target {target} is not covered")]
+    NotCovered {
+        /// The target.
+        target: usize,
+    },
+}
+
 /// An instance that cannot be built: each variant names the offending item.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]

@@ -81,7 +81,7 @@ pub(crate) mod test_support;
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
 
-pub use error::{ModelError, ReadError};
+pub use error::{ModelError, ReadError, RouteError};
 pub use model::Instance;
 pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;

@@ -7,7 +7,7 @@
 //! ([`Instance::coverage_satisfied`]) and the log-transformed, capped
 //! coverage rows ([`Instance::coverage_rows`]).
 
-use crate::error::ModelError;
+use crate::error::{ModelError, RouteError};
 
 /// The one tolerance of "covered", relative to each target's demand.
 ///
@@ -709,45 +709,46 @@ impl Instance {
 
     /// Checks that a node sequence is a legal route for this instance: every
     /// node in range and visited once, the right ends, every required node on
-    /// it, every demand met. Returns a description of the first problem found.
-    pub fn check_route(&self, sequence: &[usize]) -> Result<(), String> {
+    /// it, every demand met.
+    ///
+    /// # Errors
+    /// The first problem found, as a [`RouteError`].
+    pub fn check_route(&self, sequence: &[usize]) -> Result<(), RouteError> {
         let count = self.nodes.len();
         let mut selected = vec![false; count];
         for &node in sequence {
             if node >= count {
-                return Err(format!("node {node} out of range"));
+                return Err(RouteError::NodeOutOfRange { node });
             }
             if selected[node] {
-                return Err(format!("node {node} visited twice"));
+                return Err(RouteError::VisitedTwice { node });
             }
             selected[node] = true;
         }
         match self.route {
             RouteKind::Path { start, end } => {
                 if sequence.first() != Some(&start) || sequence.last() != Some(&end) {
-                    return Err(format!("the path must run from {start} to {end}"));
+                    return Err(RouteError::WrongEnds { start, end });
                 }
             }
             RouteKind::DepotTour { depot } => {
                 if sequence.first() != Some(&depot) {
-                    return Err(format!("the tour must start at depot {depot}"));
+                    return Err(RouteError::DepotNotFirst { depot });
                 }
             }
             RouteKind::FreeTour => {
                 if sequence.is_empty() {
-                    return Err("the tour is empty".into());
+                    return Err(RouteError::Empty);
                 }
             }
         }
-        for (node, &visited) in selected.iter().enumerate() {
-            if self.is_required(node) && !visited {
-                return Err(format!("required node {node} is not visited"));
-            }
+        if let Some(node) = (0..count).find(|&node| self.is_required(node) && !selected[node]) {
+            return Err(RouteError::RequiredMissing { node });
         }
-        for target in 0..self.targets.len() {
-            if !self.coverage_satisfied(target, &selected) {
-                return Err(format!("target {target} is not covered"));
-            }
+        if let Some(target) =
+            (0..self.targets.len()).find(|&target| !self.coverage_satisfied(target, &selected))
+        {
+            return Err(RouteError::NotCovered { target });
         }
         Ok(())
     }

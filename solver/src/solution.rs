@@ -5,6 +5,7 @@ use crate::model::Instance;
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
 pub enum Status {
     /// The route is proven optimal (within the absolute and relative gap
     /// tolerances of the settings, which default to exact up to round-off).
