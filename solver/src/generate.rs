@@ -1,7 +1,8 @@
 //! Seeded random instances: small probabilistic-coverage-routing problems of
 //! every route kind, for property tests and benchmarks. The same seed gives
 //! the same instance on every machine. [`random_instance`] serves the
-//! property tests (tiny non-metric instances); [`generate`] builds instances
+//! property tests (tiny non-metric instances), [`random_edge_instance`] the
+//! tests of exactness at the numerical edges; [`generate`] builds instances
 //! of a chosen size and cover density for benchmarks and the command line.
 
 use crate::model::{Demand, Distances, Instance, Node, RouteKind, Target};
@@ -113,6 +114,127 @@ pub fn random_instance(count: usize, kind: u8, seed: u64) -> Instance {
         targets,
     )
     .expect("the generator builds valid instances")
+}
+
+/// Coverage probabilities at the edges of `[0, 1]` that
+/// [`random_edge_instance`] draws from: exactly 0 and 1, within `1e-15` of
+/// either, and a few ordinary values.
+pub const EDGE_PROBABILITIES: [f64; 8] = [0.0, 1e-15, 1e-9, 0.001, 0.5, 0.9, 1.0 - 1e-15, 1.0];
+
+/// Required probabilities at the edges of `(0, 1]` that
+/// [`random_edge_instance`] draws from: down to `1e-12`, exactly 1, and a
+/// few ordinary values. It also draws deltas just above one of a target's
+/// own probabilities (`p + 1e-9`, e.g. `0.001000001` for `p = 0.001`).
+pub const EDGE_DELTAS: [f64; 7] = [1e-12, 1e-9, 0.001, 0.5, 0.999, 1.0 - 1e-12, 1.0];
+
+/// Builds a random instance with values at the numerical edges, for the
+/// property tests of exactness (issue 12): probabilities from
+/// [`EDGE_PROBABILITIES`], deltas from [`EDGE_DELTAS`] or just above one of
+/// the target's probabilities, an explicit symmetric non-metric distance
+/// matrix with off-diagonal zeros (entries in {0, 0, 1, 3, 7, 20}), costs in
+/// {0, 0.5, 1, 4, 10}, some mandatory nodes and, now and then, one
+/// exactly-one target. `kind` 0 is a path, 1 a depot tour, 2 a free tour.
+///
+/// Every probability target is reachable in exact arithmetic with every
+/// node selected (the capped log-coefficients `min(a_ij, b_i)` sum to at
+/// least `b_i`, or a node has `p = 1` for `delta = 1`). An unreachable drawn
+/// delta is replaced by `1 - exp(-min(0.999 * total, -ln 1e-12))`, where
+/// `total` sums the cover's `a_ij`; a target whose cover cannot reach
+/// `1e-12` is left out. The same seed gives the same instance on every
+/// machine.
+pub fn random_edge_instance(count: usize, kind: u8, seed: u64) -> Instance {
+    let mut rng = Rng::new(seed);
+    let mut rows = vec![vec![0.0; count]; count];
+    for pair in 0..count * count {
+        let (row, column) = (pair / count, pair % count);
+        if row < column {
+            let value = rng.pick(&[0.0, 0.0, 1.0, 3.0, 7.0, 20.0]);
+            rows[row][column] = value;
+            rows[column][row] = value;
+        }
+    }
+    let nodes: Vec<Node> = (0..count)
+        .map(|_| Node {
+            mandatory: rng.below(8) == 0,
+            ..Node::with_cost(rng.pick(&[0.0, 0.5, 1.0, 4.0, 10.0]))
+        })
+        .collect();
+    let route = match kind {
+        0 if count >= 2 => {
+            let start = rng.below(count);
+            let end = (start + 1 + rng.below(count - 1)) % count;
+            RouteKind::Path { start, end }
+        }
+        0 | 1 => RouteKind::DepotTour {
+            depot: rng.below(count),
+        },
+        _ => RouteKind::FreeTour,
+    };
+    let travel_weight = rng.pick(&[0.5, 1.0, 2.0]);
+    let mut targets = Vec::new();
+    for _ in 0..1 + rng.below(4) {
+        let mut cover: Vec<(usize, f64)> = Vec::new();
+        for node in 0..count {
+            if rng.below(2) == 0 {
+                cover.push((node, rng.pick(&EDGE_PROBABILITIES)));
+            }
+        }
+        let ordinary: Vec<f64> = cover
+            .iter()
+            .map(|entry| entry.1)
+            .filter(|&probability| probability > 0.0 && probability < 0.5)
+            .collect();
+        let mut delta = if !ordinary.is_empty() && rng.below(3) == 0 {
+            // Just above a probability the target's cover offers.
+            rng.pick(&ordinary) + 1e-9
+        } else {
+            rng.pick(&EDGE_DELTAS)
+        };
+        let requirement = -(-delta).ln_1p();
+        let reachable = if requirement.is_infinite() {
+            cover.iter().any(|entry| entry.1 == 1.0)
+        } else {
+            let total: f64 = cover
+                .iter()
+                .map(|entry| (-(-entry.1).ln_1p()).min(requirement))
+                .sum();
+            total >= requirement
+        };
+        if !reachable {
+            // Capped at -ln(1e-12), so that the new delta stays below 1.
+            let total: f64 = cover.iter().map(|entry| -(-entry.1).ln_1p()).sum();
+            delta = -(-(0.999 * total).min(-(1e-12f64).ln())).exp_m1();
+            if delta < 1e-12 {
+                continue;
+            }
+        }
+        targets.push(Target {
+            demand: Demand::Probability(delta),
+            cover,
+        });
+    }
+    if rng.below(4) == 0 {
+        let mut cover: Vec<(usize, f64)> = (0..count)
+            .filter(|_| rng.below(2) == 0)
+            .map(|node| (node, 0.0))
+            .collect();
+        if cover.is_empty() {
+            cover.push((rng.below(count), 0.0));
+        }
+        targets.push(Target {
+            demand: Demand::ExactlyOne,
+            cover,
+        });
+    }
+    Instance::new(
+        "random-edge",
+        route,
+        nodes,
+        Distances::Matrix(rows),
+        travel_weight,
+        targets,
+    )
+    .expect("the edge generator builds valid instances")
 }
 
 /// The route kind of a generated instance.
@@ -345,6 +467,41 @@ mod tests {
         let dense = count_entries(1.0);
         assert_eq!(dense, 2000);
         assert!((100..=300).contains(&sparse), "{sparse} entries at 0.1");
+    }
+
+    #[test]
+    fn edge_instances_are_reproducible_and_reach_the_edges() {
+        let text = |seed| crate::io::to_json_string(&random_edge_instance(6, 0, seed));
+        assert_eq!(text(7), text(7));
+        let (mut deltas, mut probabilities) = (Vec::new(), Vec::new());
+        let mut non_metric_with_zeros = false;
+        for seed in 0..200 {
+            let instance = random_edge_instance(6, (seed % 3) as u8, seed);
+            for target in instance.targets() {
+                if let Demand::Probability(delta) = target.demand {
+                    deltas.push(delta);
+                }
+                probabilities.extend(target.cover.iter().map(|entry| entry.1));
+            }
+            let distance = |first, second| instance.distance(first, second);
+            let triples =
+                (0..6).flat_map(|a| (0..6).flat_map(move |b| (0..6).map(move |c| (a, b, c))));
+            non_metric_with_zeros |= (0..5).any(|node| distance(node, node + 1) == 0.0)
+                && triples
+                    .into_iter()
+                    .any(|(a, b, c)| distance(a, c) > distance(a, b) + distance(b, c));
+        }
+        assert!(deltas.iter().all(|delta| (1e-12..=1.0).contains(delta)));
+        for edge in [1e-12, 0.001 + 1e-9, 1.0] {
+            assert!(deltas.contains(&edge), "delta {edge} never drawn");
+        }
+        for edge in [0.0, 1e-15, 1.0 - 1e-15, 1.0] {
+            assert!(
+                probabilities.contains(&edge),
+                "probability {edge} never drawn"
+            );
+        }
+        assert!(non_metric_with_zeros);
     }
 
     #[test]
