@@ -69,6 +69,7 @@ pub mod heur;
 pub mod io;
 pub mod model;
 pub mod nodesel;
+pub mod plugin;
 pub mod relax;
 pub mod search;
 pub mod settings;

@@ -10,6 +10,7 @@
 
 mod cover;
 mod local;
+pub mod plugins;
 mod route;
 #[cfg(test)]
 mod tests;
