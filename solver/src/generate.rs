@@ -38,6 +38,23 @@ impl Rng {
     }
 }
 
+/// The route kind of the random generators: `kind` 0 a path between two
+/// random distinct nodes (a depot tour for one node), 1 a depot tour at a
+/// random node, otherwise a free tour.
+fn random_route(rng: &mut Rng, count: usize, kind: u8) -> RouteKind {
+    match kind {
+        0 if count >= 2 => {
+            let start = rng.below(count);
+            let end = (start + 1 + rng.below(count - 1)) % count;
+            RouteKind::Path { start, end }
+        }
+        0 | 1 => RouteKind::DepotTour {
+            depot: rng.below(count),
+        },
+        _ => RouteKind::FreeTour,
+    }
+}
+
 /// Builds a random instance: symmetric non-metric integer distances in
 /// `0..20`, integer costs in `0..10`, some mandatory nodes, up to five
 /// probability targets (deltas lowered to what the cover can reach) and up to
@@ -59,17 +76,7 @@ pub fn random_instance(count: usize, kind: u8, seed: u64) -> Instance {
             ..Node::with_cost(rng.below(10) as f64)
         })
         .collect();
-    let route = match kind {
-        0 if count >= 2 => {
-            let start = rng.below(count);
-            let end = (start + 1 + rng.below(count - 1)) % count;
-            RouteKind::Path { start, end }
-        }
-        0 | 1 => RouteKind::DepotTour {
-            depot: rng.below(count),
-        },
-        _ => RouteKind::FreeTour,
-    };
+    let route = random_route(&mut rng, count, kind);
     let travel_weight = rng.pick(&[0.5, 1.0, 2.0]);
     let mut targets = Vec::new();
     for _ in 0..rng.below(6) {
@@ -159,17 +166,7 @@ pub fn random_edge_instance(count: usize, kind: u8, seed: u64) -> Instance {
             ..Node::with_cost(rng.pick(&[0.0, 0.5, 1.0, 4.0, 10.0]))
         })
         .collect();
-    let route = match kind {
-        0 if count >= 2 => {
-            let start = rng.below(count);
-            let end = (start + 1 + rng.below(count - 1)) % count;
-            RouteKind::Path { start, end }
-        }
-        0 | 1 => RouteKind::DepotTour {
-            depot: rng.below(count),
-        },
-        _ => RouteKind::FreeTour,
-    };
+    let route = random_route(&mut rng, count, kind);
     let travel_weight = rng.pick(&[0.5, 1.0, 2.0]);
     let mut targets = Vec::new();
     for _ in 0..1 + rng.below(4) {
