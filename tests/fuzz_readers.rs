@@ -251,9 +251,14 @@ fn read_scene_text(text: &str) -> Result<Stage, String> {
             if cells > FUZZ_RASTER_CELLS || scene.targets.len() > 12 {
                 return Ok(Stage::Read);
             }
-            let map = rhtp::ptrm::ReachabilityMap::initial(&scene);
-            let partition = rhtp::partition::Partition::build(&scene, &map);
-            let distances = partition.region_distances();
+            let deadline = rhtp::deadline::Deadline::none();
+            let map = rhtp::ptrm::ReachabilityMap::initial(&scene, &deadline)
+                .map_err(|error| error.to_string())?;
+            let partition = rhtp::partition::Partition::build(&scene, &map, &deadline)
+                .map_err(|error| error.to_string())?;
+            let distances = partition
+                .region_distances(&deadline)
+                .map_err(|error| error.to_string())?;
             if distances.len() != partition.region_count() {
                 return Err(format!(
                     "{} regions but {} rows of region distances",

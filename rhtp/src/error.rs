@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use crate::deadline::Stage;
+
 /// A number as an error message shows it: plainly (`0.00001`, `-0.2`,
 /// `NaN`, `inf`) unless that takes more than 24 characters, then in
 /// scientific notation (`1e-300`, not three hundred zeros).
@@ -151,9 +153,93 @@ pub enum PlanError {
     #[error("invalid solver settings: {0}")]
     Settings(#[from] covertour::settings::SettingsError),
     /// The solver stopped at a limit without a plan.
-    #[error("the solver stopped ({status:?}) without finding a plan")]
+    #[error(
+        "the solver stopped ({status:?}{limit}) without finding a plan (lower bound {bound})",
+        limit = time_limit
+            .map(|seconds| format!(" within the time limit of {} s", display_number(seconds)))
+            .unwrap_or_default(),
+        bound = display_number(*bound)
+    )]
     NoSolution {
         /// The solver's status.
         status: covertour::Status,
+        /// The solver's lower bound on the plan's objective.
+        bound: f64,
+        /// The time limit of the whole request, seconds, if there was one.
+        time_limit: Option<f64>,
+    },
+    /// The time limit of the request ran out before the solver could start.
+    #[error(
+        "the time limit of {shown} s ran out while building {stage}, before the solver ran: \
+         no plan (raise the time limit, or use a coarser planning.resolution)",
+        shown = display_number(*limit)
+    )]
+    TimeLimit {
+        /// The stage that was running.
+        stage: Stage,
+        /// The limit, seconds.
+        limit: f64,
+    },
+    /// The interrupt flag was raised before the solver could start.
+    #[error("interrupted while building {stage}, before the solver ran: no plan")]
+    Interrupted {
+        /// The stage that was running.
+        stage: Stage,
+    },
+    /// The raster of the request is larger than the scene's raster budget
+    /// (the scene file check covers the scene's own raster; this one the
+    /// raster of the beliefs actually planned for).
+    #[error(
+        "planning.resolution = {shown} needs a raster of {cells} cells, more than \
+         planning.max_raster_cells = {limit}: use a coarser resolution or raise the budget",
+        shown = display_number(*resolution)
+    )]
+    RasterTooLarge {
+        /// The resolution.
+        resolution: f64,
+        /// Cells the raster would have.
+        cells: u64,
+        /// The budget.
+        limit: u64,
+    },
+    /// The raster scan found more distinct signatures (candidate regions,
+    /// before slivers are dropped) than fit in
+    /// [`crate::partition::MAX_SIGNATURE_BYTES`].
+    #[error(
+        "the partition has more than {limit} candidate regions (distinct signatures of \
+         {targets} targets, {bytes} bytes each, at most {budget} bytes in all) at \
+         planning.resolution = {shown}: use a coarser planning.resolution or fewer targets",
+        shown = display_number(*resolution),
+        budget = crate::partition::MAX_SIGNATURE_BYTES
+    )]
+    TooManySignatures {
+        /// The number of candidate regions allowed for this scene.
+        limit: usize,
+        /// Targets planned for.
+        targets: usize,
+        /// Bytes one candidate region costs.
+        bytes: usize,
+        /// The resolution.
+        resolution: f64,
+    },
+    /// More regions are kept than the solver accepts nodes (less the start
+    /// and the goal); refused before the distance matrix is allocated.
+    #[error(
+        "the partition has {regions} regions at planning.resolution = {shown_resolution} and \
+         planning.min_region_area = {shown_area}, more than the solver's {limit} \
+         (covertour::model::MAX_NODES less start and goal): raise planning.min_region_area or \
+         use a coarser planning.resolution",
+        shown_resolution = display_number(*resolution),
+        shown_area = display_number(*min_region_area)
+    )]
+    TooManyRegions {
+        /// Regions kept.
+        regions: usize,
+        /// The most regions an instance can hold.
+        limit: usize,
+        /// The resolution.
+        resolution: f64,
+        /// The sliver area.
+        min_region_area: f64,
     },
 }

@@ -48,6 +48,7 @@
 //! heterogeneous tasks" (the model, Def. 1-3 and eq. (1)-(15)).
 #![deny(missing_docs)]
 
+pub mod deadline;
 pub mod draw;
 pub mod error;
 pub mod experiment;

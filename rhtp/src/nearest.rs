@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 
+use crate::deadline::Deadline;
 use crate::geometry::Point;
 
 /// Edge of a tile, in raster cells.
@@ -111,10 +112,20 @@ fn box_distance(first: &Tile, second: &Tile) -> f64 {
 /// For every query point (in the order they were given), the least
 /// `weight(s) + |query - s|` over the sources `s`, and the index of that
 /// source as given. Ties go to the lowest source index.
-pub fn weighted_nearest(sources: &TiledPoints, queries: &TiledPoints) -> Vec<(f64, usize)> {
+///
+/// The deadline is looked at before each tile of queries; `None` when it
+/// has passed before every answer was found.
+pub fn weighted_nearest(
+    sources: &TiledPoints,
+    queries: &TiledPoints,
+    deadline: &Deadline,
+) -> Option<Vec<(f64, usize)>> {
     let mut answers = vec![(f64::INFINITY, usize::MAX); queries.len()];
     let mut order: Vec<(f64, usize)> = Vec::with_capacity(sources.tiles.len());
     for query_tile in &queries.tiles {
+        if deadline.expired() {
+            return None;
+        }
         order.clear();
         order.extend(
             sources
@@ -143,7 +154,7 @@ pub fn weighted_nearest(sources: &TiledPoints, queries: &TiledPoints) -> Vec<(f6
             answers[queries.original[position]] = best;
         }
     }
-    answers
+    Some(answers)
 }
 
 /// The least distance between two point sets (infinite if one is empty).
@@ -210,7 +221,8 @@ mod tests {
             let (query_points, _) = to_points(&queries);
             let tiled_sources = TiledPoints::new(&source_points, &weights, 0.08);
             let tiled_queries = TiledPoints::unweighted(&query_points, 0.08);
-            let answers = weighted_nearest(&tiled_sources, &tiled_queries);
+            let answers = weighted_nearest(&tiled_sources, &tiled_queries, &Deadline::none())
+                .expect("no deadline");
             for (query, answer) in query_points.iter().zip(&answers) {
                 let mut best = (f64::INFINITY, usize::MAX);
                 for (index, (source, weight)) in source_points.iter().zip(&weights).enumerate() {

@@ -14,7 +14,18 @@
 //! Slivers: a region whose area is below `planning.min_region_area` is
 //! dropped (its cells belong to no region); [`Partition::dropped`] counts
 //! them. Dropping only removes candidate stops, so every plan found stays
-//! valid; it can only make a scene infeasible, which is then reported.
+//! valid; but it could make a scene infeasible. It does not: a target that
+//! the regions kept cannot bring to delta keeps the slivers it needs, in
+//! decreasing order of its `P_ij`, until it can ([`Partition::kept_slivers`]
+//! counts them). A target that all its slivers together cannot bring to
+//! delta keeps none; it is infeasible either way and is reported so.
+//!
+//! Memory is paid for before it is spent: the raster is checked against
+//! `planning.max_raster_cells` (as the scene file was), the candidate
+//! regions of the scan against [`MAX_SIGNATURE_BYTES`], and the regions kept
+//! against [`MAX_REGIONS`] before their boundaries and the
+//! `(regions + 2)^2` distance matrix are made. Every row of the scan and of
+//! the distances looks at the [`Deadline`].
 //!
 //! `P_ij` is the mean of `p_i` over the cells of `Q_j` (all cells have the
 //! same area). `e_d(Q_j, Q_k)` is the least distance between a cell centre of
@@ -22,10 +33,13 @@
 //! boundary cells, which is what is searched).
 
 use std::collections::{HashMap, HashSet};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use bitvec::prelude::*;
 use rayon::prelude::*;
 
+use crate::deadline::{Deadline, Stage};
+use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{least_distance, TiledPoints, TILE_CELLS};
 use crate::ptrm::ReachabilityMap;
@@ -33,6 +47,33 @@ use crate::scene::{Refinement, Scene};
 
 /// Label of a cell that belongs to no region.
 pub const NO_REGION: u32 = u32::MAX;
+
+/// Memory the partition may spend on candidate regions (distinct
+/// signatures, before slivers are dropped: each holds its signature, one
+/// probability sum per target and its headers, see [`signature_bytes`]),
+/// counted over the rows' scans and the merged regions together: 1 GiB.
+pub const MAX_SIGNATURE_BYTES: u64 = 1 << 30;
+
+/// Most regions a partition may keep: the solver's node limit less the
+/// start and the goal. The distance matrix of that many, `(MAX_REGIONS +
+/// 2)^2` numbers, takes 3.2 GB; it is refused before it is allocated.
+pub const MAX_REGIONS: usize = covertour::model::MAX_NODES - 2;
+
+/// Bytes a candidate region costs beside its signature bits and sums (the
+/// vector headers and the hash-table entry), for [`signature_bytes`].
+const SIGNATURE_OVERHEAD_BYTES: usize = 128;
+
+/// Raster columns scanned between two looks at the deadline.
+const COLUMNS_PER_CHECK: usize = 1024;
+
+/// Region pairs measured between two looks at the deadline.
+const PAIRS_PER_CHECK: usize = 16;
+
+/// Bytes one candidate region of the scan costs with `targets` targets and
+/// `bits` signature bits.
+pub fn signature_bytes(targets: usize, bits: usize) -> usize {
+    targets * std::mem::size_of::<f64>() + bits.div_ceil(64) * 8 + SIGNATURE_OVERHEAD_BYTES
+}
 
 /// An axis-aligned grid of square cells.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,6 +206,9 @@ pub struct Partition {
     pub refinement: Refinement,
     /// Regions dropped as slivers, and their total area.
     pub dropped: (usize, f64),
+    /// Regions below `planning.min_region_area` kept because a target needs
+    /// them to reach delta (see the module documentation).
+    pub kept_slivers: usize,
 }
 
 struct RowScan {
@@ -178,18 +222,50 @@ impl Partition {
     ///
     /// The levels of [`Refinement::Levels`] come from the scene
     /// (`planning.levels`).
-    pub fn build(scene: &Scene, map: &ReachabilityMap) -> Partition {
+    ///
+    /// # Errors
+    /// [`PlanError::RasterTooLarge`], [`PlanError::TooManySignatures`] and
+    /// [`PlanError::TooManyRegions`] before the memory they name is
+    /// allocated; [`PlanError::TimeLimit`] or [`PlanError::Interrupted`]
+    /// when the deadline passes.
+    pub fn build(
+        scene: &Scene,
+        map: &ReachabilityMap,
+        deadline: &Deadline,
+    ) -> Result<Partition, PlanError> {
         let raster = covering_map(scene, map);
+        let cell_count = raster.cell_count();
+        if cell_count > scene.planning.max_raster_cells {
+            return Err(PlanError::RasterTooLarge {
+                resolution: raster.resolution,
+                cells: cell_count,
+                limit: scene.planning.max_raster_cells,
+            });
+        }
         let target_count = map.targets().len();
         let levels: &[f64] = match scene.planning.refinement {
             Refinement::Paper => &[],
             Refinement::Levels => &scene.planning.levels,
         };
         let bits = target_count * (1 + levels.len());
+        let budget = SignatureBudget {
+            held: AtomicUsize::new(0),
+            limit: (MAX_SIGNATURE_BYTES / signature_bytes(target_count, bits) as u64) as usize,
+        };
+        let too_many = || PlanError::TooManySignatures {
+            limit: budget.limit,
+            targets: target_count,
+            bytes: signature_bytes(target_count, bits),
+            resolution: raster.resolution,
+        };
         let scans: Vec<RowScan> = (0..raster.rows)
             .into_par_iter()
-            .map(|row| scan_row(&raster, map, levels, bits, row))
-            .collect();
+            .map(|row| scan_row(&raster, map, levels, bits, row, &budget, deadline))
+            .collect::<Result<_, _>>()
+            .map_err(|error| match error {
+                ScanStop::Deadline(error) => error,
+                ScanStop::Signatures => too_many(),
+            })?;
 
         // Merge the rows' signatures into global regions, in row-major order
         // of first appearance (deterministic for any thread count).
@@ -199,24 +275,24 @@ impl Partition {
         let mut cells: Vec<Vec<u32>> = Vec::new();
         let mut labels = vec![NO_REGION; raster.rows * raster.columns];
         for (row, scan) in scans.into_iter().enumerate() {
-            let global: Vec<u32> = scan
-                .signatures
-                .into_iter()
-                .zip(scan.sums)
-                .map(|(signature, row_sums)| {
-                    let next = signatures.len() as u32;
-                    let index = *index_of.entry(signature.clone()).or_insert(next);
-                    if index == next {
-                        signatures.push(signature);
-                        sums.push(vec![0.0; target_count]);
-                        cells.push(Vec::new());
+            deadline.check(Stage::Partition)?;
+            let mut global: Vec<u32> = Vec::with_capacity(scan.signatures.len());
+            for (signature, row_sums) in scan.signatures.into_iter().zip(scan.sums) {
+                let next = signatures.len() as u32;
+                let index = *index_of.entry(signature.clone()).or_insert(next);
+                if index == next {
+                    if !budget.take() {
+                        return Err(too_many());
                     }
-                    for (total, value) in sums[index as usize].iter_mut().zip(row_sums) {
-                        *total += value;
-                    }
-                    index
-                })
-                .collect();
+                    signatures.push(signature);
+                    sums.push(vec![0.0; target_count]);
+                    cells.push(Vec::new());
+                }
+                for (total, value) in sums[index as usize].iter_mut().zip(row_sums) {
+                    *total += value;
+                }
+                global.push(index);
+            }
             for (column, &local) in scan.labels.iter().enumerate() {
                 if local != NO_REGION {
                     let cell = row * raster.columns + column;
@@ -226,30 +302,54 @@ impl Partition {
                 }
             }
         }
+        drop(index_of);
 
-        // Drop slivers and renumber the kept regions.
+        // The sums become the means P_ij; slivers are dropped unless a
+        // target needs them.
+        for (region_sums, region_cells) in sums.iter_mut().zip(&cells) {
+            for sum in region_sums.iter_mut() {
+                *sum /= region_cells.len() as f64;
+            }
+        }
         let cell_area = raster.resolution * raster.resolution;
+        let mut keep: Vec<bool> = cells
+            .iter()
+            .map(|region_cells| {
+                region_cells.len() as f64 * cell_area >= scene.planning.min_region_area
+            })
+            .collect();
+        let kept_slivers =
+            keep_needed_slivers(&mut keep, &sums, target_count, scene.planning.delta);
+        let regions_kept = keep.iter().filter(|&&kept| kept).count();
+        if regions_kept > MAX_REGIONS {
+            return Err(PlanError::TooManyRegions {
+                regions: regions_kept,
+                limit: MAX_REGIONS,
+                resolution: raster.resolution,
+                min_region_area: scene.planning.min_region_area,
+            });
+        }
+
+        // Renumber the kept regions.
         let mut renumber = vec![NO_REGION; signatures.len()];
-        let mut regions = Vec::new();
-        let mut kept_sums = Vec::new();
+        let mut regions = Vec::with_capacity(regions_kept);
+        let mut kept_means = Vec::with_capacity(regions_kept);
         let mut dropped = (0, 0.0);
-        for (index, ((signature, region_cells), region_sums)) in
-            signatures.into_iter().zip(cells).zip(sums).enumerate()
+        for (index, (((signature, region_cells), means), kept)) in signatures
+            .into_iter()
+            .zip(cells)
+            .zip(sums)
+            .zip(keep)
+            .enumerate()
         {
-            let area = region_cells.len() as f64 * cell_area;
-            if area < scene.planning.min_region_area {
+            if !kept {
                 dropped.0 += 1;
-                dropped.1 += area;
+                dropped.1 += region_cells.len() as f64 * cell_area;
                 continue;
             }
             renumber[index] = regions.len() as u32;
             let parents = (0..target_count).filter(|&i| signature[i]).collect();
-            kept_sums.push(
-                region_sums
-                    .iter()
-                    .map(|sum| sum / region_cells.len() as f64)
-                    .collect::<Vec<f64>>(),
-            );
+            kept_means.push(means);
             regions.push(Region {
                 signature,
                 parents,
@@ -266,16 +366,17 @@ impl Partition {
             region.boundary = boundary_cells(&raster, &labels, &region.cells);
         }
         let probabilities = (0..target_count)
-            .map(|target| kept_sums.iter().map(|row| row[target]).collect())
+            .map(|target| kept_means.iter().map(|row| row[target]).collect())
             .collect();
-        Partition {
+        Ok(Partition {
             raster,
             labels,
             regions,
             probabilities,
             refinement: scene.planning.refinement,
             dropped,
-        }
+            kept_slivers,
+        })
     }
 
     /// Number of regions.
@@ -285,7 +386,26 @@ impl Partition {
 
     /// `e_d(Q_j, Q_k)` for every pair, a symmetric matrix with a zero
     /// diagonal.
-    pub fn region_distances(&self) -> Vec<Vec<f64>> {
+    ///
+    /// # Errors
+    /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the
+    /// deadline passes.
+    pub fn region_distances(&self, deadline: &Deadline) -> Result<Vec<Vec<f64>>, PlanError> {
+        let count = self.regions.len();
+        let mut matrix = vec![vec![0.0; count]; count];
+        self.fill_region_distances(&mut matrix, deadline)?;
+        Ok(matrix)
+    }
+
+    /// Writes `e_d` into the first `count x count` block of a zeroed matrix
+    /// whose rows have at least `count` entries (`count` regions): the upper
+    /// triangle row by row in parallel, then its mirror.
+    pub(crate) fn fill_region_distances(
+        &self,
+        matrix: &mut [Vec<f64>],
+        deadline: &Deadline,
+    ) -> Result<(), PlanError> {
+        let count = self.regions.len();
         let tile = TILE_CELLS * self.raster.resolution;
         let tiled: Vec<TiledPoints> = self
             .regions
@@ -302,33 +422,33 @@ impl Partition {
                 TiledPoints::unweighted(&points, tile)
             })
             .collect();
-        let count = self.regions.len();
+        deadline.check(Stage::Distances)?;
         let adjacent = self.adjacent_pairs();
-        let upper: Vec<Vec<f64>> = (0..count)
-            .into_par_iter()
-            .map(|first| {
-                (first + 1..count)
-                    .map(|second| {
-                        if adjacent.contains(&(first as u32, second as u32)) {
-                            // Two cells sharing an edge: the least distance
-                            // between distinct cell centres.
-                            self.raster.resolution
-                        } else {
-                            least_distance(&tiled[first], &tiled[second])
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut matrix = vec![vec![0.0; count]; count];
-        for (first, row) in upper.into_iter().enumerate() {
-            for (offset, value) in row.into_iter().enumerate() {
-                let second = first + 1 + offset;
-                matrix[first][second] = value;
+        matrix[..count]
+            .par_iter_mut()
+            .enumerate()
+            .try_for_each(|(first, row)| {
+                for second in first + 1..count {
+                    if (second - first) % PAIRS_PER_CHECK == 1 {
+                        deadline.check(Stage::Distances)?;
+                    }
+                    row[second] = if adjacent.contains(&(first as u32, second as u32)) {
+                        // Two cells sharing an edge: the least distance
+                        // between distinct cell centres.
+                        self.raster.resolution
+                    } else {
+                        least_distance(&tiled[first], &tiled[second])
+                    };
+                }
+                Ok::<(), PlanError>(())
+            })?;
+        for first in 0..count {
+            for second in first + 1..count {
+                let value = matrix[first][second];
                 matrix[second][first] = value;
             }
         }
-        matrix
+        Ok(())
     }
 
     /// Pairs `(j, k)`, `j < k`, of regions with cells sharing an edge.
@@ -375,13 +495,37 @@ fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
     )
 }
 
+/// The candidate regions the scan and the merge may hold (see
+/// [`MAX_SIGNATURE_BYTES`]), counted across threads.
+struct SignatureBudget {
+    held: AtomicUsize,
+    limit: usize,
+}
+
+impl SignatureBudget {
+    /// Counts one more candidate region; `false` once the limit is passed.
+    fn take(&self) -> bool {
+        self.held.fetch_add(1, Ordering::Relaxed) < self.limit
+    }
+}
+
+/// Why a row scan stopped.
+enum ScanStop {
+    /// The deadline passed.
+    Deadline(PlanError),
+    /// The candidate regions outgrew their budget.
+    Signatures,
+}
+
 fn scan_row(
     raster: &Raster,
     map: &ReachabilityMap,
     levels: &[f64],
     bits: usize,
     row: usize,
-) -> RowScan {
+    budget: &SignatureBudget,
+    deadline: &Deadline,
+) -> Result<RowScan, ScanStop> {
     let target_count = map.targets().len();
     let mut scan = RowScan {
         labels: vec![NO_REGION; raster.columns],
@@ -392,6 +536,11 @@ fn scan_row(
     let mut signature: BitVec = bitvec![0; bits];
     let mut values = vec![0.0; target_count];
     for column in 0..raster.columns {
+        if column % COLUMNS_PER_CHECK == 0 {
+            deadline
+                .check(Stage::Partition)
+                .map_err(ScanStop::Deadline)?;
+        }
         let center = raster.center(row, column);
         signature.fill(false);
         let mut any = false;
@@ -413,6 +562,9 @@ fn scan_row(
         let index = match local.get(signature.as_bitslice()) {
             Some(&index) => index,
             None => {
+                if !budget.take() {
+                    return Err(ScanStop::Signatures);
+                }
                 let index = scan.signatures.len() as u32;
                 local.insert(signature.clone(), index);
                 scan.signatures.push(signature.clone());
@@ -425,7 +577,51 @@ fn scan_row(
         }
         scan.labels[column] = index;
     }
-    scan
+    Ok(scan)
+}
+
+/// Marks as kept, for every target that the kept regions cannot bring to
+/// `delta`, the dropped regions (slivers) it needs: in decreasing order of
+/// its `P_ij` (ties to the lower index) until `-sum ln(1 - P_ij) >=
+/// -ln(1 - delta)`, the demand in covertour's log form without its
+/// tolerance (so that covertour accepts the target). A target that all its
+/// slivers cannot bring to delta gets none: it is infeasible either way.
+/// `means[j][i]` is `P_ij`. Returns how many slivers were kept so.
+fn keep_needed_slivers(keep: &mut [bool], means: &[Vec<f64>], targets: usize, delta: f64) -> usize {
+    let requirement = -(-delta).ln_1p();
+    let log_of = |probability: f64| (-(-probability).ln_1p()).min(requirement);
+    let mut restored = 0;
+    for target in 0..targets {
+        let mut total: f64 = means
+            .iter()
+            .zip(keep.iter())
+            .filter(|&(_, &kept)| kept)
+            .map(|(row, _)| log_of(row[target]))
+            .sum();
+        if total >= requirement {
+            continue;
+        }
+        let mut slivers: Vec<(f64, usize)> = means
+            .iter()
+            .enumerate()
+            .filter(|&(region, row)| !keep[region] && row[target] > 0.0)
+            .map(|(region, row)| (row[target], region))
+            .collect();
+        let reachable = total + slivers.iter().map(|&(p, _)| log_of(p)).sum::<f64>();
+        if reachable < requirement {
+            continue;
+        }
+        slivers.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for (probability, region) in slivers {
+            keep[region] = true;
+            restored += 1;
+            total += log_of(probability);
+            if total >= requirement {
+                break;
+            }
+        }
+    }
+    restored
 }
 
 /// Positions (into `cells`) of the cells with a 4-neighbour outside the

@@ -14,14 +14,24 @@
 //! chosen region, in the solver's order, over the raster's cell centres
 //! (exact to the raster: a layered shortest path over all cells of each
 //! region).
+//!
+//! Time: `Settings::time_limit` bounds the whole request from the
+//! [`Deadline`]'s start. Every stage before the solve looks at the deadline
+//! and fails with [`PlanError::TimeLimit`] once it has passed (there is no
+//! plan without the instance); the solver gets what remains, less
+//! [`POSE_RESERVE_FRACTION`] of the limit (at most [`POSE_RESERVE_MAX`]) kept
+//! for the pose search; a pose search that still runs out of time chooses
+//! the remaining poses greedily ([`PoseSearch::Greedy`]), so that a plan the
+//! solver found is never thrown away.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
 use covertour::model::{Demand, Distances, Node, RouteKind, Target};
 use covertour::{Instance, ModelError, Settings, Status};
 
+use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{weighted_nearest, TiledPoints, TILE_CELLS};
@@ -68,14 +78,30 @@ pub struct PlanningInstance {
     pub partition_seconds: f64,
 }
 
+/// Share of the time limit kept back from the solver for the pose search.
+pub const POSE_RESERVE_FRACTION: f64 = 0.02;
+
+/// Most time kept back from the solver for the pose search.
+pub const POSE_RESERVE_MAX: Duration = Duration::from_millis(500);
+
+/// Least time limit handed to the solver when the stages before it used up
+/// the rest (it then returns its status at once, usually without a route).
+const MIN_SOLVER_TIME: Duration = Duration::from_millis(1);
+
 /// Builds the partition and the `covertour` instance of a request.
 ///
 /// # Errors
 /// [`PlanError::Infeasible`] when a target cannot reach delta even with every
-/// region selected, [`PlanError::NoRegion`] when a target has no region.
-pub fn build_instance(request: &Request<'_>) -> Result<PlanningInstance, PlanError> {
+/// region selected, [`PlanError::NoRegion`] when a target has no region, the
+/// memory errors of [`Partition::build`] (before the memory is allocated),
+/// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the deadline
+/// passes.
+pub fn build_instance(
+    request: &Request<'_>,
+    deadline: &Deadline,
+) -> Result<PlanningInstance, PlanError> {
     let clock = Instant::now();
-    let partition = Partition::build(request.scene, request.map);
+    let partition = Partition::build(request.scene, request.map, deadline)?;
     let partition_seconds = clock.elapsed().as_secs_f64();
     let clock = Instant::now();
     let regions = partition.region_count();
@@ -88,13 +114,14 @@ pub fn build_instance(request: &Request<'_>) -> Result<PlanningInstance, PlanErr
             });
         }
     }
-    let between = partition.region_distances();
-    let from_start = partition.point_distances(request.start);
-    let from_goal = partition.point_distances(request.scene.robot.goal);
+    // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS, which
+    // Partition::build checked before anything of this size was allocated.
     let (start, goal) = (regions, regions + 1);
     let mut matrix = vec![vec![0.0; regions + 2]; regions + 2];
-    for (row, values) in between.iter().enumerate() {
-        matrix[row][..regions].copy_from_slice(values);
+    partition.fill_region_distances(&mut matrix, deadline)?;
+    let from_start = partition.point_distances(request.start);
+    let from_goal = partition.point_distances(request.scene.robot.goal);
+    for row in 0..regions {
         matrix[row][start] = from_start[row];
         matrix[start][row] = from_start[row];
         matrix[row][goal] = from_goal[row];
@@ -201,6 +228,18 @@ pub struct StageTimes {
     pub poses: f64,
 }
 
+/// How the poses of a plan were found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum PoseSearch {
+    /// The shortest pose path (exact to the raster).
+    Shortest,
+    /// The time limit cut the layered shortest path short: from the layer
+    /// where it stopped on, each pose is the cell of its region nearest to
+    /// the previous pose. The plan is as valid (the regions are the same),
+    /// its path only possibly longer.
+    Greedy,
+}
+
 impl StageTimes {
     /// The sum of the stages.
     pub fn total(&self) -> f64 {
@@ -219,6 +258,9 @@ pub struct Plan {
     pub regions: usize,
     /// Slivers dropped: count and total area (square metres).
     pub dropped_slivers: (usize, f64),
+    /// Regions below `planning.min_region_area` kept because a target needs
+    /// them to reach delta.
+    pub kept_slivers: usize,
     /// Where the plan starts.
     pub start: Point,
     /// Where it ends.
@@ -241,13 +283,21 @@ pub struct Plan {
     pub objective: f64,
     /// The solver's status (`Optimal` unless a limit stopped it).
     pub status: Status,
-    /// The solver's final relative gap.
+    /// The solver's proven lower bound on the objective (`None` if it has
+    /// none, e.g. stopped before the first relaxation).
+    pub bound: Option<f64>,
+    /// The solver's final relative gap, `(objective - bound) / objective`.
     pub gap: Option<f64>,
+    /// The time limit of the whole request, seconds, if there was one.
+    pub time_limit: Option<f64>,
+    /// How the poses were found.
+    pub pose_search: PoseSearch,
     /// Time per stage.
     pub times: StageTimes,
 }
 
-/// Plans a request: partition, instance, solve, poses.
+/// Plans a request: partition, instance, solve, poses, all within the
+/// deadline (made from the same `settings`; see the module documentation).
 ///
 /// `ptrm_seconds` is the time the caller spent building the map, reported
 /// in the plan's stage times.
@@ -258,10 +308,22 @@ pub struct Plan {
 pub fn plan(
     request: &Request<'_>,
     settings: &Settings,
+    deadline: &Deadline,
     ptrm_seconds: f64,
 ) -> Result<Plan, PlanError> {
-    let built = build_instance(request)?;
-    plan_built(request, &built, settings, ptrm_seconds)
+    let built = build_instance(request, deadline)?;
+    plan_built(request, &built, settings, deadline, ptrm_seconds)
+}
+
+/// The solver's settings under a deadline: its time limit is what remains,
+/// less the pose reserve.
+fn solver_settings(settings: &Settings, deadline: &Deadline) -> Settings {
+    let mut solver = settings.clone();
+    if let (Some(limit), Some(remaining)) = (deadline.limit(), deadline.remaining()) {
+        let reserve = limit.mul_f64(POSE_RESERVE_FRACTION).min(POSE_RESERVE_MAX);
+        solver.time_limit = Some(remaining.saturating_sub(reserve).max(MIN_SOLVER_TIME));
+    }
+    solver
 }
 
 /// Plans a request whose instance [`build_instance`] already built (so that
@@ -274,14 +336,18 @@ pub fn plan_built(
     request: &Request<'_>,
     built: &PlanningInstance,
     settings: &Settings,
+    deadline: &Deadline,
     ptrm_seconds: f64,
 ) -> Result<Plan, PlanError> {
     let clock = Instant::now();
-    let solution = covertour::solve(&built.instance, settings)?;
+    let solution = covertour::solve(&built.instance, &solver_settings(settings, deadline))?;
     let solve_seconds = clock.elapsed().as_secs_f64();
+    let time_limit = deadline.limit().map(|limit| limit.as_secs_f64());
     let Some(objective) = solution.objective else {
         return Err(PlanError::NoSolution {
             status: solution.status,
+            bound: solution.bound,
+            time_limit,
         });
     };
     let clock = Instant::now();
@@ -293,7 +359,13 @@ pub fn plan_built(
         .filter(|&node| node < regions)
         .collect();
     let partition = &built.partition;
-    let poses = shortest_poses(partition, &chosen, request.start, request.scene.robot.goal);
+    let (poses, pose_search) = shortest_poses(
+        partition,
+        &chosen,
+        request.start,
+        request.scene.robot.goal,
+        deadline,
+    );
     let poses_seconds = clock.elapsed().as_secs_f64();
 
     let mut path_length = 0.0;
@@ -350,6 +422,7 @@ pub fn plan_built(
         refinement: partition.refinement.name().to_string(),
         regions,
         dropped_slivers: partition.dropped,
+        kept_slivers: partition.kept_slivers,
         start: request.start,
         goal: request.scene.robot.goal,
         energy: (stops.len() + 1) as f64 + gamma * path_length,
@@ -359,7 +432,10 @@ pub fn plan_built(
         path_length,
         objective,
         status: solution.status,
+        bound: solution.bound.is_finite().then_some(solution.bound),
         gap: solution.gap,
+        time_limit,
+        pose_search,
         times: StageTimes {
             ptrm: ptrm_seconds,
             partition: built.partition_seconds,
@@ -370,27 +446,40 @@ pub fn plan_built(
     })
 }
 
-/// Plans a whole scene from its start with nothing observed.
+/// Plans a whole scene from its start with nothing observed, within the
+/// time limit of `settings` counted from the call.
 ///
 /// # Errors
 /// See [`plan`].
 pub fn plan_scene(scene: &Scene, settings: &Settings) -> Result<Plan, PlanError> {
     let clock = Instant::now();
-    let map = ReachabilityMap::initial(scene);
+    let deadline = Deadline::new(clock, settings);
+    let map = ReachabilityMap::initial(scene, &deadline)?;
     let ptrm_seconds = clock.elapsed().as_secs_f64();
-    plan(&Request::initial(scene, &map), settings, ptrm_seconds)
+    plan(
+        &Request::initial(scene, &map),
+        settings,
+        &deadline,
+        ptrm_seconds,
+    )
 }
 
 /// The shortest path `start -> one cell of each region, in order -> goal`
 /// over cell centres: a layered shortest path (exact to the raster).
+///
+/// The deadline is looked at between tiles of each layer; once it has
+/// passed, the layers done so far are closed by their best cell and the
+/// rest are chosen greedily (each the nearest cell to the previous pose),
+/// and the search is reported as [`PoseSearch::Greedy`].
 pub fn shortest_poses(
     partition: &Partition,
     regions: &[usize],
     start: Point,
     goal: Point,
-) -> Vec<Point> {
+    deadline: &Deadline,
+) -> (Vec<Point>, PoseSearch) {
     if regions.is_empty() {
-        return Vec::new();
+        return (Vec::new(), PoseSearch::Shortest);
     }
     let raster = &partition.raster;
     let layer_points: Vec<Vec<Point>> = regions
@@ -413,21 +502,56 @@ pub fn shortest_poses(
     for layer in 1..layer_points.len() {
         let sources = TiledPoints::new(&layer_points[layer - 1], &costs, tile);
         let queries = TiledPoints::unweighted(&layer_points[layer], tile);
-        let (next_costs, next_parents): (Vec<f64>, Vec<usize>) =
-            weighted_nearest(&sources, &queries).into_iter().unzip();
+        let Some(answers) = weighted_nearest(&sources, &queries, deadline) else {
+            // Out of time: close the layers done by their cheapest cell,
+            // then go on greedily.
+            let best = least_index(costs.iter().copied());
+            let mut poses = backtrack(&layer_points, &parents, layer - 1, best);
+            for points in &layer_points[layer..] {
+                let previous = poses[poses.len() - 1];
+                let nearest = least_index(points.iter().map(|point| point.distance(previous)));
+                poses.push(points[nearest]);
+            }
+            return (poses, PoseSearch::Greedy);
+        };
+        let (next_costs, next_parents): (Vec<f64>, Vec<usize>) = answers.into_iter().unzip();
         costs = next_costs;
         parents.push(next_parents);
     }
     let last = layer_points.len() - 1;
+    let best = least_index(
+        layer_points[last]
+            .iter()
+            .zip(&costs)
+            .map(|(point, cost)| cost + point.distance(goal)),
+    );
+    (
+        backtrack(&layer_points, &parents, last, best),
+        PoseSearch::Shortest,
+    )
+}
+
+/// Index of the least value (the first of equal ones; 0 if empty).
+fn least_index(values: impl Iterator<Item = f64>) -> usize {
     let mut best = (f64::INFINITY, 0);
-    for (index, (point, cost)) in layer_points[last].iter().zip(&costs).enumerate() {
-        let total = cost + point.distance(goal);
-        if total < best.0 {
-            best = (total, index);
+    for (index, value) in values.enumerate() {
+        if value < best.0 {
+            best = (value, index);
         }
     }
-    let mut chosen = vec![0; regions.len()];
-    chosen[last] = best.1;
+    best.1
+}
+
+/// The poses of layers `0..=last` ending at cell `index` of layer `last`,
+/// following the parents back.
+fn backtrack(
+    layer_points: &[Vec<Point>],
+    parents: &[Vec<usize>],
+    last: usize,
+    index: usize,
+) -> Vec<Point> {
+    let mut chosen = vec![0; last + 1];
+    chosen[last] = index;
     for layer in (1..=last).rev() {
         chosen[layer - 1] = parents[layer][chosen[layer]];
     }

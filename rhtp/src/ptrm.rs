@@ -27,6 +27,8 @@ use std::f64::consts::PI;
 
 use rayon::prelude::*;
 
+use crate::deadline::{Deadline, Stage};
+use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::scene::{Scene, TargetRegion};
 
@@ -166,9 +168,18 @@ pub struct TargetMap {
 }
 
 impl TargetMap {
-    /// Builds the map of one belief.
-    pub fn new(belief: &Belief, reach: Annulus) -> TargetMap {
-        match belief {
+    /// Builds the map of one belief, looking at the deadline between table
+    /// rows.
+    ///
+    /// # Errors
+    /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the
+    /// deadline passes while the table is built.
+    pub fn new(
+        belief: &Belief,
+        reach: Annulus,
+        deadline: &Deadline,
+    ) -> Result<TargetMap, PlanError> {
+        Ok(match belief {
             Belief::Observed(point) => TargetMap {
                 center: *point,
                 support_inner: reach.inner,
@@ -183,9 +194,13 @@ impl TargetMap {
                 let prior = Prior::new(region);
                 let table = if prior.isotropic() {
                     let step = support_outer / (RADIAL_TABLE_POINTS - 1) as f64;
-                    let values = (0..RADIAL_TABLE_POINTS)
-                        .map(|index| prior.probability_at_radius(index as f64 * step, reach))
-                        .collect();
+                    let mut values = Vec::with_capacity(RADIAL_TABLE_POINTS);
+                    for index in 0..RADIAL_TABLE_POINTS {
+                        if index % GRID_TABLE_POINTS == 0 {
+                            deadline.check(Stage::Ptrm)?;
+                        }
+                        values.push(prior.probability_at_radius(index as f64 * step, reach));
+                    }
                     Table::Radial { step, values }
                 } else {
                     let size = GRID_TABLE_POINTS;
@@ -196,6 +211,7 @@ impl TargetMap {
                     );
                     let mut values = vec![0.0; size * size];
                     for row in 0..size {
+                        deadline.check(Stage::Ptrm)?;
                         for column in 0..size {
                             let base = Point::new(
                                 origin.x + column as f64 * step,
@@ -220,7 +236,7 @@ impl TargetMap {
                     table,
                 }
             }
-        }
+        })
     }
 
     /// The same map moved to another centre (the tables are translation
@@ -425,9 +441,12 @@ pub struct ReachabilityMap {
 
 impl ReachabilityMap {
     /// The map of the scene's priors (nothing observed yet).
-    pub fn initial(scene: &Scene) -> ReachabilityMap {
+    ///
+    /// # Errors
+    /// See [`ReachabilityMap::new`].
+    pub fn initial(scene: &Scene, deadline: &Deadline) -> Result<ReachabilityMap, PlanError> {
         let beliefs: Vec<Belief> = scene.targets.iter().cloned().map(Belief::Prior).collect();
-        ReachabilityMap::new(scene, &beliefs)
+        ReachabilityMap::new(scene, &beliefs, deadline)
     }
 
     /// The map of a belief state (one belief per target of the scene).
@@ -435,7 +454,15 @@ impl ReachabilityMap {
     /// Priors that differ only in their centre share one table (it is
     /// translation invariant), so a scene whose TROIs have one radius and
     /// covariance tabulates once.
-    pub fn new(scene: &Scene, beliefs: &[Belief]) -> ReachabilityMap {
+    ///
+    /// # Errors
+    /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the
+    /// deadline passes while the tables are built.
+    pub fn new(
+        scene: &Scene,
+        beliefs: &[Belief],
+        deadline: &Deadline,
+    ) -> Result<ReachabilityMap, PlanError> {
         let reach = reach_of(scene);
         let shape = |belief: &Belief| match belief {
             Belief::Prior(region) => Some([
@@ -460,8 +487,8 @@ impl ReachabilityMap {
         }
         let built: Vec<TargetMap> = representatives
             .par_iter()
-            .map(|&index| TargetMap::new(&beliefs[index], reach))
-            .collect();
+            .map(|&index| TargetMap::new(&beliefs[index], reach, deadline))
+            .collect::<Result<_, _>>()?;
         let targets = beliefs
             .iter()
             .enumerate()
@@ -480,7 +507,7 @@ impl ReachabilityMap {
                 built[position].translated(center)
             })
             .collect();
-        ReachabilityMap { targets }
+        Ok(ReachabilityMap { targets })
     }
 
     /// The map from already built per-target maps.

@@ -30,6 +30,7 @@ use covertour::generate::Rng;
 use covertour::Settings;
 use serde::Serialize;
 
+use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::plan::{plan, Plan, Request};
@@ -295,6 +296,7 @@ pub fn simulate_rhtp(
             (0, Some(plan)) => plan,
             _ => {
                 let clock = Instant::now();
+                let deadline = Deadline::new(clock, &settings.solver);
                 let beliefs: Vec<Belief> = unfinished
                     .iter()
                     .map(|&target| {
@@ -305,14 +307,14 @@ pub fn simulate_rhtp(
                         }
                     })
                     .collect();
-                let map = ReachabilityMap::new(scene, &beliefs);
+                let map = ReachabilityMap::new(scene, &beliefs, &deadline)?;
                 let request = Request {
                     scene,
                     map: &map,
                     targets: unfinished.clone(),
                     start: execution.position,
                 };
-                owned = plan(&request, &settings.solver, 0.0)?;
+                owned = plan(&request, &settings.solver, &deadline, 0.0)?;
                 planning_seconds += clock.elapsed().as_secs_f64();
                 &owned
             }

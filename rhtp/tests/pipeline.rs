@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use covertour::generate::Rng;
 use covertour::Settings;
 use proptest::prelude::*;
+use rhtp::deadline::Deadline;
 use rhtp::partition::{Partition, NO_REGION};
-use rhtp::plan::{plan_scene, shortest_poses};
+use rhtp::plan::{plan_scene, shortest_poses, PoseSearch};
 use rhtp::ptrm::{reach_of, Belief, Prior, ReachabilityMap, TargetMap};
 use rhtp::scene::{Refinement, Scene, TargetRegion};
 use rhtp::Point;
@@ -64,7 +65,12 @@ fn check_against_monte_carlo(covariance: Option<&str>) {
     )
     .unwrap();
     let region = &scene.targets[0];
-    let map = TargetMap::new(&Belief::Prior(region.clone()), reach_of(&scene));
+    let map = TargetMap::new(
+        &Belief::Prior(region.clone()),
+        reach_of(&scene),
+        &Deadline::none(),
+    )
+    .unwrap();
     let mut rng = Rng::new(7);
     let samples: Vec<Point> = (0..MONTE_CARLO_SAMPLES)
         .map(|_| sample(region, &mut rng))
@@ -135,7 +141,12 @@ fn observed_belief_is_the_annulus_indicator() {
     let scene =
         Scene::from_toml(&scene_text(&[(0.5, 0.5, 0.2)], 0.02, ""), Path::new("x")).unwrap();
     let observed = Point::new(0.55, 0.45);
-    let map = TargetMap::new(&Belief::Observed(observed), reach_of(&scene));
+    let map = TargetMap::new(
+        &Belief::Observed(observed),
+        reach_of(&scene),
+        &Deadline::none(),
+    )
+    .unwrap();
     assert_eq!(map.probability(Point::new(0.55 + 0.5, 0.45)), 1.0);
     assert_eq!(map.probability(Point::new(0.55 + 0.2, 0.45)), 0.0);
     assert_eq!(map.probability(Point::new(0.55 + 0.7, 0.45)), 0.0);
@@ -165,8 +176,8 @@ proptest! {
         let scene = Scene::from_toml(&scene_text(&targets, 0.03, ""), Path::new("random"))
             .unwrap()
             .with_refinement(refinement);
-        let map = ReachabilityMap::initial(&scene);
-        let partition = Partition::build(&scene, &map);
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
         let levels: &[f64] = if paper { &[] } else { &scene.planning.levels };
         let raster = &partition.raster;
         let mut unlabelled_support_cells = 0;
@@ -222,8 +233,8 @@ fn distances_and_poses_equal_brute_force() {
         Path::new("x"),
     )
     .unwrap();
-    let map = ReachabilityMap::initial(&scene);
-    let partition = Partition::build(&scene, &map);
+    let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+    let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
     let raster = &partition.raster;
     let points = |region: usize| -> Vec<Point> {
         partition.regions[region]
@@ -232,7 +243,7 @@ fn distances_and_poses_equal_brute_force() {
             .map(|&cell| raster.center_of(cell as usize))
             .collect()
     };
-    let distances = partition.region_distances();
+    let distances = partition.region_distances(&Deadline::none()).unwrap();
     let count = partition.region_count();
     assert!(count >= 3, "{count} regions");
     for (first, row) in distances.iter().enumerate() {
@@ -250,7 +261,8 @@ fn distances_and_poses_equal_brute_force() {
     }
     let (start, goal) = (scene.robot.start, scene.robot.goal);
     let chosen = [0, count / 2, count - 1];
-    let poses = shortest_poses(&partition, &chosen, start, goal);
+    let (poses, search) = shortest_poses(&partition, &chosen, start, goal, &Deadline::none());
+    assert_eq!(search, PoseSearch::Shortest);
     let length = |poses: &[Point]| {
         let mut total = 0.0;
         let mut previous = start;
@@ -294,8 +306,8 @@ fn plan_converges_as_the_raster_is_refined() {
         .map(|&resolution| {
             let scene =
                 Scene::from_toml(&scene_text(&targets, resolution, ""), Path::new("x")).unwrap();
-            let map = ReachabilityMap::initial(&scene);
-            let partition = Partition::build(&scene, &map);
+            let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+            let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
             let best: Vec<f64> = partition
                 .probabilities
                 .iter()

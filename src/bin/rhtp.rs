@@ -11,7 +11,8 @@ mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
 use errors::{interrupt, one_line};
-use rhtp::plan::{build_instance, plan, plan_built, Plan, Request};
+use rhtp::deadline::{Deadline, DEFAULT_TIME_LIMIT_SECONDS};
+use rhtp::plan::{build_instance, plan, plan_built, Plan, PoseSearch, Request};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::scene::{Refinement, Scene};
 
@@ -39,9 +40,11 @@ enum Command {
         /// Partition rule (default: the scene's, itself `levels` by default).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
-        /// Solver time limit in seconds (default: none).
-        #[arg(long, value_name = "SECONDS")]
-        time_limit: Option<f64>,
+        /// Time limit of the whole plan (map, partition, distances, solve,
+        /// poses) in seconds. At the limit the best plan found is printed
+        /// with its status, bound and gap.
+        #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_TIME_LIMIT_SECONDS)]
+        time_limit: f64,
     },
     /// Write the scene's covertour/1 instance (JSON).
     Export {
@@ -76,7 +79,7 @@ enum Command {
         /// Partition rule (default: each scene's).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
-        /// Solver time limit per plan in seconds (default: none).
+        /// Time limit per plan in seconds (default: none).
         #[arg(long, value_name = "SECONDS")]
         time_limit: Option<f64>,
     },
@@ -107,13 +110,14 @@ fn load(path: &Path, partition: Option<PartitionArg>) -> Result<Scene> {
 
 fn print_plan(plan: &Plan, scene: &Scene) {
     println!(
-        "scene {}: {} targets, partition {} ({} regions, {} slivers dropped, {:.1} cm2)",
+        "scene {}: {} targets, partition {} ({} regions, {} slivers dropped, {:.1} cm2, {} kept for coverage)",
         plan.scene,
         scene.targets.len(),
         plan.refinement,
         plan.regions,
         plan.dropped_slivers.0,
-        plan.dropped_slivers.1 * 1e4
+        plan.dropped_slivers.1 * 1e4,
+        plan.kept_slivers
     );
     println!(
         "start ({:.3}, {:.3}) -> {} stops -> goal ({:.3}, {:.3})",
@@ -152,14 +156,28 @@ fn print_plan(plan: &Plan, scene: &Scene) {
         success.join(", ")
     );
     println!(
-        "path length {:.4} m, energy by eq. (2) {:.4} (solver objective {:.6}, {:?}{})",
+        "path length {:.4} m, energy by eq. (2) {:.4}{}",
         plan.path_length,
         plan.energy,
-        plan.objective,
+        match plan.pose_search {
+            PoseSearch::Shortest => "",
+            PoseSearch::Greedy =>
+                " (poses chosen greedily: the time limit cut the pose search short)",
+        }
+    );
+    println!(
+        "solver: {:?}{}, objective {:.6}, bound {}, gap {}",
         plan.status,
+        plan.time_limit
+            .map(|seconds| format!(" (time limit {seconds} s)"))
+            .unwrap_or_default(),
+        plan.objective,
+        plan.bound
+            .map(|bound| format!("{bound:.6}"))
+            .unwrap_or_else(|| "none".into()),
         plan.gap
-            .map(|gap| format!(", gap {:.3}%", gap * 100.0))
-            .unwrap_or_default()
+            .map(|gap| format!("{:.3}%", gap * 100.0))
+            .unwrap_or_else(|| "unknown".into())
     );
     let times = &plan.times;
     println!(
@@ -176,11 +194,13 @@ fn print_plan(plan: &Plan, scene: &Scene) {
 fn settings(time_limit: Option<f64>) -> Result<Settings> {
     let mut settings = Settings::default().with_interrupt(interrupt());
     if let Some(seconds) = time_limit {
-        anyhow::ensure!(
-            seconds.is_finite() && seconds > 0.0,
-            "--time-limit {seconds}: expected a positive number of seconds"
-        );
-        settings = settings.with_time_limit(Duration::from_secs_f64(seconds));
+        let limit = Duration::try_from_secs_f64(seconds)
+            .ok()
+            .filter(|limit| !limit.is_zero());
+        let Some(limit) = limit else {
+            anyhow::bail!("--time-limit {seconds}: expected a positive number of seconds");
+        };
+        settings = settings.with_time_limit(limit);
     }
     Ok(settings)
 }
@@ -194,17 +214,19 @@ fn run(cli: Cli) -> Result<()> {
             partition,
             time_limit,
         } => {
+            let started = Instant::now();
             let path = scene;
+            let settings = settings(Some(time_limit))?;
             let scene = load(&path, partition)?;
-            let settings = settings(time_limit)?;
+            let deadline = Deadline::new(started, &settings);
+            let cannot_plan = || format!("{}: cannot plan", path.display());
             let clock = Instant::now();
-            let map = ReachabilityMap::initial(&scene);
+            let map = ReachabilityMap::initial(&scene, &deadline).with_context(cannot_plan)?;
             let ptrm_seconds = clock.elapsed().as_secs_f64();
             let request = Request::initial(&scene, &map);
-            let built = build_instance(&request)
-                .with_context(|| format!("{}: cannot plan", path.display()))?;
-            let plan = plan_built(&request, &built, &settings, ptrm_seconds)
-                .with_context(|| format!("{}: cannot plan", path.display()))?;
+            let built = build_instance(&request, &deadline).with_context(cannot_plan)?;
+            let plan = plan_built(&request, &built, &settings, &deadline, ptrm_seconds)
+                .with_context(cannot_plan)?;
             if let Some(svg_path) = svg {
                 let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan));
                 std::fs::write(&svg_path, drawing)
@@ -231,10 +253,18 @@ fn run(cli: Cli) -> Result<()> {
                 let mut runs = Vec::with_capacity(repeat);
                 for _ in 0..repeat {
                     let clock = Instant::now();
-                    let map = ReachabilityMap::initial(&scene);
+                    let deadline = Deadline::new(clock, &settings);
+                    let cannot_plan = || format!("{}: cannot plan", path.display());
+                    let map =
+                        ReachabilityMap::initial(&scene, &deadline).with_context(cannot_plan)?;
                     let ptrm_seconds = clock.elapsed().as_secs_f64();
-                    let plan = plan(&Request::initial(&scene, &map), &settings, ptrm_seconds)
-                        .with_context(|| format!("{}: cannot plan", path.display()))?;
+                    let plan = plan(
+                        &Request::initial(&scene, &map),
+                        &settings,
+                        &deadline,
+                        ptrm_seconds,
+                    )
+                    .with_context(cannot_plan)?;
                     runs.push(plan);
                 }
                 let median = |stage: fn(&Plan) -> f64| -> f64 {
@@ -283,9 +313,11 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let path = scene;
             let scene = load(&path, partition)?;
-            let map = ReachabilityMap::initial(&scene);
-            let built = build_instance(&Request::initial(&scene, &map))
-                .with_context(|| format!("{}: cannot build the instance", path.display()))?;
+            let deadline = Deadline::none();
+            let cannot_build = || format!("{}: cannot build the instance", path.display());
+            let map = ReachabilityMap::initial(&scene, &deadline).with_context(cannot_build)?;
+            let built = build_instance(&Request::initial(&scene, &map), &deadline)
+                .with_context(cannot_build)?;
             covertour::io::write_json_file(&built.instance, &output)?;
         }
     }
