@@ -272,6 +272,14 @@ const CORPUS: &[(&str, Expect)] = &[
         Rejected(&["planning.resolution = 1e-300", "planning.max_raster_cells"]),
     ),
     (
+        "scene-too-many-regions.rhtp",
+        PlanRejected(&[
+            "the partition has 29058 regions",
+            "planning.min_region_area = 0",
+            "more than the solver's 19998",
+        ]),
+    ),
+    (
         "scene-truncated.rhtp",
         Rejected(&["line 11, column 18", "unclosed array"]),
     ),

@@ -164,3 +164,138 @@ fn the_readme_scene_example_is_a_valid_scene() {
     assert_eq!(scene.name, "paper-example-4");
     assert_eq!(scene.targets.len(), 1);
 }
+
+fn small_weeds_text() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("rhtp/tests/scenes/small-weeds-200.rhtp"),
+    )
+    .unwrap()
+}
+
+#[test]
+fn plan_has_a_documented_default_time_limit() {
+    let help = rhtp().args(["plan", "--help"]).output().unwrap();
+    let text = String::from_utf8(help.stdout).unwrap();
+    assert!(
+        text.contains("--time-limit") && text.contains("[default: 60]"),
+        "{text}"
+    );
+    let output = rhtp()
+        .args(["plan", &scene("scene-4.rhtp"), "--json"])
+        .output()
+        .unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan["time_limit"], 60.0);
+    assert_eq!(plan["pose_search"], "Shortest");
+    let (bound, objective) = (
+        plan["bound"].as_f64().unwrap(),
+        plan["objective"].as_f64().unwrap(),
+    );
+    assert!(bound <= objective + 1e-9, "{bound} vs {objective}");
+}
+
+#[test]
+fn plan_at_its_time_limit_reports_status_bound_and_gap() {
+    // 200 weeds at 5 cm: 1,640 regions, far from proven in one second.
+    let path = scratch("small-weeds-5cm.rhtp");
+    std::fs::write(
+        &path,
+        small_weeds_text().replace("resolution = 0.01", "resolution = 0.05"),
+    )
+    .unwrap();
+    let output = rhtp()
+        .arg("plan")
+        .arg(&path)
+        .args(["--time-limit", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8(output.stdout).unwrap();
+    let line = text
+        .lines()
+        .find(|line| line.starts_with("solver: "))
+        .unwrap_or_else(|| panic!("no solver line in:\n{text}"));
+    assert!(
+        line.starts_with("solver: TimeLimit (time limit 1 s), objective ")
+            && line.contains(", bound ")
+            && line.contains(", gap "),
+        "{line}"
+    );
+    let output = rhtp()
+        .arg("plan")
+        .arg(&path)
+        .args(["--time-limit", "1", "--json"])
+        .output()
+        .unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan["status"], "TimeLimit");
+    assert_eq!(plan["time_limit"], 1.0);
+    for key in ["bound", "gap", "objective"] {
+        assert!(plan.get(key).is_some(), "{key} missing from the plan");
+    }
+}
+
+#[test]
+fn plan_returns_within_its_time_limit_when_the_pipeline_is_slow() {
+    // 20 anisotropic priors of different shapes: about 10 s of PTRM tables
+    // without a deadline.
+    let mut text = String::from(
+        "name = \"slow\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n[planning]\nresolution = 0.05\n",
+    );
+    for index in 0..20 {
+        let (x, y) = (0.05 + 0.045 * index as f64, 0.95 - 0.045 * index as f64);
+        let variance = 0.1 + 0.005 * index as f64;
+        text.push_str(&format!(
+            "[[targets]]\ncenter = [{x}, {y}]\nradius = 0.2\ncovariance = [[{variance}, 0.01], [0.01, 0.2]]\n"
+        ));
+    }
+    let path = scratch("slow.rhtp");
+    std::fs::write(&path, text).unwrap();
+    let limit = 0.5;
+    let clock = std::time::Instant::now();
+    let output = rhtp()
+        .arg("plan")
+        .arg(&path)
+        .args(["--time-limit", &limit.to_string()])
+        .output()
+        .unwrap();
+    let seconds = clock.elapsed().as_secs_f64();
+    // The 10 % + 50 ms, plus 250 ms for process start-up on a
+    // machine shared with other jobs.
+    assert!(seconds <= 1.1 * limit + 0.05 + 0.25, "{seconds} s");
+    assert_eq!(output.status.code(), Some(1));
+    let message = String::from_utf8(output.stderr).unwrap();
+    assert_eq!(message.trim_end().lines().count(), 1, "{message}");
+    assert!(
+        message.contains("slow.rhtp")
+            && message.contains("time limit of 0.5 s")
+            && message.contains("PTRM"),
+        "{message}"
+    );
+}
+
+#[test]
+fn an_unusable_time_limit_is_a_one_line_error() {
+    for value in ["0", "-1", "1e300", "nan"] {
+        let output = rhtp()
+            .args([
+                "plan",
+                &scene("scene-4.rhtp"),
+                &format!("--time-limit={value}"),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(1), "--time-limit {value}");
+        let message = String::from_utf8(output.stderr).unwrap();
+        assert!(
+            message.starts_with("rhtp: --time-limit ")
+                && message.contains("expected a positive number of seconds")
+                && message.trim_end().lines().count() == 1,
+            "{message}"
+        );
+    }
+}

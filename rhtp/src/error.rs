@@ -209,10 +209,11 @@ pub enum PlanError {
         "the partition has more than {limit} candidate regions (distinct signatures of \
          {targets} targets, {bytes} bytes each, at most {budget} bytes in all) at \
          planning.resolution = {shown}: use a coarser planning.resolution or fewer targets",
-        shown = display_number(*resolution),
-        budget = crate::partition::MAX_SIGNATURE_BYTES
+        shown = display_number(*resolution)
     )]
     TooManySignatures {
+        /// The memory budget, bytes ([`crate::partition::MAX_SIGNATURE_BYTES`]).
+        budget: u64,
         /// The number of candidate regions allowed for this scene.
         limit: usize,
         /// Targets planned for.

@@ -233,6 +233,17 @@ impl Partition {
         map: &ReachabilityMap,
         deadline: &Deadline,
     ) -> Result<Partition, PlanError> {
+        Partition::build_within(scene, map, deadline, MAX_SIGNATURE_BYTES)
+    }
+
+    /// [`Partition::build`] with a budget of `signature_budget` bytes for
+    /// the candidate regions.
+    fn build_within(
+        scene: &Scene,
+        map: &ReachabilityMap,
+        deadline: &Deadline,
+        signature_budget: u64,
+    ) -> Result<Partition, PlanError> {
         let raster = covering_map(scene, map);
         let cell_count = raster.cell_count();
         if cell_count > scene.planning.max_raster_cells {
@@ -250,9 +261,10 @@ impl Partition {
         let bits = target_count * (1 + levels.len());
         let budget = SignatureBudget {
             held: AtomicUsize::new(0),
-            limit: (MAX_SIGNATURE_BYTES / signature_bytes(target_count, bits) as u64) as usize,
+            limit: (signature_budget / signature_bytes(target_count, bits) as u64) as usize,
         };
         let too_many = || PlanError::TooManySignatures {
+            budget: signature_budget,
             limit: budget.limit,
             targets: target_count,
             bytes: signature_bytes(target_count, bits),
@@ -392,7 +404,7 @@ impl Partition {
     /// deadline passes.
     pub fn region_distances(&self, deadline: &Deadline) -> Result<Vec<Vec<f64>>, PlanError> {
         let count = self.regions.len();
-        let mut matrix = vec![vec![0.0; count]; count];
+        let mut matrix = zero_matrix(count);
         self.fill_region_distances(&mut matrix, deadline)?;
         Ok(matrix)
     }
@@ -483,6 +495,13 @@ impl Partition {
             })
             .collect()
     }
+}
+
+/// A square matrix of zeros whose rows are allocated zeroed (pages are
+/// touched only when written), not copied from one another: a matrix of
+/// gigabytes costs no time before its first entry is computed.
+pub(crate) fn zero_matrix(size: usize) -> Vec<Vec<f64>> {
+    (0..size).map(|_| vec![0.0; size]).collect()
 }
 
 /// The raster covering the supports of a map's current beliefs.
@@ -646,4 +665,78 @@ fn boundary_cells(raster: &Raster, labels: &[u32], cells: &[u32]) -> Vec<u32> {
         })
         .map(|(position, _)| position as u32)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(text: &str) -> Scene {
+        Scene::from_toml(text, std::path::Path::new("test.rhtp")).unwrap()
+    }
+
+    const TWO_WEEDS: &str = "name = \"two\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n\
+        [planning]\nresolution = 0.02\n[[targets]]\ncenter = [0.4, 0.5]\nradius = 0.2\n\
+        [[targets]]\ncenter = [0.6, 0.5]\nradius = 0.2\n";
+
+    #[test]
+    fn candidate_regions_beyond_their_memory_budget_are_refused() {
+        let scene = scene(TWO_WEEDS);
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let full = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+        assert!(full.region_count() > 3);
+        let bytes = signature_bytes(2, 4) as u64;
+        let error = Partition::build_within(&scene, &map, &Deadline::none(), 3 * bytes)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("more than 3 candidate regions")
+                && error.contains("planning.resolution = 0.02"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn a_raster_beyond_the_budget_is_refused_before_it_is_allocated() {
+        let mut scene = scene(TWO_WEEDS);
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        scene.planning.resolution = 1e-4;
+        let error = Partition::build(&scene, &map, &Deadline::none())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("planning.max_raster_cells = 4000000"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn slivers_are_kept_in_decreasing_probability_until_delta_is_reached() {
+        // Region 0 is kept (0.5); the slivers 1..=3 have 0.2, 0.4, 0.3 for
+        // target 0. delta = 0.7: 0.5 and 0.4 give 0.7 exactly, so region 2
+        // alone is kept. Target 1 (only slivers of 0.1 each) cannot reach
+        // delta even with all of them and keeps none.
+        let means = vec![
+            vec![0.5, 0.0],
+            vec![0.2, 0.1],
+            vec![0.4, 0.1],
+            vec![0.3, 0.1],
+        ];
+        let mut keep = vec![true, false, false, false];
+        let kept = keep_needed_slivers(&mut keep, &means, 2, 0.7 - 1e-12);
+        assert_eq!(kept, 1);
+        assert_eq!(keep, vec![true, false, true, false]);
+        // A target already covered by the kept regions keeps nothing more.
+        let mut keep = vec![true, false, false, false];
+        assert_eq!(keep_needed_slivers(&mut keep, &means, 1, 0.5), 0);
+        assert_eq!(keep, vec![true, false, false, false]);
+    }
+
+    #[test]
+    fn a_certain_sliver_is_kept_for_delta_one() {
+        let means = vec![vec![0.9], vec![1.0], vec![0.95]];
+        let mut keep = vec![true, false, false];
+        assert_eq!(keep_needed_slivers(&mut keep, &means, 1, 1.0), 1);
+        assert_eq!(keep, vec![true, true, false]);
+    }
 }

@@ -35,7 +35,7 @@ use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{weighted_nearest, TiledPoints, TILE_CELLS};
-use crate::partition::Partition;
+use crate::partition::{zero_matrix, Partition};
 use crate::ptrm::ReachabilityMap;
 use crate::scene::Scene;
 
@@ -117,7 +117,7 @@ pub fn build_instance(
     // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS, which
     // Partition::build checked before anything of this size was allocated.
     let (start, goal) = (regions, regions + 1);
-    let mut matrix = vec![vec![0.0; regions + 2]; regions + 2];
+    let mut matrix = zero_matrix(regions + 2);
     partition.fill_region_distances(&mut matrix, deadline)?;
     let from_start = partition.point_distances(request.start);
     let from_goal = partition.point_distances(request.scene.robot.goal);

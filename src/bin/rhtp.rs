@@ -176,8 +176,9 @@ fn print_plan(plan: &Plan, scene: &Scene) {
             .map(|bound| format!("{bound:.6}"))
             .unwrap_or_else(|| "none".into()),
         plan.gap
+            .filter(|gap| gap.is_finite())
             .map(|gap| format!("{:.3}%", gap * 100.0))
-            .unwrap_or_else(|| "unknown".into())
+            .unwrap_or_else(|| "unknown (no bound)".into())
     );
     let times = &plan.times;
     println!(
@@ -198,7 +199,10 @@ fn settings(time_limit: Option<f64>) -> Result<Settings> {
             .ok()
             .filter(|limit| !limit.is_zero());
         let Some(limit) = limit else {
-            anyhow::bail!("--time-limit {seconds}: expected a positive number of seconds");
+            anyhow::bail!(
+                "--time-limit {}: expected a positive number of seconds",
+                rhtp::error::display_number(seconds)
+            );
         };
         settings = settings.with_time_limit(limit);
     }
