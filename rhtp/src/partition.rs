@@ -454,10 +454,10 @@ impl Partition {
                 }
                 Ok::<(), PlanError>(())
             })?;
-        for first in 0..count {
-            for second in first + 1..count {
-                let value = matrix[first][second];
-                matrix[second][first] = value;
+        for row in 1..count {
+            let (above, below) = matrix.split_at_mut(row);
+            for (column, upper) in above.iter().enumerate() {
+                below[0][column] = upper[row];
             }
         }
         Ok(())

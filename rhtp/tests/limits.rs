@@ -199,7 +199,7 @@ fn slivers_a_target_needs_are_kept_so_that_small_weeds_stay_feasible() {
 #[test]
 fn more_regions_than_the_solver_takes_is_a_quick_clear_error() {
     // 10 KB: 200 weeds and no sliver area give about 29,000 regions, whose
-    // distance matrix would take 6.8 GB (20 GB with its former copies).
+    // distance matrix would take 6.8 GB (more with its former copies).
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/hostile/scene-too-many-regions.rhtp");
     let scene = Scene::from_file(&path).unwrap();
