@@ -5,9 +5,8 @@
 //!   input is covered too, and through the text readers), and
 //! * structured mutations of the shipped files (`instances/*.json`, the
 //!   small `instances/rhtp-exports/*.json`, `instances/*.rhtp`,
-//!   `instances/experiments/*.rhtp`) and of the shared reference files
-//!   `../shared/refdata/tsplib/*.tsp` and `gtsplib/*.gtsp` when that folder
-//!   exists: lines deleted, duplicated and swapped, bytes flipped, numbers
+//!   `instances/experiments/*.rhtp`) and of the reference files
+//!   `instances/reference/tsplib/*.tsp` and `gtsplib/*.gtsp`: lines deleted, duplicated and swapped, bytes flipped, numbers
 //!   replaced by NaN, inf, -1, 1e308, huge integers and the like, the text
 //!   truncated.
 //!
@@ -150,24 +149,17 @@ fn seeds() -> &'static [Seed] {
                     .map(|path| (path, Kind::Scene)),
             );
         }
-        let shared = root.join("..").join("shared").join("refdata");
-        if shared.is_dir() {
-            found.extend(
-                files_in(&shared.join("tsplib"), "tsp")
-                    .into_iter()
-                    .map(|path| (path, Kind::Instance(FileFormat::Tsplib))),
-            );
-            found.extend(
-                files_in(&shared.join("gtsplib"), "gtsp")
-                    .into_iter()
-                    .map(|path| (path, Kind::Instance(FileFormat::Gtsplib))),
-            );
-        } else {
-            eprintln!(
-                "SKIPPED: {} is missing; TSPLIB/GTSPLIB seeds are not mutated",
-                shared.display()
-            );
-        }
+        let reference = instances.join("reference");
+        found.extend(
+            files_in(&reference.join("tsplib"), "tsp")
+                .into_iter()
+                .map(|path| (path, Kind::Instance(FileFormat::Tsplib))),
+        );
+        found.extend(
+            files_in(&reference.join("gtsplib"), "gtsp")
+                .into_iter()
+                .map(|path| (path, Kind::Instance(FileFormat::Gtsplib))),
+        );
         found
             .into_iter()
             .map(|(path, kind)| Seed {
@@ -251,9 +243,14 @@ fn read_scene_text(text: &str) -> Result<Stage, String> {
             if cells > FUZZ_RASTER_CELLS || scene.targets.len() > 12 {
                 return Ok(Stage::Read);
             }
-            let map = rhtp::ptrm::ReachabilityMap::initial(&scene);
-            let partition = rhtp::partition::Partition::build(&scene, &map);
-            let distances = partition.region_distances();
+            let deadline = rhtp::deadline::Deadline::none();
+            let map = rhtp::ptrm::ReachabilityMap::initial(&scene, &deadline)
+                .map_err(|error| error.to_string())?;
+            let partition = rhtp::partition::Partition::build(&scene, &map, &deadline)
+                .map_err(|error| error.to_string())?;
+            let distances = partition
+                .region_distances(&deadline)
+                .map_err(|error| error.to_string())?;
             if distances.len() != partition.region_count() {
                 return Err(format!(
                     "{} regions but {} rows of region distances",

@@ -71,6 +71,7 @@ pub mod io;
 pub mod limits;
 pub mod model;
 pub mod nodesel;
+pub mod plugin;
 pub mod relax;
 pub mod search;
 pub mod settings;
@@ -83,7 +84,7 @@ pub(crate) mod test_support;
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
 
-pub use error::{ModelError, ReadError};
+pub use error::{ModelError, ReadError, RouteError};
 pub use model::Instance;
 pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;

@@ -32,9 +32,11 @@ use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
 use crate::solution::{relative_gap, Solution, Stats, Status};
 
 /// Relative tolerance of pruning by bound: a node whose bound reaches
-/// `incumbent - PRUNE_TOLERANCE * max(1, |incumbent|)` is discarded. It covers
-/// the feasibility tolerance of the relaxation backends (about `1e-7`
-/// absolute on rows); an "optimal" route is optimal within it.
+/// `incumbent - PRUNE_TOLERANCE * |incumbent|` is discarded. It covers the
+/// feasibility tolerance of the relaxation backends (about `1e-7` on rows,
+/// whose objective is scaled to the unit [`Instance::objective_scale`]); an
+/// "optimal" route is optimal within this relative tolerance, whatever the
+/// units of the input (objectives of `1e-9` as well as `1e9`).
 pub const PRUNE_TOLERANCE: f64 = 1e-6;
 
 /// A bound within this relative distance below an integer is rounded up to
@@ -277,7 +279,7 @@ impl<'a> Search<'a> {
         if self
             .incumbent
             .as_ref()
-            .is_some_and(|incumbent| objective >= incumbent.objective - 1e-12)
+            .is_some_and(|incumbent| objective >= incumbent.objective)
         {
             return;
         }
@@ -432,7 +434,7 @@ impl<'a> Search<'a> {
         let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
             return EnumerationEnd::Inconclusive;
         };
-        let tolerance = PRUNE_TOLERANCE * upper.abs().max(1.0);
+        let tolerance = PRUNE_TOLERANCE * upper.abs();
         let Some(found) = crate::enumerate::enumerate_routes_until(
             self.instance,
             upper,
@@ -491,7 +493,7 @@ impl<'a> Search<'a> {
         for &(time, value) in &self.history {
             integral += last_gap * (time - last_time);
             last_time = time;
-            last_gap = ((value - best) / value.abs().max(best.abs()).max(1e-9)).min(1.0);
+            last_gap = relative_gap(value, best).min(1.0);
         }
         integral + last_gap * (end - last_time)
     }
@@ -556,13 +558,19 @@ impl<'a> Search<'a> {
                 Some(self.settings.backend),
             ),
         };
-        let mut backend = FallbackRelaxation::new(&formulation, self.settings, inner, kind);
+        // Every backend, the fallbacks included, sees the scaled objective
+        // behind the one unit conversion.
+        let mut backend = InstanceUnits {
+            inner: FallbackRelaxation::new(&formulation, self.settings, inner, kind),
+            scale: formulation.objective_scale,
+        };
         backend.set_stop(self.stop.clone());
         self.log(|| format!("{:9.3}s  backend: {}", self.elapsed(), backend.name()));
         let result = self.search_tree(&formulation, &mut backend);
-        self.stats.unreliable_solves = backend.unreliable_solves;
-        self.stats.unreliable_probes = backend.unreliable_probes;
-        self.stats.backend_switches = std::mem::take(&mut backend.switches);
+        let fallback = &mut backend.inner;
+        self.stats.unreliable_solves = fallback.unreliable_solves;
+        self.stats.unreliable_probes = fallback.unreliable_probes;
+        self.stats.backend_switches = std::mem::take(&mut fallback.switches);
         result
     }
 
@@ -570,7 +578,7 @@ impl<'a> Search<'a> {
     fn search_tree(
         &mut self,
         formulation: &Formulation,
-        backend: &mut FallbackRelaxation<'_>,
+        backend: &mut InstanceUnits<FallbackRelaxation<'_>>,
     ) -> (Status, f64) {
         let mut model = formulation.model.clone();
         self.base_rows = model.rows.len();
@@ -613,7 +621,7 @@ impl<'a> Search<'a> {
             };
             let index = selector.select(&open.nodes, context);
             let node = open.take(index);
-            backend.at_node(self.stats.nodes);
+            backend.inner.at_node(self.stats.nodes);
             self.stats.nodes += 1;
             let outcome = self.process(
                 formulation,
@@ -745,7 +753,7 @@ impl<'a> Search<'a> {
                 break (bound, values, lp_bound, duals);
             }
             if is_root {
-                if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs().max(1.0) {
+                if bound > stall_bound + TAILING_OFF_IMPROVEMENT * bound.abs() {
                     stall_bound = bound;
                     stall_rounds = 0;
                 } else {
@@ -1014,7 +1022,7 @@ impl<'a> Search<'a> {
             }
             let terms: Vec<(usize, f64)> = self
                 .instance
-                .log_cover(target)
+                .coverage_terms(target)
                 .iter()
                 .filter(|&&(node, _)| !selected[node])
                 .map(|&(node, _)| (node, 1.0))
@@ -1194,7 +1202,7 @@ impl<'a> Search<'a> {
 
 /// Whether a lower bound prunes against the incumbent value `upper`: the
 /// bound, rounded up first when every objective coefficient is an integer,
-/// reaches `upper - PRUNE_TOLERANCE * max(1, |upper|)`.
+/// reaches `upper - PRUNE_TOLERANCE * |upper|`.
 fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
     if upper.is_infinite() {
         return false;
@@ -1204,7 +1212,65 @@ fn bound_reaches(bound: f64, upper: f64, integral_objective: bool) -> bool {
     } else {
         bound
     };
-    effective >= upper - PRUNE_TOLERANCE * upper.abs().max(1.0)
+    effective >= upper - PRUNE_TOLERANCE * upper.abs()
+}
+
+/// A backend seen in the instance's units: the formulation's objective is
+/// divided by [`Formulation::objective_scale`] (a power of two, so that every
+/// backend works with coefficients of about 1 and its tolerances mean the
+/// same at any scale), and this multiplies the bounds and reduced costs
+/// back.
+struct InstanceUnits<R> {
+    inner: R,
+    scale: f64,
+}
+
+impl<R> InstanceUnits<R> {
+    fn unscale(&self, outcome: RelaxationOutcome) -> RelaxationOutcome {
+        match outcome {
+            RelaxationOutcome::Optimal {
+                bound,
+                values,
+                duals,
+            } => RelaxationOutcome::Optimal {
+                bound: bound * self.scale,
+                values,
+                duals: duals.map(|mut duals| {
+                    duals.rows.iter_mut().for_each(|dual| *dual *= self.scale);
+                    duals
+                        .reduced_costs
+                        .iter_mut()
+                        .for_each(|cost| *cost *= self.scale);
+                    duals
+                }),
+            },
+            other => other,
+        }
+    }
+}
+
+impl<R: Relaxation> Relaxation for InstanceUnits<R> {
+    fn solve(&mut self, model: &LpModel) -> RelaxationOutcome {
+        let outcome = self.inner.solve(model);
+        self.unscale(outcome)
+    }
+
+    fn probe(&mut self, model: &LpModel, column: usize, value: f64) -> RelaxationOutcome {
+        let outcome = self.inner.probe(model, column, value);
+        self.unscale(outcome)
+    }
+
+    fn remove_rows(&mut self, rows: &[usize]) -> bool {
+        self.inner.remove_rows(rows)
+    }
+
+    fn set_stop(&mut self, stop: StopCheck) {
+        self.inner.set_stop(stop);
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
 }
 
 /// How far a point is inside a row (0 for an equality).
