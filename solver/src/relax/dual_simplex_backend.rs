@@ -117,7 +117,9 @@ impl DualSimplexBackend {
         self.model_column.push(column);
     }
 
-    fn cold_load(&mut self, model: &LpModel, replaced: Override) {
+    /// Builds the simplex from the model; false when a limit stopped the
+    /// row loading (see [`DualSimplexBackend::load_rows`]).
+    fn cold_load(&mut self, model: &LpModel, replaced: Override) -> bool {
         self.cold_builds += 1;
         let count = model.column_count();
         let pricing = self
@@ -145,12 +147,20 @@ impl DualSimplexBackend {
         }
         self.simplex = Some(simplex);
         self.rows_loaded = 0;
-        self.load_rows(model);
+        self.load_rows(model)
     }
 
-    fn load_rows(&mut self, model: &LpModel) {
+    /// Loads the model rows not loaded yet; looks at the limits before each
+    /// row (the rows of a large model hold millions of entries) and, when
+    /// one is reached, stops after the rows loaded so far (a consistent
+    /// state the next load continues from) and returns false.
+    fn load_rows(&mut self, model: &LpModel) -> bool {
         let simplex = self.simplex.as_mut().expect("loaded");
         for (index, row) in model.rows.iter().enumerate().skip(self.rows_loaded) {
+            if self.stop.poll().is_some() {
+                self.rows_loaded = index;
+                return false;
+            }
             let terms: Vec<(usize, f64)> = row
                 .terms
                 .iter()
@@ -166,18 +176,21 @@ impl DualSimplexBackend {
             }
         }
         self.rows_loaded = model.rows.len();
+        true
     }
 
-    /// Brings the loaded problem to `model` (with one bound replaced).
-    fn load(&mut self, model: &LpModel, replaced: Override) {
+    /// Brings the loaded problem to `model` (with one bound replaced);
+    /// false when a limit stopped it.
+    fn load(&mut self, model: &LpModel, replaced: Override) -> bool {
         let reusable = self.simplex.is_some()
             && self.active.len() == model.column_count()
             && self.rows_loaded <= model.rows.len();
         if !reusable {
-            self.cold_load(model, replaced);
-            return;
+            return self.cold_load(model, replaced);
         }
-        self.load_rows(model);
+        if !self.load_rows(model) {
+            return false;
+        }
         for column in 0..model.column_count() {
             let bounds = bounds_with(model, replaced, column);
             match self.active[column] {
@@ -190,6 +203,7 @@ impl DualSimplexBackend {
                 None => {}
             }
         }
+        true
     }
 
     /// Solves the loaded problem, pricing when allowed, and reports over
@@ -293,7 +307,9 @@ impl Relaxation for DualSimplexBackend {
         if let Some(status) = self.stop.check() {
             return RelaxationOutcome::Stopped(status);
         }
-        self.load(model, None);
+        if !self.load(model, None) {
+            return RelaxationOutcome::Stopped(self.stop.reached().unwrap_or(Status::TimeLimit));
+        }
         let result = self.evaluate(model, None, true);
         if matches!(result, RelaxationOutcome::Unreliable(_)) {
             self.simplex = None;
