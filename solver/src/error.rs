@@ -63,6 +63,27 @@ pub enum RouteError {
     },
 }
 
+/// Why a [`crate::Solver`] refused to start. Search outcomes are statuses,
+/// never errors.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// A setting is out of range or names an unknown plugin.
+    #[error(transparent)]
+    Settings(#[from] crate::settings::SettingsError),
+    /// The starting route is not a legal route of the instance.
+    #[error("the starting route is not legal: {0}")]
+    InvalidStart(#[from] RouteError),
+    /// Two registered plugins of one kind share a name.
+    #[error("two {kind} plugins are named {name:?}")]
+    DuplicatePlugin {
+        /// `"separator"` or `"heuristic"`.
+        kind: &'static str,
+        /// The name.
+        name: String,
+    },
+}
+
 /// An instance that cannot be built: each variant names the offending item.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]

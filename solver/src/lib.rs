@@ -76,6 +76,7 @@ pub mod relax;
 pub mod search;
 pub mod settings;
 pub mod solution;
+pub mod solver;
 #[cfg(test)]
 pub(crate) mod test_support;
 
@@ -84,7 +85,7 @@ pub(crate) mod test_support;
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
 
-pub use error::{ModelError, ReadError, RouteError};
+pub use error::{ModelError, ReadError, RouteError, SolveError};
 pub use model::Instance;
 pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;

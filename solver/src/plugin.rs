@@ -24,6 +24,7 @@
 //! [`crate::Instance::check_route`] before they count.
 
 use crate::formulation::Formulation;
+use crate::limits::StopCheck;
 use crate::model::Instance;
 use crate::relax::LpRow;
 
@@ -101,6 +102,9 @@ pub struct SeparationContext<'a> {
     pub depth: u32,
     /// Most rows a separator should return in one call.
     pub limit: usize,
+    /// The search's limits; a long separator polls a copy of it
+    /// ([`StopCheck::check`]) and returns what it has when one is reached.
+    pub stop: &'a StopCheck,
 }
 
 /// What a separator did.

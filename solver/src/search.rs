@@ -16,20 +16,23 @@ use crate::branch::{
     rule_for, BranchContext, BranchingResult, BranchingRule, Candidate, ProbeResult, Pseudocosts,
     INTEGRALITY_TOLERANCE,
 };
-use crate::cuts::blossom::separate_blossoms;
-use crate::cuts::{
-    separate_edge_node, separate_node_cluster, separate_subtours_until, CutOrigin, SubtourCut,
-    CUT_VIOLATION_TOLERANCE,
-};
+use crate::cuts::CUT_VIOLATION_TOLERANCE;
 use crate::fallback::{build_backend, FallbackRelaxation};
 use crate::formulation::{Formulation, Root};
-use crate::heur;
 use crate::limits::{available_memory, resident_memory, StopCheck};
-use crate::model::{Demand, Instance, RouteKind};
-use crate::nodesel::{selector_for, OpenNode, SelectionContext};
+use crate::model::{Instance, RouteKind};
+use crate::nodesel::{selector_for, NodeSelector, OpenNode, SelectionContext};
+use crate::plugin::{
+    Event, HeuristicContext, HeuristicResult, HeuristicTiming, Observer, Progress,
+    SeparationContext, SeparationResult,
+};
 use crate::relax::{LpModel, LpRow, Relaxation, RelaxationOutcome, RowSense};
 use crate::settings::{Backend, CutPolicy, Settings, SettingsError, Verbosity};
 use crate::solution::{relative_gap, Solution, Stats, Status};
+use crate::solver::PluginSet;
+
+/// Seconds between two [`Event::Progress`] reports of the tree search.
+pub const PROGRESS_INTERVAL_SECONDS: f64 = 1.0;
 
 /// Relative tolerance of pruning by bound: a node whose bound reaches
 /// `incumbent - PRUNE_TOLERANCE * |incumbent|` is discarded. It covers the
@@ -93,7 +96,8 @@ pub fn formulation_bytes(node_count: usize, backend: Backend) -> u64 {
 /// [`Status`] on the returned solution.
 pub fn solve(instance: &Instance, settings: &Settings) -> Result<Solution, SettingsError> {
     settings.validate()?;
-    Ok(Search::new(instance, settings).run())
+    let plugins = PluginSet::assemble(settings, Vec::new(), Vec::new())?;
+    Ok(Search::new(instance, settings, plugins, Extras::default()).run())
 }
 
 /// Solves an instance with a relaxation backend of the caller's (for
@@ -108,9 +112,27 @@ pub fn solve_with_relaxation(
     relaxation: Box<dyn Relaxation>,
 ) -> Result<Solution, SettingsError> {
     settings.validate()?;
-    let mut search = Search::new(instance, settings);
-    search.relaxation = Some(relaxation);
-    Ok(search.run())
+    let plugins = PluginSet::assemble(settings, Vec::new(), Vec::new())?;
+    let extras = Extras {
+        relaxation: Some(relaxation),
+        ..Extras::default()
+    };
+    Ok(Search::new(instance, settings, plugins, extras).run())
+}
+
+/// What a [`crate::Solver`] hands the search besides its plugins.
+#[derive(Default)]
+pub(crate) struct Extras<'a> {
+    /// A branching rule instead of the one the settings name.
+    pub(crate) branching: Option<Box<dyn BranchingRule>>,
+    /// A node selector instead of the one the settings name.
+    pub(crate) node_selector: Option<Box<dyn NodeSelector>>,
+    /// A backend instead of the one the settings name.
+    pub(crate) relaxation: Option<Box<dyn Relaxation>>,
+    /// A starting route (checked legal by the caller).
+    pub(crate) start: Option<Vec<usize>>,
+    /// Who hears the events.
+    pub(crate) observer: Option<Box<dyn Observer + 'a>>,
 }
 
 struct Incumbent {
@@ -194,14 +216,22 @@ enum NodeOutcome {
     Stopped(f64),
 }
 
-struct Search<'a> {
+pub(crate) struct Search<'a> {
     instance: &'a Instance,
     settings: &'a Settings,
     start: Instant,
     incumbent: Option<Incumbent>,
     history: Vec<(f64, f64)>,
     stats: Stats,
-    pool: std::collections::HashSet<SubtourCut>,
+    /// The separators and heuristics, in calling order.
+    plugins: PluginSet,
+    /// The branching rule, node selector, starting route and observer of a
+    /// [`crate::Solver`].
+    extras: Extras<'a>,
+    /// The global bound last reported by [`Event::BoundChanged`].
+    reported_bound: f64,
+    /// When the last [`Event::Progress`] was sent (seconds).
+    reported_at: f64,
     /// Cut rows removed from the LP (re-added when violated).
     cut_pool: Vec<LpRow>,
     /// Per model row, the number of consecutive solves it was slack.
@@ -219,13 +249,15 @@ struct Search<'a> {
     /// The time, interrupt and memory limits, as every long loop checks
     /// them (copies go to the enumeration, the probes and the backend).
     stop: StopCheck,
-    /// A backend handed in by [`solve_with_relaxation`], used instead of
-    /// the one `settings.backend` names.
-    relaxation: Option<Box<dyn Relaxation>>,
 }
 
 impl<'a> Search<'a> {
-    fn new(instance: &'a Instance, settings: &'a Settings) -> Self {
+    pub(crate) fn new(
+        instance: &'a Instance,
+        settings: &'a Settings,
+        plugins: PluginSet,
+        extras: Extras<'a>,
+    ) -> Self {
         let start = Instant::now();
         let stop = StopCheck::new(
             settings
@@ -241,7 +273,10 @@ impl<'a> Search<'a> {
             incumbent: None,
             history: Vec::new(),
             stats: Stats::default(),
-            pool: Default::default(),
+            plugins,
+            extras,
+            reported_bound: f64::NEG_INFINITY,
+            reported_at: 0.0,
             cut_pool: Vec::new(),
             row_age: Vec::new(),
             base_rows: 0,
@@ -251,7 +286,6 @@ impl<'a> Search<'a> {
             next_id: 0,
             limit_hit: None,
             stop,
-            relaxation: None,
         }
     }
 
@@ -296,6 +330,91 @@ impl<'a> Search<'a> {
             )
         });
         self.incumbent = Some(Incumbent { route, objective });
+        self.notify(|| Event::NewIncumbent {
+            time_seconds: time,
+            objective,
+            source: source.to_string(),
+        });
+    }
+
+    /// Sends an event to the observer, if there is one.
+    fn notify(&mut self, event: impl FnOnce() -> Event) {
+        if let Some(observer) = self.extras.observer.as_mut() {
+            observer.notify(&event());
+        }
+    }
+
+    /// Reports a rise of the global bound and, at most every
+    /// [`PROGRESS_INTERVAL_SECONDS`], the search's progress.
+    fn report(&mut self, bound: f64, open_nodes: usize, rows: usize) {
+        if self.extras.observer.is_none() {
+            return;
+        }
+        let time_seconds = self.elapsed();
+        if bound > self.reported_bound {
+            self.reported_bound = bound;
+            self.notify(|| Event::BoundChanged {
+                time_seconds,
+                bound,
+            });
+        }
+        if time_seconds - self.reported_at >= PROGRESS_INTERVAL_SECONDS || self.stats.nodes == 0 {
+            self.reported_at = time_seconds;
+            let progress = Progress {
+                time_seconds,
+                nodes: self.stats.nodes,
+                open_nodes,
+                lp_solves: self.stats.lp_solves,
+                rows,
+                bound,
+                incumbent: self.incumbent.as_ref().map(|incumbent| incumbent.objective),
+            };
+            self.notify(|| Event::Progress(progress));
+        }
+    }
+
+    /// Runs the heuristics scheduled here and offers what they find; the
+    /// node's relaxation point `node_values` (node columns) after a cut
+    /// loop, none before the search.
+    fn run_heuristics(&mut self, timing: HeuristicTiming, node_values: Option<&[f64]>, depth: u32) {
+        if !self.settings.heuristics {
+            return;
+        }
+        let instance = self.instance;
+        let processed = self.stats.nodes;
+        for index in 0..self.plugins.heuristics.len() {
+            if !self.plugins.heuristics[index].schedule.runs_at(depth, processed)
+                || self.stop.check().is_some()
+            {
+                continue;
+            }
+            let started = Instant::now();
+            let incumbent = self.incumbent.as_ref().map(|incumbent| incumbent.route.clone());
+            let upper = self.upper();
+            let entry = &mut self.plugins.heuristics[index];
+            let context = HeuristicContext {
+                instance,
+                timing,
+                node_values,
+                incumbent: incumbent.as_deref().map(|route| (route, upper)),
+                depth,
+            };
+            let result = entry.plugin.run(&context);
+            entry.stats.time_seconds += started.elapsed().as_secs_f64();
+            let routes = match result {
+                HeuristicResult::DidNotRun => continue,
+                HeuristicResult::NothingFound => Vec::new(),
+                HeuristicResult::Found(routes) => routes,
+            };
+            entry.stats.calls += 1;
+            let name = entry.stats.name.clone();
+            for route in routes {
+                if instance.check_route(&route).is_ok() {
+                    self.plugins.heuristics[index].stats.found += 1;
+                    self.offer(route, &name);
+                }
+            }
+        }
     }
 
     fn upper(&self) -> f64 {
@@ -358,7 +477,7 @@ impl<'a> Search<'a> {
         }
     }
 
-    fn run(mut self) -> Solution {
+    pub(crate) fn run(mut self) -> Solution {
         let instance = self.instance;
         self.log(|| {
             format!(
@@ -372,12 +491,10 @@ impl<'a> Search<'a> {
             )
         });
         self.enumerate_small_tours();
-        if self.settings.heuristics {
-            if let Some(route) = heur::greedy_cover(instance) {
-                let improved = heur::local_search(instance, route);
-                self.offer(improved, "greedy cover");
-            }
+        if let Some(start) = self.extras.start.take() {
+            self.offer(start, "starting route");
         }
+        self.run_heuristics(HeuristicTiming::BeforeSearch, None, 0);
         let is_tour = !matches!(instance.route(), RouteKind::Path { .. });
         let (status, bound) = if is_tour && instance.node_count() < 3 {
             (self.exhausted_status(), self.upper())
@@ -390,6 +507,13 @@ impl<'a> Search<'a> {
         };
         self.stats.time_seconds = self.elapsed();
         self.stats.primal_integral = self.primal_integral();
+        self.stats.plugins = self
+            .plugins
+            .separators
+            .iter()
+            .map(|entry| entry.stats.clone())
+            .chain(self.plugins.heuristics.iter().map(|entry| entry.stats.clone()))
+            .collect();
         let route = self
             .incumbent
             .as_ref()
@@ -551,7 +675,7 @@ impl<'a> Search<'a> {
                 f64::NEG_INFINITY,
             );
         }
-        let (inner, kind): (Box<dyn Relaxation>, Option<Backend>) = match self.relaxation.take() {
+        let (inner, kind): (Box<dyn Relaxation>, Option<Backend>) = match self.extras.relaxation.take() {
             Some(backend) => (backend, None),
             None => (
                 build_backend(self.settings.backend, &formulation, self.settings),
@@ -584,8 +708,16 @@ impl<'a> Search<'a> {
         self.base_rows = model.rows.len();
         self.global_lower.clone_from(&model.lower);
         self.global_upper.clone_from(&model.upper);
-        let mut rule = rule_for(self.settings.branching);
-        let mut selector = selector_for(self.settings.node_selection);
+        let mut rule = self
+            .extras
+            .branching
+            .take()
+            .unwrap_or_else(|| rule_for(self.settings.branching));
+        let mut selector = self
+            .extras
+            .node_selector
+            .take()
+            .unwrap_or_else(|| selector_for(self.settings.node_selection));
         let mut pseudocosts = Pseudocosts::new(model.column_count());
         let mut open = OpenList::new(TreeNode {
             open: OpenNode {
@@ -605,6 +737,7 @@ impl<'a> Search<'a> {
                 return (self.exhausted_status(), self.upper());
             }
             let lower = global_bound.min(self.upper());
+            self.report(lower, open.nodes.len(), model.rows.len());
             if self.settings.gap_limit > 0.0
                 && self.incumbent.is_some()
                 && relative_gap(self.upper(), lower) <= self.settings.gap_limit
@@ -737,7 +870,16 @@ impl<'a> Search<'a> {
             if cutting {
                 rows = self.violated_pool_rows(&values);
                 if rows.is_empty() {
-                    rows = self.separate(formulation, &values, integral, fractional_allowed);
+                    match self.separate(
+                        formulation,
+                        &values,
+                        integral,
+                        fractional_allowed,
+                        node.open.depth,
+                    ) {
+                        Some(separated) => rows = separated,
+                        None => return NodeOutcome::Done,
+                    }
                 }
             }
             if integral && rows.is_empty() {
@@ -772,18 +914,12 @@ impl<'a> Search<'a> {
                 )
             });
         }
-        if self.settings.heuristics
-            && (is_root
-                || self
-                    .stats
-                    .nodes
-                    .is_multiple_of(self.settings.heuristic_frequency))
-        {
-            let phi = &values[..formulation.node_count];
-            if let Some(route) = heur::round_relaxation(self.instance, phi) {
-                let improved = heur::local_search(self.instance, route);
-                self.offer(improved, "relaxation rounding");
-            }
+        if self.settings.heuristics {
+            self.run_heuristics(
+                HeuristicTiming::AfterNodeRelaxation,
+                Some(&values[..formulation.node_count]),
+                node.open.depth,
+            );
             if self.prunes(bound, integral_objective) {
                 return NodeOutcome::Done;
             }
@@ -959,82 +1095,57 @@ impl<'a> Search<'a> {
         back
     }
 
-    /// Separates every family at a point and returns the new rows.
+    /// Runs the separators scheduled at a node of depth `depth` on a point
+    /// and returns their rows, or `None` when one of them cut the node off.
     fn separate(
         &mut self,
         formulation: &Formulation,
         values: &[f64],
         integral: bool,
         fractional_allowed: bool,
-    ) -> Vec<LpRow> {
-        let limit = self.settings.max_cuts_per_round;
+        depth: u32,
+    ) -> Option<Vec<LpRow>> {
         let mut rows = Vec::new();
-        if integral {
-            rows.extend(self.coverage_cuts(formulation, values));
-        }
-        for (cut, row, origin) in separate_subtours_until(
-            formulation,
-            values,
-            fractional_allowed,
-            limit,
-            &mut self.stop,
-        ) {
-            if self.pool.insert(cut) {
-                match origin {
-                    CutOrigin::Component if integral => self.stats.cuts_subtour_integer += 1,
-                    _ => self.stats.cuts_subtour_fractional += 1,
-                }
-                rows.push(row);
-            }
-        }
-        // A limit reached during separation leaves the other families for
-        // the next round, which the limit then stops.
-        if fractional_allowed && self.stop.check().is_none() {
-            let cluster_rows = separate_node_cluster(formulation, values, limit);
-            self.stats.cuts_node_cluster += cluster_rows.len() as u64;
-            rows.extend(cluster_rows);
-            let blossoms = separate_blossoms(formulation, values, limit);
-            self.stats.cuts_blossom += blossoms.len() as u64;
-            rows.extend(blossoms);
-        }
-        if rows.is_empty() && (fractional_allowed || integral) && self.stop.check().is_none() {
-            let edge_rows = separate_edge_node(formulation, values, limit);
-            self.stats.cuts_subtour_fractional += edge_rows.len() as u64;
-            rows.extend(edge_rows);
-        }
-        rows
-    }
-
-    /// At an integer point whose selection misses a probability demand (the
-    /// relaxation's tolerance can allow that), the cut "select one more
-    /// covering node": `sum_{j in cover, not selected} phi_j >= 1`.
-    fn coverage_cuts(&mut self, formulation: &Formulation, values: &[f64]) -> Vec<LpRow> {
-        let selected: Vec<bool> = values[..formulation.node_count]
-            .iter()
-            .map(|&value| value > 0.5)
-            .collect();
-        let mut rows = Vec::new();
-        for (target, entry) in self.instance.targets().iter().enumerate() {
-            if entry.demand == Demand::ExactlyOne
-                || self.instance.coverage_satisfied(target, &selected)
+        for entry in &mut self.plugins.separators {
+            if !entry.schedule.runs_at(depth, depth.into()) || (entry.schedule.delayed && !rows.is_empty())
             {
                 continue;
             }
-            let terms: Vec<(usize, f64)> = self
-                .instance
-                .coverage_terms(target)
-                .iter()
-                .filter(|&&(node, _)| !selected[node])
-                .map(|&(node, _)| (node, 1.0))
-                .collect();
-            self.stats.cuts_coverage += 1;
-            rows.push(LpRow {
-                terms,
-                sense: RowSense::GreaterEqual,
-                rhs: 1.0,
-            });
+            // A limit reached during separation leaves the other
+            // separators for the next round, which the limit then stops.
+            if self.stop.check().is_some() {
+                break;
+            }
+            let context = SeparationContext {
+                instance: self.instance,
+                formulation,
+                values,
+                integral,
+                fractional_allowed,
+                depth,
+                limit: self.settings.max_cuts_per_round,
+                stop: &self.stop,
+            };
+            let started = Instant::now();
+            let result = entry.plugin.separate(&context);
+            entry.stats.time_seconds += started.elapsed().as_secs_f64();
+            match result {
+                SeparationResult::DidNotRun => {}
+                SeparationResult::NothingFound => entry.stats.calls += 1,
+                SeparationResult::Separated(found) => {
+                    entry.stats.calls += 1;
+                    entry.stats.found += found.len() as u64;
+                    count_builtin_cuts(&mut self.stats, &entry.stats.name, integral, found.len());
+                    rows.extend(found);
+                }
+                SeparationResult::Cutoff => {
+                    entry.stats.calls += 1;
+                    entry.stats.cutoffs += 1;
+                    return None;
+                }
+            }
         }
-        rows
+        Some(rows)
     }
 
     /// Branching when the relaxation gave no usable point: split on the
@@ -1197,6 +1308,21 @@ impl<'a> Search<'a> {
             })
             .collect();
         NodeOutcome::Branch(children)
+    }
+}
+
+/// The per-family counters of [`Stats`] that predate the per-plugin ones
+/// ([`Stats::plugins`]), kept for the built-in separators: `count` rows from
+/// the separator `name` at an integer point or not.
+fn count_builtin_cuts(stats: &mut Stats, name: &str, integral: bool, count: usize) {
+    let count = count as u64;
+    match name {
+        "coverage" => stats.cuts_coverage += count,
+        "subtour" if integral => stats.cuts_subtour_integer += count,
+        "subtour" | "edge-node" => stats.cuts_subtour_fractional += count,
+        "node-cluster" => stats.cuts_node_cluster += count,
+        "blossom" => stats.cuts_blossom += count,
+        _ => {}
     }
 }
 

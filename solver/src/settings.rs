@@ -77,6 +77,14 @@ pub enum SettingsError {
         /// The accepted range.
         expected: &'static str,
     },
+    /// A schedule names no registered plugin.
+    #[error("setting schedules names the plugin {name:?}, which is not registered (known: {known})")]
+    UnknownPlugin {
+        /// The name given.
+        name: String,
+        /// The registered names, comma-separated.
+        known: String,
+    },
 }
 
 /// A flag another thread (a Ctrl-C handler, a GUI) raises to stop a
@@ -203,6 +211,13 @@ pub struct Settings {
     /// Default: 3.
     #[serde(default = "default_unreliable_fallback")]
     pub unreliable_fallback: u32,
+    /// Per-plugin schedules by plugin name (separators and heuristics, the
+    /// built-in ones included: `coverage`, `subtour`, `node-cluster`,
+    /// `blossom`, `edge-node`, `greedy-cover`, `relaxation-rounding`),
+    /// replacing the plugin's own [`crate::plugin::Schedule`]. A name that
+    /// no plugin has is an error when the solve starts. Default: none.
+    #[serde(default)]
+    pub schedules: Vec<(String, crate::plugin::Schedule)>,
 }
 
 fn default_unreliable_fallback() -> u32 {
@@ -238,6 +253,7 @@ impl Default for Settings {
             interrupt: None,
             memory_limit: None,
             unreliable_fallback: default_unreliable_fallback(),
+            schedules: Vec::new(),
         }
     }
 }
@@ -301,6 +317,15 @@ impl Settings {
     /// Sets [`Settings::memory_limit`] (bytes of resident memory).
     pub fn with_memory_limit(mut self, bytes: u64) -> Self {
         self.memory_limit = Some(bytes);
+        self
+    }
+
+    /// Sets the schedule of the plugin named `name` ([`Settings::schedules`];
+    /// a later call for the same name wins).
+    pub fn with_schedule(mut self, name: impl Into<String>, schedule: crate::plugin::Schedule) -> Self {
+        let name = name.into();
+        self.schedules.retain(|entry| entry.0 != name);
+        self.schedules.push((name, schedule));
         self
     }
 

@@ -72,6 +72,9 @@ pub struct Stats {
     /// ([`crate::Settings::unreliable_fallback`]), in order.
     #[serde(default)]
     pub backend_switches: Vec<BackendSwitch>,
+    /// Per-plugin counters (separators, then heuristics), by name.
+    #[serde(default)]
+    pub plugins: Vec<crate::plugin::PluginStats>,
 }
 
 /// A switch of the relaxation backend during a search.

@@ -16,7 +16,7 @@
 use std::collections::HashSet;
 
 use super::blossom::separate_blossoms;
-use super::{separate_edge_node, separate_node_cluster, separate_subtours, SubtourCut};
+use super::{separate_edge_node, separate_node_cluster, separate_subtours_until, SubtourCut};
 use crate::model::Demand;
 use crate::plugin::{Schedule, SeparationContext, SeparationResult, Separator};
 use crate::relax::{LpRow, RowSense};
@@ -76,7 +76,7 @@ impl Separator for CoverageSeparator {
     }
 }
 
-/// Generalized subtour elimination cuts ([`separate_subtours`]): the
+/// Generalized subtour elimination cuts ([`separate_subtours_until`]): the
 /// connected components of the support graph at every point, minimum cuts
 /// where fractional separation is allowed. A cut is returned once per
 /// search (the search keeps it in its pool afterwards).
@@ -92,11 +92,13 @@ impl Separator for SubtourSeparator {
 
     fn separate(&mut self, context: &SeparationContext<'_>) -> SeparationResult {
         let mut rows = Vec::new();
-        for (cut, row, _) in separate_subtours(
+        let mut stop = context.stop.clone();
+        for (cut, row, _) in separate_subtours_until(
             context.formulation,
             context.values,
             context.fractional_allowed,
             context.limit,
+            &mut stop,
         ) {
             if self.seen.insert(cut) {
                 rows.push(row);
