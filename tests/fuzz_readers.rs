@@ -239,7 +239,7 @@ fn read_scene_text(text: &str) -> Result<Stage, String> {
         Err(error) => check_message(&error.to_string(), FUZZ_FILE).map(|()| Stage::Refused),
         Ok(mut scene) => {
             scene.planning.resolution = scene.planning.resolution.max(0.05);
-            let cells = rhtp::partition::Raster::covering(&scene).cell_count();
+            let cells = scene.covering_raster().cell_count();
             if cells > FUZZ_RASTER_CELLS || scene.targets.len() > 12 {
                 return Ok(Stage::Read);
             }

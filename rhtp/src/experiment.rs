@@ -29,7 +29,8 @@ use serde::Serialize;
 
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
-use crate::scene::{Field, Planning, Refinement, Robot, Scene, TargetRegion};
+use crate::refinement::Refinement;
+use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::simulate::{
     normal_pair, sample_mpois, simulate_naive, simulate_rhtp, uniform, NaiveCapm, Outcome,
     SimulationSettings,

@@ -9,7 +9,7 @@
 //! 2. [`ptrm`]: the probabilistic target reachability map `p_i(x_b)`, the
 //!    probability that a base at `x_b` can flame target `i` under the
 //!    truncated-normal prior of its manipulation point (eq. (8)-(9)).
-//! 3. [`partition`]: the task space partition of Def. 3 on a raster (cells
+//! 3. [`partition`]: the task space partition of Def. 3 on a [`raster`] (cells
 //!    labelled by their parent sets as `bitvec` signatures, optionally split
 //!    by level sets of `p_i`), the probability matrix `P` (eq. (10)) and the
 //!    region distances `e_d`.
@@ -57,6 +57,8 @@ pub mod nearest;
 pub mod partition;
 pub mod plan;
 pub mod ptrm;
+pub mod raster;
+pub mod refinement;
 pub mod scene;
 pub mod simulate;
 

@@ -43,7 +43,9 @@ use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{least_distance, TiledPoints, TILE_CELLS};
 use crate::ptrm::ReachabilityMap;
-use crate::scene::{Refinement, Scene};
+use crate::raster::Raster;
+use crate::refinement::Refinement;
+use crate::scene::Scene;
 
 /// Label of a cell that belongs to no region.
 pub const NO_REGION: u32 = u32::MAX;
@@ -73,101 +75,6 @@ const PAIRS_PER_CHECK: usize = 16;
 /// `bits` signature bits.
 pub fn signature_bytes(targets: usize, bits: usize) -> usize {
     targets * std::mem::size_of::<f64>() + bits.div_ceil(64) * 8 + SIGNATURE_OVERHEAD_BYTES
-}
-
-/// An axis-aligned grid of square cells.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Raster {
-    /// Cell size, metres.
-    pub resolution: f64,
-    /// Grid index of the first column (cell centres at `(index + 1/2) *
-    /// resolution`).
-    pub first_column: i64,
-    /// Grid index of the first row.
-    pub first_row: i64,
-    /// Number of columns.
-    pub columns: usize,
-    /// Number of rows.
-    pub rows: usize,
-}
-
-impl Raster {
-    /// The raster covering the union of the targets' supports under the
-    /// prior, clipped to the base area when the scene has one. It does not
-    /// allocate: [`Raster::cell_count`] is what the memory budget checks.
-    pub fn covering(scene: &Scene) -> Raster {
-        Raster::around_discs(
-            scene
-                .targets
-                .iter()
-                .map(|target| (target.center, scene.robot.reach_max + target.radius)),
-            scene,
-        )
-    }
-
-    /// The raster of the scene's resolution spanning the bounding box of
-    /// discs `(centre, radius)` (clipped to the base area when the scene has
-    /// one).
-    pub fn around_discs(discs: impl Iterator<Item = (Point, f64)>, scene: &Scene) -> Raster {
-        let mut low = Point::new(f64::INFINITY, f64::INFINITY);
-        let mut high = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for (center, radius) in discs {
-            low.x = low.x.min(center.x - radius);
-            low.y = low.y.min(center.y - radius);
-            high.x = high.x.max(center.x + radius);
-            high.y = high.y.max(center.y + radius);
-        }
-        Raster::spanning(low, high, scene)
-    }
-
-    /// The raster of the scene's resolution spanning a box (clipped to the
-    /// base area when the scene has one).
-    pub fn spanning(mut low: Point, mut high: Point, scene: &Scene) -> Raster {
-        if let Some((base_min, base_max)) = scene.robot.base_area {
-            low = Point::new(low.x.max(base_min.x), low.y.max(base_min.y));
-            high = Point::new(high.x.min(base_max.x), high.y.min(base_max.y));
-        }
-        let resolution = scene.planning.resolution;
-        let first_column = (low.x / resolution).floor();
-        let first_row = (low.y / resolution).floor();
-        let columns = ((high.x / resolution).ceil() - first_column).max(0.0);
-        let rows = ((high.y / resolution).ceil() - first_row).max(0.0);
-        // Saturating float-to-int casts: a huge count is refused by the
-        // memory budget before anything is allocated.
-        Raster {
-            resolution,
-            first_column: first_column as i64,
-            first_row: first_row as i64,
-            columns: columns as usize,
-            rows: rows as usize,
-        }
-    }
-
-    /// Number of cells (saturating).
-    pub fn cell_count(&self) -> u64 {
-        (self.columns as u64).saturating_mul(self.rows as u64)
-    }
-
-    /// Centre of a cell.
-    pub fn center(&self, row: usize, column: usize) -> Point {
-        Point::new(
-            (self.first_column as f64 + column as f64 + 0.5) * self.resolution,
-            (self.first_row as f64 + row as f64 + 0.5) * self.resolution,
-        )
-    }
-
-    /// Centre of the cell with linear index `cell` (row-major).
-    pub fn center_of(&self, cell: usize) -> Point {
-        self.center(cell / self.columns, cell % self.columns)
-    }
-
-    /// The cell containing a point, if inside the raster.
-    pub fn cell_at(&self, point: Point) -> Option<usize> {
-        let column = (point.x / self.resolution).floor() as i64 - self.first_column;
-        let row = (point.y / self.resolution).floor() as i64 - self.first_row;
-        (column >= 0 && row >= 0 && (column as usize) < self.columns && (row as usize) < self.rows)
-            .then(|| row as usize * self.columns + column as usize)
-    }
 }
 
 /// One region `Q_j` of the partition.
@@ -510,7 +417,8 @@ fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
         map.targets()
             .iter()
             .map(|target| (target.center(), target.support().1)),
-        scene,
+        scene.planning.resolution,
+        scene.robot.base_area,
     )
 }
 

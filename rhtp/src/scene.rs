@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{display_number, SceneError};
 use crate::geometry::Point;
+use crate::raster::Raster;
+use crate::refinement::Refinement;
 
 /// Default inner radius of the manipulation annulus, metres: the arm cannot
 /// flame under the body of the base (half of Spot's width plus clearance).
@@ -93,30 +95,6 @@ pub const MAX_GAMMA: f64 = 1e6;
 /// keeps every distance, raster index and squared distance far from
 /// overflow.
 pub const MAX_COORDINATE: f64 = 1e6;
-
-/// How the base task space is partitioned (see [`crate::partition`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Refinement {
-    /// The paper's Def. 3 exactly: regions are the cells with one parent set
-    /// of supports. Often infeasible: averaging over a whole support dilutes
-    /// the high-probability ring below delta.
-    Paper,
-    /// Def. 3 with every region split further by the level sets
-    /// `p_i >= level` for each level of `planning.levels` (default: delta).
-    #[default]
-    Levels,
-}
-
-impl Refinement {
-    /// The name used in scene files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Refinement::Paper => "paper",
-            Refinement::Levels => "levels",
-        }
-    }
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -633,7 +611,7 @@ impl Scene {
             planning,
             targets,
         };
-        let cells = crate::partition::Raster::covering(&scene).cell_count();
+        let cells = scene.covering_raster().cell_count();
         if cells > scene.planning.max_raster_cells {
             return Err(SceneError::RasterTooLarge {
                 file: file.to_path_buf(),
@@ -676,6 +654,20 @@ impl Scene {
             ));
         }
         Ok(scene)
+    }
+
+    /// The raster covering the union of the targets' supports under their
+    /// priors, clipped to the base area when the scene has one: the raster
+    /// the scene file is checked against (`planning.max_raster_cells`). It
+    /// does not allocate.
+    pub fn covering_raster(&self) -> Raster {
+        Raster::around_discs(
+            self.targets
+                .iter()
+                .map(|target| (target.center, self.robot.reach_max + target.radius)),
+            self.planning.resolution,
+            self.robot.base_area,
+        )
     }
 
     /// The same scene with another partition rule.

@@ -11,7 +11,8 @@ use rhtp::deadline::Deadline;
 use rhtp::partition::{Partition, NO_REGION};
 use rhtp::plan::{plan_scene, shortest_poses, PoseSearch};
 use rhtp::ptrm::{reach_of, Belief, Prior, ReachabilityMap, TargetMap};
-use rhtp::scene::{Refinement, Scene, TargetRegion};
+use rhtp::refinement::Refinement;
+use rhtp::scene::{Scene, TargetRegion};
 use rhtp::Point;
 
 fn uniform(rng: &mut Rng) -> f64 {

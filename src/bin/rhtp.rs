@@ -14,7 +14,8 @@ use errors::{interrupt, one_line};
 use rhtp::deadline::{Deadline, DEFAULT_TIME_LIMIT_SECONDS};
 use rhtp::plan::{build_instance, plan, plan_built, Plan, PoseSearch, Request};
 use rhtp::ptrm::ReachabilityMap;
-use rhtp::scene::{Refinement, Scene};
+use rhtp::refinement::Refinement;
+use rhtp::scene::Scene;
 
 /// Energy-efficient planning for repetitive heterogeneous tasks (weed
 /// flaming with a mobile manipulator), solved exactly by covertour.
