@@ -168,6 +168,46 @@ pub enum ModelError {
     },
 }
 
+/// A file that cannot be read as text by [`crate::io::read_text_bounded`].
+/// It does not name the file: each caller wraps it in its own error, which
+/// does.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum TextReadError {
+    /// The file could not be opened or read.
+    #[error("{0}")]
+    Io(#[source] std::io::Error),
+    /// The file holds more bytes than the caller accepts.
+    #[error("the file has {size} bytes, more than the accepted {limit}")]
+    TooLarge {
+        /// Its size in bytes (at least `limit + 1` when it grew while read).
+        size: u64,
+        /// The limit in bytes.
+        limit: u64,
+    },
+    /// The bytes are not UTF-8.
+    #[error("line {line}: the file is not UTF-8 text (invalid byte at offset {offset})")]
+    NotUtf8 {
+        /// 1-based line of the first invalid byte.
+        line: usize,
+        /// Byte offset of the first invalid byte.
+        offset: usize,
+    },
+}
+
+impl TextReadError {
+    /// What is wrong, without the line of a [`TextReadError::NotUtf8`] (for
+    /// a caller that shows the line in its own way, as `file:line:`).
+    pub fn message_without_line(&self) -> String {
+        match self {
+            TextReadError::NotUtf8 { offset, .. } => {
+                format!("the file is not UTF-8 text (invalid byte at offset {offset})")
+            }
+            other => other.to_string(),
+        }
+    }
+}
+
 /// `:line` for a known (non-zero) line, nothing otherwise.
 fn line_suffix(line: usize) -> String {
     if line == 0 {

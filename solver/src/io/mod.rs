@@ -4,16 +4,18 @@
 //! ([`milp`], written only).
 //!
 //! [`read_instance_file`] recognises the format ([`detect_format`]) and
-//! refuses files larger than [`MAX_FILE_BYTES`].
+//! refuses files larger than [`MAX_FILE_BYTES`]. [`read_text_bounded`] and
+//! [`write_atomically`] are the file helpers of every reader and writer of
+//! the workspace (the `rhtp` scenes and experiment outputs too).
 
 pub mod json;
 pub mod milp;
 pub mod tsplib;
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::Path;
 
-use crate::error::ReadError;
+use crate::error::{ReadError, TextReadError};
 use crate::model::Instance;
 
 pub use json::{read_json_str, to_json_string};
@@ -120,41 +122,60 @@ pub fn read_instance_file(path: &Path) -> Result<Instance, ReadError> {
     read_instance_str(&text, &file_name, format)
 }
 
-/// Reads a whole file as UTF-8, refusing more than [`MAX_FILE_BYTES`]
-/// (checked on the metadata and again while reading).
-fn read_text_capped(path: &Path, file_name: &str) -> Result<String, ReadError> {
-    let io_error = |source| ReadError::Io {
-        file: file_name.to_string(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(io_error)?;
-    let too_large = |size| ReadError::TooLarge {
-        file: file_name.to_string(),
-        size,
-        limit: MAX_FILE_BYTES,
-    };
-    let size = file.metadata().map_err(io_error)?.len();
-    if size > MAX_FILE_BYTES {
-        return Err(too_large(size));
+/// Reads a whole file as UTF-8 text, refusing more than `limit` bytes: the
+/// size is checked on the metadata before anything is read, and the read
+/// itself stops after `limit + 1` bytes (a file that grows meanwhile, or a
+/// device whose metadata says nothing, cannot make it allocate more).
+///
+/// # Errors
+/// [`TextReadError::Io`] if the file cannot be opened or read,
+/// [`TextReadError::TooLarge`] beyond `limit`, [`TextReadError::NotUtf8`]
+/// with the line and offset of the first invalid byte.
+pub fn read_text_bounded(path: &Path, limit: u64) -> Result<String, TextReadError> {
+    let file = std::fs::File::open(path).map_err(TextReadError::Io)?;
+    let size = file.metadata().map_err(TextReadError::Io)?.len();
+    if size > limit {
+        return Err(TextReadError::TooLarge { size, limit });
     }
     let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
-    file.take(MAX_FILE_BYTES + 1)
+    file.take(limit.saturating_add(1))
         .read_to_end(&mut bytes)
-        .map_err(io_error)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(too_large(bytes.len() as u64));
+        .map_err(TextReadError::Io)?;
+    if bytes.len() as u64 > limit {
+        return Err(TextReadError::TooLarge {
+            size: bytes.len() as u64,
+            limit,
+        });
     }
     String::from_utf8(bytes).map_err(|error| {
-        let valid = error.utf8_error().valid_up_to();
-        let line = 1 + error.as_bytes()[..valid]
+        let offset = error.utf8_error().valid_up_to();
+        let line = 1 + error.as_bytes()[..offset]
             .iter()
-            .filter(|&&b| b == b'\n')
+            .filter(|&&byte| byte == b'\n')
             .count();
-        ReadError::Syntax {
-            file: file_name.to_string(),
+        TextReadError::NotUtf8 { line, offset }
+    })
+}
+
+/// Reads an instance file's text with [`read_text_bounded`] at
+/// [`MAX_FILE_BYTES`], its errors as [`ReadError`]s naming the file.
+fn read_text_capped(path: &Path, file_name: &str) -> Result<String, ReadError> {
+    let file = || file_name.to_string();
+    read_text_bounded(path, MAX_FILE_BYTES).map_err(|error| match error {
+        TextReadError::Io(source) => ReadError::Io {
+            file: file(),
+            source,
+        },
+        TextReadError::TooLarge { size, limit } => ReadError::TooLarge {
+            file: file(),
+            size,
+            limit,
+        },
+        TextReadError::NotUtf8 { line, .. } => ReadError::Syntax {
+            file: file(),
             line,
-            message: format!("the file is not UTF-8 text (invalid byte at offset {valid})"),
-        }
+            message: error.message_without_line(),
+        },
     })
 }
 
@@ -169,30 +190,33 @@ pub fn write_json_file(instance: &Instance, path: &Path) -> Result<(), ReadError
     write_atomically(path, &text)
 }
 
-/// Writes text to a file through a temporary file in the same directory
-/// (`.<name>.tmp-<pid>`), renamed into place once complete, so that a reader
-/// never sees a half-written file.
+/// Writes text to a file atomically: into a temporary file beside it
+/// (`.<name>.tmp-<pid>`, in the same directory so that the rename cannot
+/// cross file systems), flushed to the disk (`fsync`), then renamed into
+/// place. A reader never sees a half-written file, and a crash or a kill
+/// leaves the old file or the new one, never a mixture.
 ///
 /// # Errors
-/// [`ReadError::Io`] naming the file if the temporary file cannot be written
-/// or renamed (the temporary file is removed then).
+/// [`ReadError::Io`] naming the file if the temporary file cannot be
+/// written, flushed or renamed (the temporary file is removed then).
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), ReadError> {
-    let io_error = |source| ReadError::Io {
-        file: path.display().to_string(),
-        source,
-    };
     let file_name = path
         .file_name()
         .map(|name| name.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
     let temporary = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
-    if let Err(source) = std::fs::write(&temporary, text) {
+    let written = std::fs::File::create(&temporary)
+        .and_then(|mut file| {
+            file.write_all(text.as_bytes())?;
+            file.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&temporary, path));
+    written.map_err(|source| {
         let _ = std::fs::remove_file(&temporary);
-        return Err(io_error(source));
-    }
-    std::fs::rename(&temporary, path).map_err(|source| {
-        let _ = std::fs::remove_file(&temporary);
-        io_error(source)
+        ReadError::Io {
+            file: path.display().to_string(),
+            source,
+        }
     })
 }
 
@@ -275,6 +299,46 @@ mod tests {
         ));
         assert!(matches!(
             read_instance_file(&directory.join("absent.json")),
+            Err(ReadError::Io { .. })
+        ));
+        std::fs::remove_dir_all(&directory).unwrap();
+    }
+
+    #[test]
+    fn bounded_reads_and_atomic_writes() {
+        let directory =
+            std::env::temp_dir().join(format!("covertour-io-helpers-{}", std::process::id()));
+        std::fs::create_dir_all(&directory).unwrap();
+        let path = directory.join("text.txt");
+        write_atomically(&path, "one\ntwo\n").unwrap();
+        write_atomically(&path, "three\n").unwrap();
+        assert_eq!(read_text_bounded(&path, 6).unwrap(), "three\n");
+        let leftovers: Vec<String> = std::fs::read_dir(&directory)
+            .unwrap()
+            .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(leftovers, ["text.txt"], "no temporary file is left");
+        assert!(matches!(
+            read_text_bounded(&path, 5),
+            Err(TextReadError::TooLarge { size: 6, limit: 5 })
+        ));
+        std::fs::write(&path, b"a\nb\n\xffc").unwrap();
+        let error = read_text_bounded(&path, 100).unwrap_err();
+        assert!(matches!(
+            error,
+            TextReadError::NotUtf8 { line: 3, offset: 4 }
+        ));
+        assert_eq!(
+            error.to_string(),
+            "line 3: the file is not UTF-8 text (invalid byte at offset 4)"
+        );
+        assert!(matches!(
+            read_text_bounded(&directory.join("absent"), 100),
+            Err(TextReadError::Io(_))
+        ));
+        let unwritable = directory.join("absent-folder").join("out.txt");
+        assert!(matches!(
+            write_atomically(&unwritable, "x"),
             Err(ReadError::Io { .. })
         ));
         std::fs::remove_dir_all(&directory).unwrap();
