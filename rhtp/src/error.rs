@@ -2,25 +2,17 @@
 
 use std::path::PathBuf;
 
-use crate::deadline::Stage;
+use covertour::error::display_number;
 
-/// A number as an error message shows it: plainly (`0.00001`, `-0.2`,
-/// `NaN`, `inf`) unless that takes more than 24 characters, then in
-/// scientific notation (`1e-300`, not three hundred zeros).
-pub fn display_number(value: f64) -> String {
-    let plain = value.to_string();
-    if plain.len() <= 24 {
-        plain
-    } else {
-        format!("{value:e}")
-    }
-}
+use crate::deadline::Stage;
+use crate::refinement::Refinement;
 
 /// A scene file that cannot be used.
 ///
 /// Every variant names the file and, where there is one, the field and the
 /// offending value, so that the one-line message is enough to fix the file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SceneError {
     /// The file could not be read.
     #[error("{file}: cannot read the scene: {source}")]
@@ -114,13 +106,14 @@ pub enum SceneError {
 
 /// A scene that is valid but cannot be planned.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlanError {
     /// Even with every region selected, a target's success probability stays
     /// below delta: no plan exists under this partition.
     #[error(
         "infeasible scene: target {target} reaches at best probability {best:.4} with every region \
          selected, below delta = {delta} (partition: {refinement}); {hint}",
-        hint = if refinement == "paper" {
+        hint = if *refinement == Refinement::Paper {
             "try the `levels` partition or a lower delta"
         } else {
             "try a lower delta (or finer planning.levels)"
@@ -134,7 +127,7 @@ pub enum PlanError {
         /// The threshold asked for.
         delta: f64,
         /// The partition refinement that was used.
-        refinement: String,
+        refinement: Refinement,
     },
     /// A target has no base task space cell at all (every cell was outside
     /// the base area or dropped as a sliver).
@@ -143,7 +136,7 @@ pub enum PlanError {
         /// The target.
         target: usize,
         /// The partition refinement that was used.
-        refinement: String,
+        refinement: Refinement,
     },
     /// The instance handed to the solver was rejected (a bug of this crate
     /// if it ever happens: every value it builds is checked).

@@ -19,9 +19,6 @@
 //! sample index, and both planners run on that same draw. Results do not
 //! depend on the number of threads.
 
-use std::io::Write;
-use std::path::Path;
-
 use covertour::generate::Rng;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -147,6 +144,80 @@ pub fn density_scenes() -> Vec<(String, usize, Scene)> {
     scenes
 }
 
+/// The planners an experiment compares.
+///
+/// Written (serde, [`std::fmt::Display`], the CSV files) as `rhtp` and
+/// `naive-capm`; ordered RHTP first, the order of the summaries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Planner {
+    /// RHTP: the planner of this crate ([`crate::plan`]), replanning as
+    /// [`simulate_rhtp`] runs it.
+    Rhtp,
+    /// The paper's baseline, [`NaiveCapm`].
+    NaiveCapm,
+}
+
+impl Planner {
+    /// The name in the output files: `rhtp` or `naive-capm`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Planner::Rhtp => "rhtp",
+            Planner::NaiveCapm => "naive-capm",
+        }
+    }
+
+    /// The name in a figure's legend: `RHTP` or `Naive-CAPM`.
+    pub fn legend(self) -> &'static str {
+        match self {
+            Planner::Rhtp => "RHTP",
+            Planner::NaiveCapm => "Naive-CAPM",
+        }
+    }
+}
+
+impl std::fmt::Display for Planner {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(self.name())
+    }
+}
+
+/// How one planner's run on one draw ended.
+///
+/// Written (serde, [`std::fmt::Display`], the CSV files) in kebab case:
+/// `ok`, `capped`, `infeasible`, `replan-infeasible`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunStatus {
+    /// Every target was flamed.
+    Ok,
+    /// The run hit [`SimulationSettings::max_plans`] (reported, never
+    /// silently cut).
+    Capped,
+    /// RHTP could not plan the scene at all.
+    Infeasible,
+    /// A replan during the run found no plan.
+    ReplanInfeasible,
+}
+
+impl RunStatus {
+    /// The name in the output files.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::Capped => "capped",
+            RunStatus::Infeasible => "infeasible",
+            RunStatus::ReplanInfeasible => "replan-infeasible",
+        }
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(self.name())
+    }
+}
+
 /// One planner's run on one draw.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunRecord {
@@ -157,14 +228,13 @@ pub struct RunRecord {
     /// TROI radius, metres.
     pub radius: f64,
     /// Partition refinement of RHTP.
-    pub partition: String,
+    pub partition: Refinement,
     /// Sample index.
     pub sample: usize,
-    /// `rhtp` or `naive-capm`.
-    pub planner: String,
-    /// `ok`, `capped`, `infeasible` (RHTP could not plan the scene) or
-    /// `replan-infeasible` (a replan during the run found no plan).
-    pub status: String,
+    /// The planner.
+    pub planner: Planner,
+    /// How the run ended.
+    pub status: RunStatus,
     /// What the run measured (NaN metrics when it could not be made).
     pub outcome: Outcome,
 }
@@ -220,34 +290,44 @@ pub fn run(
             let entry = &scenes[index];
             let scene = &entry.scene;
             let truth = sample_mpois(scene, run_seed(seed, index, sample));
-            let record = |planner: &str, status: &str, outcome: Option<&Outcome>| RunRecord {
-                scene: scene.name.clone(),
-                density: entry.density,
-                radius: scene.targets[0].radius,
-                partition: scene.planning.refinement.name().to_string(),
-                sample,
-                planner: planner.to_string(),
-                status: status.to_string(),
-                outcome: outcome
-                    .cloned()
-                    .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
-            };
+            let record =
+                |planner: Planner, status: RunStatus, outcome: Option<&Outcome>| RunRecord {
+                    scene: scene.name.clone(),
+                    density: entry.density,
+                    radius: scene.targets[0].radius,
+                    partition: scene.planning.refinement,
+                    sample,
+                    planner,
+                    status,
+                    outcome: outcome
+                        .cloned()
+                        .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
+                };
             let rhtp = match &prepared[index].initial {
                 Ok(initial) => match simulate_rhtp(scene, &truth, Some(initial), settings) {
                     Ok(outcome) => {
-                        let status = if outcome.capped { "capped" } else { "ok" };
-                        record("rhtp", status, Some(&outcome))
+                        let status = if outcome.capped {
+                            RunStatus::Capped
+                        } else {
+                            RunStatus::Ok
+                        };
+                        record(Planner::Rhtp, status, Some(&outcome))
                     }
-                    Err(_) => record("rhtp", "replan-infeasible", None),
+                    Err(_) => record(Planner::Rhtp, RunStatus::ReplanInfeasible, None),
                 },
-                Err(_) => record("rhtp", "infeasible", None),
+                Err(_) => record(Planner::Rhtp, RunStatus::Infeasible, None),
             };
             let naive = simulate_naive(scene, &truth, &prepared[index].naive);
             progress();
             // A pair that finished after an interrupt may hold a plan the
             // solver stopped early: it is left out, so every record kept is
             // a complete, regular run.
-            (!interrupted()).then(|| [rhtp, record("naive-capm", "ok", Some(&naive))])
+            (!interrupted()).then(|| {
+                [
+                    rhtp,
+                    record(Planner::NaiveCapm, RunStatus::Ok, Some(&naive)),
+                ]
+            })
         })
         .collect::<Vec<_>>()
         .into_iter()
@@ -294,7 +374,7 @@ pub struct SummaryRow {
     /// The sweep value (density or radius).
     pub x: f64,
     /// The planner.
-    pub planner: String,
+    pub planner: Planner,
     /// Runs that finished (status `ok`).
     pub runs: usize,
     /// Runs on scenes the planner could not plan, or capped.
@@ -311,11 +391,11 @@ pub struct SummaryRow {
 
 /// Groups the records by sweep value and planner.
 pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<SummaryRow> {
-    let mut keys: Vec<(f64, String)> = records
+    let mut keys: Vec<(f64, Planner)> = records
         .iter()
-        .map(|record| (sweep(record), record.planner.clone()))
+        .map(|record| (sweep(record), record.planner))
         .collect();
-    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     keys.dedup();
     keys.into_iter()
         .map(|(x, planner)| {
@@ -325,7 +405,7 @@ pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<Sum
                 .collect();
             let ok: Vec<&&RunRecord> = group
                 .iter()
-                .filter(|record| record.status == "ok")
+                .filter(|record| record.status == RunStatus::Ok)
                 .collect();
             let metric = |value: fn(&RunRecord) -> f64| {
                 estimate(&ok.iter().map(|record| value(record)).collect::<Vec<f64>>())
@@ -342,26 +422,6 @@ pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<Sum
             }
         })
         .collect()
-}
-
-/// Writes text to a file atomically (a temporary file beside it, then a
-/// rename), so that a killed run never leaves a half-written file.
-///
-/// # Errors
-/// The I/O error, if any.
-pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let temporary = path.with_extension(format!(
-        "{}.partial",
-        path.extension()
-            .and_then(|extension| extension.to_str())
-            .unwrap_or("out")
-    ));
-    {
-        let mut file = std::fs::File::create(&temporary)?;
-        file.write_all(text.as_bytes())?;
-        file.sync_all()?;
-    }
-    std::fs::rename(&temporary, path)
 }
 
 /// The CSV of every run (header and one line per record).
@@ -510,7 +570,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                 .y_desc(label)
                 .draw()
                 .map_err(|error| error.to_string())?;
-            for (planner, colour) in [("rhtp", BLUE), ("naive-capm", RED)] {
+            for (planner, colour) in [(Planner::Rhtp, BLUE), (Planner::NaiveCapm, RED)] {
                 let series: Vec<(f64, Estimate)> = rows
                     .iter()
                     .filter(|row| row.planner == planner && metric(row).mean.is_finite())
@@ -522,11 +582,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                         colour.stroke_width(2),
                     ))
                     .map_err(|error| error.to_string())?
-                    .label(if planner == "rhtp" {
-                        "RHTP"
-                    } else {
-                        "Naive-CAPM"
-                    })
+                    .label(planner.legend())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
                 chart
                     .draw_series(series.iter().map(|&(x, estimate)| {

@@ -37,6 +37,7 @@ use crate::geometry::Point;
 use crate::nearest::{weighted_nearest, TiledPoints, TILE_CELLS};
 use crate::partition::{zero_matrix, Partition};
 use crate::ptrm::ReachabilityMap;
+use crate::refinement::Refinement;
 use crate::scene::Scene;
 
 /// What a planning request covers: the map of the targets still to be done
@@ -105,7 +106,7 @@ pub fn build_instance(
     let partition_seconds = clock.elapsed().as_secs_f64();
     let clock = Instant::now();
     let regions = partition.region_count();
-    let refinement = partition.refinement.name().to_string();
+    let refinement = partition.refinement;
     for (local, row) in partition.probabilities.iter().enumerate() {
         if row.iter().all(|&probability| probability <= 0.0) {
             return Err(PlanError::NoRegion {
@@ -187,7 +188,7 @@ pub fn build_instance(
             target: request.targets[target],
             best,
             delta,
-            refinement: refinement.clone(),
+            refinement,
         },
         other => PlanError::Model(other),
     })?;
@@ -252,8 +253,8 @@ impl StageTimes {
 pub struct Plan {
     /// The scene name.
     pub scene: String,
-    /// Partition refinement used.
-    pub refinement: String,
+    /// Partition refinement used (written `paper` or `levels`).
+    pub refinement: Refinement,
     /// Number of regions, and slivers dropped (count, area).
     pub regions: usize,
     /// Slivers dropped: count and total area (square metres).
@@ -419,7 +420,7 @@ pub fn plan_built(
     let gamma = request.scene.planning.gamma;
     Ok(Plan {
         scene: request.scene.name.clone(),
-        refinement: partition.refinement.name().to_string(),
+        refinement: partition.refinement,
         regions,
         dropped_slivers: partition.dropped,
         kept_slivers: partition.kept_slivers,

@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{display_number, SceneError};
+use covertour::error::{display_number, TextReadError};
+
+use crate::error::SceneError;
 use crate::geometry::Point;
 use crate::raster::Raster;
 use crate::refinement::Refinement;
@@ -299,38 +301,18 @@ impl Scene {
     /// # Errors
     /// A [`SceneError`] naming the file, the field and the value.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        use std::io::Read;
-        let io_error = |source| SceneError::Io {
-            file: path.to_path_buf(),
-            source,
-        };
-        let too_large = |size: u64| SceneError::Parse {
-            file: path.to_path_buf(),
-            message: format!("the file has {size} bytes, more than the accepted {MAX_SCENE_BYTES}"),
-        };
-        let file = std::fs::File::open(path).map_err(io_error)?;
-        let size = file.metadata().map_err(io_error)?.len();
-        if size > MAX_SCENE_BYTES {
-            return Err(too_large(size));
-        }
-        let mut bytes = Vec::new();
-        file.take(MAX_SCENE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(io_error)?;
-        if bytes.len() as u64 > MAX_SCENE_BYTES {
-            return Err(too_large(bytes.len() as u64));
-        }
-        let text = String::from_utf8(bytes).map_err(|error| {
-            let valid = error.utf8_error().valid_up_to();
-            let line = 1 + error.as_bytes()[..valid]
-                .iter()
-                .filter(|&&byte| byte == b'\n')
-                .count();
-            SceneError::Parse {
-                file: path.to_path_buf(),
-                message: format!(
-                    "line {line}: the file is not UTF-8 text (invalid byte at offset {valid})"
-                ),
+        let text = covertour::io::read_text_bounded(path, MAX_SCENE_BYTES).map_err(|error| {
+            match error {
+                TextReadError::Io(source) => SceneError::Io {
+                    file: path.to_path_buf(),
+                    source,
+                },
+                // Too large, not UTF-8: the message names the size or the
+                // line and offset.
+                other => SceneError::Parse {
+                    file: path.to_path_buf(),
+                    message: other.to_string(),
+                },
             }
         })?;
         Scene::from_toml(&text, path)

@@ -1,9 +1,8 @@
-//! The experiment runner: reproducible for any thread count, atomic
-//! outputs, and the generated instance set as the issue describes it.
+//! The experiment runner: reproducible for any thread count, typed
+//! records, and the generated instance set as the issue describes it.
 
 use rhtp::experiment::{
-    density_scenes, plot_svg, records_csv, run, summarise, write_atomically, ExperimentScene,
-    RunRecord,
+    density_scenes, plot_svg, records_csv, run, summarise, ExperimentScene, RunRecord, RunStatus,
 };
 use rhtp::simulate::SimulationSettings;
 
@@ -55,7 +54,7 @@ fn every_run_flames_every_target_and_summaries_count_runs() {
     let records = run(&scenes, 5, 3, &SimulationSettings::default(), &|| {});
     assert_eq!(records.len(), scenes.len() * 5 * 2);
     for record in &records {
-        assert_eq!(record.status, "ok", "{record:?}");
+        assert_eq!(record.status, RunStatus::Ok, "{record:?}");
         assert_eq!(record.outcome.unflamed, 0, "{record:?}");
     }
     let summary = summarise(&records, |record| record.density as f64);
@@ -89,21 +88,6 @@ fn the_instance_set_has_fifty_scenes_with_fifteen_at_density_five() {
             "{name}: regenerate with `rhtp generate-scenes`"
         );
     }
-}
-
-#[test]
-fn outputs_are_written_atomically() {
-    let folder = std::env::temp_dir().join(format!("rhtp-atomic-{}", std::process::id()));
-    std::fs::create_dir_all(&folder).unwrap();
-    let path = folder.join("runs.csv");
-    write_atomically(&path, "a,b\n1,2\n").unwrap();
-    assert_eq!(std::fs::read_to_string(&path).unwrap(), "a,b\n1,2\n");
-    let leftovers: Vec<_> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|entry| entry.unwrap().file_name())
-        .filter(|name| name.to_string_lossy().contains("partial"))
-        .collect();
-    assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
 /// An experiment interrupted before its first complete run has nothing to
