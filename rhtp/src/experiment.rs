@@ -16,21 +16,22 @@
 //!
 //! **Runs.** For every scene and sample the true MPOIs are drawn once from a
 //! seed that depends only on the experiment seed, the scene index and the
-//! sample index, and both planners run on that same draw. Results do not
-//! depend on the number of threads.
+//! sample index ([`run_seed`], on the simulation's own PCG stream of
+//! [`crate::random`]), and both planners run on that same draw. Results do
+//! not depend on the number of threads. The scenes themselves were drawn
+//! once, by [`generate_scene`], and are shipped.
 
-use covertour::generate::Rng;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
+use crate::random::{mix, normal_pair, uniform};
 use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::simulate::{
-    normal_pair, sample_mpois, simulate_naive, simulate_rhtp, uniform, NaiveCapm, Outcome,
-    SimulationSettings,
+    sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, Outcome, SimulationSettings,
 };
 
 /// Spread of patch centres across the row, metres.
@@ -47,12 +48,32 @@ pub const EXPERIMENT_RESOLUTION: f64 = 0.02;
 /// Scenes per density, densities 1 to 7.
 pub const SCENES_PER_DENSITY: [usize; 7] = [5, 6, 6, 6, 15, 6, 6];
 
-/// splitmix64 finaliser, to derive independent seeds.
-fn mix(value: u64) -> u64 {
-    let mut z = value.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+/// The random bits of the scene generator: covertour's splitmix64
+/// instance-generator stream ([`covertour::generate::Rng`]), which drew the
+/// shipped instance set `instances/experiments`. It is kept (and not moved to
+/// [`crate::random`] with the simulation) so that [`density_scenes`] stays
+/// exactly that set: the reference exports, the solver benchmarks and the
+/// peer comparisons of the README are measured on those very scenes.
+struct SceneBits(covertour::generate::Rng);
+
+impl rand_pcg::rand_core::TryRng for SceneBits {
+    type Error = std::convert::Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        Ok(self.0.next() as u32)
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        Ok(self.0.next())
+    }
+
+    fn try_fill_bytes(&mut self, destination: &mut [u8]) -> Result<(), Self::Error> {
+        for chunk in destination.chunks_mut(8) {
+            let bytes = self.0.next().to_le_bytes();
+            chunk.copy_from_slice(&bytes[..chunk.len()]);
+        }
+        Ok(())
+    }
 }
 
 /// The seed of one run.
@@ -63,7 +84,7 @@ pub fn run_seed(experiment_seed: u64, scene: usize, sample: usize) -> u64 {
 /// A generated scene: `count` weeds in a 1 m x 1 m field (Thomas process
 /// along the row), TROI radius `radius`, the project's robot defaults.
 pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene {
-    let mut rng = Rng::new(mix(seed));
+    let mut rng = SceneBits(covertour::generate::Rng::new(mix(seed)));
     let field = Field {
         min: Point::new(0.0, 0.0),
         max: Point::new(1.0, 1.0),
@@ -81,7 +102,7 @@ pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene
         .collect();
     let targets = (0..count)
         .map(|_| {
-            let patch = patches[rng.below(patches.len())];
+            let patch = patches[rng.0.below(patches.len())];
             let center = loop {
                 let (dx, dy) = normal_pair(&mut rng);
                 let point = Point::new(

@@ -57,6 +57,7 @@ pub mod nearest;
 pub mod partition;
 pub mod plan;
 pub mod ptrm;
+pub mod random;
 pub mod raster;
 pub mod refinement;
 pub mod scene;

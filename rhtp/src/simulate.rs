@@ -3,8 +3,9 @@
 //!
 //! **True MPOIs** are drawn from each target's truncated-normal prior by
 //! rejection (Box-Muller with the Cholesky factor of the covariance) from a
-//! splitmix64 stream seeded per run, so the same seed gives the same points
-//! on any machine and with any number of threads.
+//! PCG stream of their own seeded per run ([`crate::random`]), so the same
+//! seed gives the same points on any machine and with any number of
+//! threads.
 //!
 //! **RHTP execution** (observe first, manipulate later): at each stop the
 //! robot observes every unfinished target whose observation annulus
@@ -26,7 +27,6 @@
 
 use std::time::Instant;
 
-use covertour::generate::Rng;
 use covertour::Settings;
 use serde::Serialize;
 
@@ -35,6 +35,7 @@ use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::plan::{plan, Plan, Request};
 use crate::ptrm::{reach_of, Annulus, Belief, ReachabilityMap};
+use crate::random::{generator, normal_pair, Rng, Stream};
 use crate::scene::{Scene, TargetRegion};
 
 /// Default limit on planning iterations of one RHTP run (see
@@ -98,20 +99,8 @@ pub struct Outcome {
     pub capped: bool,
 }
 
-/// A uniform number in `[0, 1)`.
-pub fn uniform(rng: &mut Rng) -> f64 {
-    (rng.next() >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// A standard normal pair (Box-Muller).
-pub fn normal_pair(rng: &mut Rng) -> (f64, f64) {
-    let radius = (-2.0 * (1.0 - uniform(rng)).ln()).sqrt();
-    let angle = 2.0 * std::f64::consts::PI * uniform(rng);
-    (radius * angle.cos(), radius * angle.sin())
-}
-
 /// One draw of a target's MPOI from its truncated-normal prior.
-pub fn sample_mpoi(region: &TargetRegion, rng: &mut Rng) -> Point {
+pub fn sample_mpoi<R: Rng + ?Sized>(region: &TargetRegion, rng: &mut R) -> Point {
     let [[xx, xy], [_, yy]] = region.covariance;
     let first_scale = xx.sqrt();
     let mixing = xy / first_scale;
@@ -128,9 +117,9 @@ pub fn sample_mpoi(region: &TargetRegion, rng: &mut Rng) -> Point {
     }
 }
 
-/// The true MPOIs of one run.
+/// The true MPOIs of one run, drawn on [`Stream::TrueMpois`] from `seed`.
 pub fn sample_mpois(scene: &Scene, seed: u64) -> Vec<Point> {
-    let mut rng = Rng::new(seed);
+    let mut rng = generator(Stream::TrueMpois, seed);
     scene
         .targets
         .iter()
@@ -401,7 +390,7 @@ impl NaiveCapm {
             .iter()
             .enumerate()
             .map(|(index, region)| {
-                let mut rng = Rng::new(0x5eed_0000 + index as u64);
+                let mut rng = generator(Stream::NaivePrior, index as u64);
                 let samples: Vec<Point> = (0..NAIVE_PRIOR_SAMPLES)
                     .map(|_| sample_mpoi(region, &mut rng))
                     .collect();
