@@ -84,9 +84,9 @@ mod tests {
     /// The first numbers of each stream: every simulated number of the
     /// project follows from them. They were computed apart from `rand_pcg`,
     /// by a transcription of PCG XSL RR 128/64 from O'Neill's definition
-    /// (multiplier 0x2360ed051fc65da44385df649fccf645, increment `2 * stream
-    /// + 1`, the state advanced once on seeding, then once per output), and
-    /// agree with it. A change here (of `rand_pcg`, of the seeding) changes
+    /// (multiplier 0x2360ed051fc65da44385df649fccf645, increment
+    /// `2 * stream + 1`, the state advanced once on seeding, then once per
+    /// output), and agree with it. A change here (of `rand_pcg`, of the seeding) changes
     /// every result of the experiments, which must then be measured again.
     #[test]
     fn the_streams_are_pinned() {
