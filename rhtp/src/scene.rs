@@ -12,8 +12,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{display_number, SceneError};
+use covertour::error::{display_number, TextReadError};
+
+use crate::error::SceneError;
 use crate::geometry::Point;
+use crate::raster::Raster;
+use crate::refinement::Refinement;
 
 /// Default inner radius of the manipulation annulus, metres: the arm cannot
 /// flame under the body of the base (half of Spot's width plus clearance).
@@ -93,30 +97,6 @@ pub const MAX_GAMMA: f64 = 1e6;
 /// keeps every distance, raster index and squared distance far from
 /// overflow.
 pub const MAX_COORDINATE: f64 = 1e6;
-
-/// How the base task space is partitioned (see [`crate::partition`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Refinement {
-    /// The paper's Def. 3 exactly: regions are the cells with one parent set
-    /// of supports. Often infeasible: averaging over a whole support dilutes
-    /// the high-probability ring below delta.
-    Paper,
-    /// Def. 3 with every region split further by the level sets
-    /// `p_i >= level` for each level of `planning.levels` (default: delta).
-    #[default]
-    Levels,
-}
-
-impl Refinement {
-    /// The name used in scene files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Refinement::Paper => "paper",
-            Refinement::Levels => "levels",
-        }
-    }
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -321,38 +301,18 @@ impl Scene {
     /// # Errors
     /// A [`SceneError`] naming the file, the field and the value.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        use std::io::Read;
-        let io_error = |source| SceneError::Io {
-            file: path.to_path_buf(),
-            source,
-        };
-        let too_large = |size: u64| SceneError::Parse {
-            file: path.to_path_buf(),
-            message: format!("the file has {size} bytes, more than the accepted {MAX_SCENE_BYTES}"),
-        };
-        let file = std::fs::File::open(path).map_err(io_error)?;
-        let size = file.metadata().map_err(io_error)?.len();
-        if size > MAX_SCENE_BYTES {
-            return Err(too_large(size));
-        }
-        let mut bytes = Vec::new();
-        file.take(MAX_SCENE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(io_error)?;
-        if bytes.len() as u64 > MAX_SCENE_BYTES {
-            return Err(too_large(bytes.len() as u64));
-        }
-        let text = String::from_utf8(bytes).map_err(|error| {
-            let valid = error.utf8_error().valid_up_to();
-            let line = 1 + error.as_bytes()[..valid]
-                .iter()
-                .filter(|&&byte| byte == b'\n')
-                .count();
-            SceneError::Parse {
-                file: path.to_path_buf(),
-                message: format!(
-                    "line {line}: the file is not UTF-8 text (invalid byte at offset {valid})"
-                ),
+        let text = covertour::io::read_text_bounded(path, MAX_SCENE_BYTES).map_err(|error| {
+            match error {
+                TextReadError::Io(source) => SceneError::Io {
+                    file: path.to_path_buf(),
+                    source,
+                },
+                // Too large, not UTF-8: the message names the size or the
+                // line and offset.
+                other => SceneError::Parse {
+                    file: path.to_path_buf(),
+                    message: other.to_string(),
+                },
             }
         })?;
         Scene::from_toml(&text, path)
@@ -633,7 +593,7 @@ impl Scene {
             planning,
             targets,
         };
-        let cells = crate::partition::Raster::covering(&scene).cell_count();
+        let cells = scene.covering_raster().cell_count();
         if cells > scene.planning.max_raster_cells {
             return Err(SceneError::RasterTooLarge {
                 file: file.to_path_buf(),
@@ -676,6 +636,20 @@ impl Scene {
             ));
         }
         Ok(scene)
+    }
+
+    /// The raster covering the union of the targets' supports under their
+    /// priors, clipped to the base area when the scene has one: the raster
+    /// the scene file is checked against (`planning.max_raster_cells`). It
+    /// does not allocate.
+    pub fn covering_raster(&self) -> Raster {
+        Raster::around_discs(
+            self.targets
+                .iter()
+                .map(|target| (target.center, self.robot.reach_max + target.radius)),
+            self.planning.resolution,
+            self.robot.base_area,
+        )
     }
 
     /// The same scene with another partition rule.
