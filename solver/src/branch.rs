@@ -124,8 +124,19 @@ pub struct BranchContext<'a> {
     pub strong_candidates: usize,
 }
 
+/// One child of a [`BranchingResult::Children`] decision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChildSpec {
+    /// Column fixings `(column, value)` added to the parent's.
+    pub fixings: Vec<(usize, f64)>,
+    /// A lower bound on the child's routes, if the rule knows one better
+    /// than the parent's.
+    pub bound: Option<f64>,
+}
+
 /// The branching decision, in SCIP's vocabulary.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum BranchingResult {
     /// Branch on `column`; the probes of the children, where strong branching
     /// computed them.
@@ -137,6 +148,13 @@ pub enum BranchingResult {
         /// The child with the column at 1.
         up: Option<ProbeResult>,
     },
+    /// The node holds no route better than the incumbent (for example every
+    /// probe found its child infeasible).
+    Cutoff,
+    /// These children instead of a split on one column. Together they must
+    /// contain every route of the node: the rule answers for that, as a
+    /// separator answers for its cuts.
+    Children(Vec<ChildSpec>),
 }
 
 /// A branching rule.
@@ -340,6 +358,7 @@ mod tests {
         };
         match rule.choose(&mut context) {
             BranchingResult::Branched { column, .. } => column,
+            other => panic!("the built-in rules split on a column, not {other:?}"),
         }
     }
 

@@ -90,3 +90,4 @@ pub use model::Instance;
 pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;
 pub use solution::{BackendSwitch, Solution, Stats, Status};
+pub use solver::Solver;

@@ -383,13 +383,18 @@ impl<'a> Search<'a> {
         let instance = self.instance;
         let processed = self.stats.nodes;
         for index in 0..self.plugins.heuristics.len() {
-            if !self.plugins.heuristics[index].schedule.runs_at(depth, processed)
+            if !self.plugins.heuristics[index]
+                .schedule
+                .runs_at(depth, processed)
                 || self.stop.check().is_some()
             {
                 continue;
             }
             let started = Instant::now();
-            let incumbent = self.incumbent.as_ref().map(|incumbent| incumbent.route.clone());
+            let incumbent = self
+                .incumbent
+                .as_ref()
+                .map(|incumbent| incumbent.route.clone());
             let upper = self.upper();
             let entry = &mut self.plugins.heuristics[index];
             let context = HeuristicContext {
@@ -512,7 +517,12 @@ impl<'a> Search<'a> {
             .separators
             .iter()
             .map(|entry| entry.stats.clone())
-            .chain(self.plugins.heuristics.iter().map(|entry| entry.stats.clone()))
+            .chain(
+                self.plugins
+                    .heuristics
+                    .iter()
+                    .map(|entry| entry.stats.clone()),
+            )
             .collect();
         let route = self
             .incumbent
@@ -675,13 +685,14 @@ impl<'a> Search<'a> {
                 f64::NEG_INFINITY,
             );
         }
-        let (inner, kind): (Box<dyn Relaxation>, Option<Backend>) = match self.extras.relaxation.take() {
-            Some(backend) => (backend, None),
-            None => (
-                build_backend(self.settings.backend, &formulation, self.settings),
-                Some(self.settings.backend),
-            ),
-        };
+        let (inner, kind): (Box<dyn Relaxation>, Option<Backend>) =
+            match self.extras.relaxation.take() {
+                Some(backend) => (backend, None),
+                None => (
+                    build_backend(self.settings.backend, &formulation, self.settings),
+                    Some(self.settings.backend),
+                ),
+            };
         // Every backend, the fallbacks included, sees the scaled objective
         // behind the one unit conversion.
         let mut backend = InstanceUnits {
@@ -1107,7 +1118,8 @@ impl<'a> Search<'a> {
     ) -> Option<Vec<LpRow>> {
         let mut rows = Vec::new();
         for entry in &mut self.plugins.separators {
-            if !entry.schedule.runs_at(depth, depth.into()) || (entry.schedule.delayed && !rows.is_empty())
+            if !entry.schedule.runs_at(depth, depth.into())
+                || (entry.schedule.delayed && !rows.is_empty())
             {
                 continue;
             }
@@ -1265,11 +1277,36 @@ impl<'a> Search<'a> {
             reliability_threshold: self.settings.reliability_threshold,
             strong_candidates: self.settings.strong_candidates,
         };
-        let BranchingResult::Branched { column, down, up } = rule.choose(&mut context);
+        let decision = rule.choose(&mut context);
         self.stats.lp_solves += probes;
         if let Some(status) = stopped_by.or(stop.reached()) {
             self.limit_hit = Some(status);
         }
+        let (column, down, up) = match decision {
+            BranchingResult::Branched { column, down, up } => (column, down, up),
+            BranchingResult::Cutoff => return NodeOutcome::Done,
+            BranchingResult::Children(specs) => {
+                let children = specs
+                    .into_iter()
+                    .map(|spec| {
+                        let child_bound = spec.bound.map_or(bound, |known| known.max(bound));
+                        let mut fixings = node.open.fixings.clone();
+                        fixings.extend(spec.fixings);
+                        TreeNode {
+                            open: OpenNode {
+                                id: self.fresh_id(),
+                                bound: child_bound,
+                                estimate: child_bound,
+                                depth: node.open.depth + 1,
+                                fixings,
+                            },
+                            origin: None,
+                        }
+                    })
+                    .collect();
+                return NodeOutcome::Branch(children);
+            }
+        };
         let integrality_cost: f64 = candidates
             .iter()
             .filter(|candidate| candidate.column != column)

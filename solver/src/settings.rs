@@ -78,7 +78,9 @@ pub enum SettingsError {
         expected: &'static str,
     },
     /// A schedule names no registered plugin.
-    #[error("setting schedules names the plugin {name:?}, which is not registered (known: {known})")]
+    #[error(
+        "setting schedules names the plugin {name:?}, which is not registered (known: {known})"
+    )]
     UnknownPlugin {
         /// The name given.
         name: String,
@@ -322,7 +324,11 @@ impl Settings {
 
     /// Sets the schedule of the plugin named `name` ([`Settings::schedules`];
     /// a later call for the same name wins).
-    pub fn with_schedule(mut self, name: impl Into<String>, schedule: crate::plugin::Schedule) -> Self {
+    pub fn with_schedule(
+        mut self,
+        name: impl Into<String>,
+        schedule: crate::plugin::Schedule,
+    ) -> Self {
         let name = name.into();
         self.schedules.retain(|entry| entry.0 != name);
         self.schedules.push((name, schedule));

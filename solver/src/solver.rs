@@ -4,8 +4,7 @@
 
 use crate::branch::BranchingRule;
 use crate::cuts::separators::{
-    BlossomSeparator, CoverageSeparator, EdgeNodeSeparator, NodeClusterSeparator,
-    SubtourSeparator,
+    BlossomSeparator, CoverageSeparator, EdgeNodeSeparator, NodeClusterSeparator, SubtourSeparator,
 };
 use crate::error::SolveError;
 use crate::heur::plugins::{GreedyCoverHeuristic, RelaxationRoundingHeuristic};
@@ -83,14 +82,19 @@ impl PluginSet {
                 let name = plugin.name().to_string();
                 let mut schedule = plugin.default_schedule();
                 if name == "relaxation-rounding" {
-                    schedule.frequency = Some(settings.heuristic_frequency.try_into().unwrap_or(u32::MAX));
+                    schedule.frequency =
+                        Some(settings.heuristic_frequency.try_into().unwrap_or(u32::MAX));
                 }
                 Registered::new(plugin, schedule, &name)
             })
             .collect();
         for (name, schedule) in &settings.schedules {
-            let separator = separators.iter_mut().find(|entry| &entry.stats.name == name);
-            let heuristic = heuristics.iter_mut().find(|entry| &entry.stats.name == name);
+            let separator = separators
+                .iter_mut()
+                .find(|entry| &entry.stats.name == name);
+            let heuristic = heuristics
+                .iter_mut()
+                .find(|entry| &entry.stats.name == name);
             match (separator, heuristic) {
                 (Some(entry), _) => entry.schedule = *schedule,
                 (None, Some(entry)) => entry.schedule = *schedule,

@@ -22,8 +22,9 @@ pub use route::{improve_route, route_through};
 use crate::model::Instance;
 
 /// A move "improves" when it lowers the travel by more than this times the
-/// instance's largest distance ([`travel_epsilon`]), or the objective by more
-/// than this times its objective scale ([`objective_epsilon`]); smaller
+/// instance's largest distance ([`Instance::travel_scale`]), or the objective
+/// by more than this times its objective scale
+/// ([`Instance::objective_scale`]); smaller
 /// changes are treated as round-off, which also guarantees that every
 /// improvement loop terminates. Relative, so that the heuristics behave the
 /// same whatever the units of the input.
