@@ -6,6 +6,7 @@
 
 pub mod blossom;
 pub mod maxflow;
+pub mod pool;
 pub mod separators;
 
 use crate::formulation::{Formulation, Root};
