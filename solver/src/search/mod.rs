@@ -393,10 +393,12 @@ impl<'a> Search<'a> {
             .incumbent
             .as_ref()
             .map(|incumbent| incumbent.route.clone());
-        let bound = if status == Status::Optimal {
-            self.upper()
-        } else {
-            bound
+        let bound = match status {
+            Status::Optimal => self.upper(),
+            Status::Infeasible => bound,
+            // A search stopped before its relaxations still has the bound
+            // every route pays: the costs of the nodes it must visit.
+            _ => bound.max(required_cost(instance)).min(self.upper()),
         };
         let solution = Solution::from_route(instance, status, route, bound, self.stats.clone());
         self.log(|| {
@@ -456,6 +458,15 @@ impl<'a> Search<'a> {
         self.next_id += 1;
         self.next_id - 1
     }
+}
+
+/// The sum of the costs of the nodes every route visits: a lower bound on
+/// every route's objective (costs and distances are non-negative).
+fn required_cost(instance: &Instance) -> f64 {
+    (0..instance.node_count())
+        .filter(|&node| instance.is_required(node))
+        .map(|node| instance.nodes()[node].cost)
+        .sum()
 }
 
 /// Whether a lower bound prunes against the incumbent value `upper`: the
