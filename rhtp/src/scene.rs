@@ -293,6 +293,342 @@ impl Checker<'_> {
         }
         Ok((low, high))
     }
+
+    /// The `[robot]` table: start, goal, reach annulus and base area. The
+    /// observation annulus is checked later, against the targets, and left
+    /// `None` here.
+    fn robot(&self, robot_file: &RobotFile, field: &Field) -> Result<Robot, SceneError> {
+        let middle = 0.5 * (field.min.y + field.max.y);
+        let start = match robot_file.start {
+            Some(start) => self.point("robot.start", start)?,
+            None => Point::new(field.min.x - DEFAULT_END_OFFSET, middle),
+        };
+        let goal = match robot_file.goal {
+            Some(goal) => self.point("robot.goal", goal)?,
+            None => Point::new(field.max.x + DEFAULT_END_OFFSET, middle),
+        };
+        let reach_min = robot_file.reach_min.unwrap_or(DEFAULT_REACH_MIN);
+        if !reach_min.is_finite() || reach_min < 0.0 {
+            return Err(self.invalid(
+                "robot.reach_min",
+                display_number(reach_min),
+                "a finite number >= 0",
+            ));
+        }
+        let reach_max = self.positive(
+            "robot.reach_max",
+            robot_file.reach_max.unwrap_or(DEFAULT_REACH_MAX),
+        )?;
+        if reach_min >= reach_max {
+            return Err(self.invalid(
+                "robot.reach_min",
+                display_number(reach_min),
+                &format!("less than robot.reach_max = {reach_max}"),
+            ));
+        }
+        let base_area = match (robot_file.base_min, robot_file.base_max) {
+            (None, None) => None,
+            (Some(min), Some(max)) => {
+                Some(self.rectangle("robot.base_min", "robot.base_max", min, max)?)
+            }
+            (Some(min), None) => {
+                return Err(self.invalid(
+                    "robot.base_min",
+                    format!("{min:?}"),
+                    "robot.base_max beside it (a base area needs both corners)",
+                ))
+            }
+            (None, Some(max)) => {
+                return Err(self.invalid(
+                    "robot.base_max",
+                    format!("{max:?}"),
+                    "robot.base_min beside it (a base area needs both corners)",
+                ))
+            }
+        };
+        Ok(Robot {
+            start,
+            goal,
+            reach_min,
+            reach_max,
+            observe: None,
+            base_area,
+        })
+    }
+
+    /// The `[planning]` table; the resolution is checked against the
+    /// robot's reach annulus.
+    fn planning(&self, planning_file: PlanningFile, robot: &Robot) -> Result<Planning, SceneError> {
+        let gamma = self.positive(
+            "planning.gamma",
+            planning_file.gamma.unwrap_or(DEFAULT_GAMMA),
+        )?;
+        if gamma > MAX_GAMMA {
+            return Err(self.invalid(
+                "planning.gamma",
+                display_number(gamma),
+                &format!("an energy ratio in (0, {}]", display_number(MAX_GAMMA)),
+            ));
+        }
+        let delta = planning_file.delta.unwrap_or(DEFAULT_DELTA);
+        if !(delta > 0.0 && delta <= 1.0) {
+            return Err(self.invalid(
+                "planning.delta",
+                display_number(delta),
+                "a probability in (0, 1]",
+            ));
+        }
+        let resolution = self.positive(
+            "planning.resolution",
+            planning_file.resolution.unwrap_or(DEFAULT_RESOLUTION),
+        )?;
+        let annulus_width = robot.reach_max - robot.reach_min;
+        if resolution >= annulus_width {
+            // A cell as wide as the manipulation annulus cannot resolve it.
+            return Err(self.invalid(
+                "planning.resolution",
+                display_number(resolution),
+                &format!(
+                    "a cell size below the width of the reach annulus, robot.reach_max - robot.reach_min = {}",
+                    display_number(annulus_width)
+                ),
+            ));
+        }
+        let levels = self.levels(planning_file.levels.unwrap_or_else(|| vec![delta]))?;
+        let min_region_area = planning_file
+            .min_region_area
+            .unwrap_or(DEFAULT_MIN_REGION_AREA);
+        if !min_region_area.is_finite() || min_region_area < 0.0 {
+            return Err(self.invalid(
+                "planning.min_region_area",
+                display_number(min_region_area),
+                "a finite area >= 0",
+            ));
+        }
+        let max_raster_cells = planning_file
+            .max_raster_cells
+            .unwrap_or(DEFAULT_MAX_RASTER_CELLS);
+        if !(1..=MAX_RASTER_CELLS_CEILING).contains(&max_raster_cells) {
+            return Err(self.invalid(
+                "planning.max_raster_cells",
+                max_raster_cells,
+                &format!("a budget in 1..={MAX_RASTER_CELLS_CEILING}"),
+            ));
+        }
+        Ok(Planning {
+            gamma,
+            delta,
+            resolution,
+            refinement: planning_file.partition.unwrap_or_default(),
+            levels,
+            min_region_area,
+            max_raster_cells,
+        })
+    }
+
+    /// `planning.levels`: at least one, each a probability, increasing.
+    fn levels(&self, levels: Vec<f64>) -> Result<Vec<f64>, SceneError> {
+        if levels.is_empty() {
+            return Err(self.invalid("planning.levels", "[]", "at least one level"));
+        }
+        for (index, &level) in levels.iter().enumerate() {
+            if !(level > 0.0 && level <= 1.0) {
+                return Err(self.invalid(
+                    &format!("planning.levels[{index}]"),
+                    display_number(level),
+                    "a probability in (0, 1]",
+                ));
+            }
+            if index > 0 && level <= levels[index - 1] {
+                return Err(self.invalid(
+                    &format!("planning.levels[{index}]"),
+                    display_number(level),
+                    "levels in increasing order",
+                ));
+            }
+        }
+        Ok(levels)
+    }
+
+    /// The `[[targets]]` entries: at least one, each centred inside the
+    /// field, with a positive radius and a valid covariance.
+    fn targets(
+        &self,
+        target_files: Vec<TargetFile>,
+        field: &Field,
+    ) -> Result<Vec<TargetRegion>, SceneError> {
+        if target_files.is_empty() {
+            return Err(self.invalid("targets", "[]", "at least one [[targets]] entry"));
+        }
+        let mut targets = Vec::with_capacity(target_files.len());
+        for (index, target) in target_files.into_iter().enumerate() {
+            let center = self.point(&format!("targets[{index}].center"), target.center)?;
+            if center.x < field.min.x
+                || center.x > field.max.x
+                || center.y < field.min.y
+                || center.y > field.max.y
+            {
+                return Err(self.invalid(
+                    &format!("targets[{index}].center"),
+                    format!("{:?}", target.center),
+                    "a point inside the field",
+                ));
+            }
+            let radius = self.positive(&format!("targets[{index}].radius"), target.radius)?;
+            let covariance = match target.covariance {
+                None => [[radius, 0.0], [0.0, radius]],
+                Some(matrix) => self.covariance(&format!("targets[{index}].covariance"), matrix)?,
+            };
+            targets.push(TargetRegion {
+                center,
+                radius,
+                covariance,
+                label: target.label,
+            });
+        }
+        Ok(targets)
+    }
+
+    /// A target's covariance: finite, symmetric, positive definite.
+    fn covariance(&self, field: &str, matrix: [[f64; 2]; 2]) -> Result<[[f64; 2]; 2], SceneError> {
+        for row in &matrix {
+            for &entry in row {
+                self.finite(field, entry)?;
+            }
+        }
+        let symmetric = (matrix[0][1] - matrix[1][0]).abs()
+            <= 1e-12 * (matrix[0][1].abs() + matrix[1][0].abs()).max(1.0);
+        let determinant = matrix[0][0] * matrix[1][1] - matrix[0][1] * matrix[1][0];
+        if !symmetric || matrix[0][0] <= 0.0 || determinant <= 0.0 {
+            return Err(self.invalid(
+                field,
+                format!("{matrix:?}"),
+                "a symmetric positive definite 2x2 matrix",
+            ));
+        }
+        Ok(matrix)
+    }
+
+    /// The observation annulus, if the scene gives either radius (the other
+    /// defaults to the widest support): it must contain every target's
+    /// support (eq. (6)).
+    fn observation(
+        &self,
+        robot_file: &RobotFile,
+        robot: &Robot,
+        targets: &[TargetRegion],
+    ) -> Result<Option<(f64, f64)>, SceneError> {
+        if robot_file.observe_min.is_none() && robot_file.observe_max.is_none() {
+            return Ok(None);
+        }
+        let (reach_min, reach_max) = (robot.reach_min, robot.reach_max);
+        let widest = targets
+            .iter()
+            .map(|target| target.radius)
+            .fold(0.0, f64::max);
+        let observe_min = robot_file
+            .observe_min
+            .unwrap_or((reach_min - widest).max(0.0));
+        let observe_max = robot_file.observe_max.unwrap_or(reach_max + widest);
+        self.finite("robot.observe_min", observe_min)?;
+        self.finite("robot.observe_max", observe_max)?;
+        for (index, target) in targets.iter().enumerate() {
+            let needed_min = (reach_min - target.radius).max(0.0);
+            let needed_max = reach_max + target.radius;
+            if observe_min > needed_min + GEOMETRY_TOLERANCE
+                || observe_max < needed_max - GEOMETRY_TOLERANCE
+            {
+                return Err(SceneError::ObservationAnnulus {
+                    file: self.file.to_path_buf(),
+                    target: index,
+                    radius: target.radius,
+                    observe_min,
+                    observe_max,
+                    needed_min,
+                    needed_max,
+                });
+            }
+        }
+        Ok(Some((observe_min, observe_max)))
+    }
+
+    /// Every target's support must meet the base area.
+    fn reachable_from_base(
+        &self,
+        robot: &Robot,
+        targets: &[TargetRegion],
+        base_min: Point,
+        base_max: Point,
+    ) -> Result<(), SceneError> {
+        for (index, target) in targets.iter().enumerate() {
+            let support_outer = robot.reach_max + target.radius;
+            let support_inner = (robot.reach_min - target.radius).max(0.0);
+            if !annulus_meets_rectangle(
+                target.center,
+                support_inner,
+                support_outer,
+                base_min,
+                base_max,
+            ) {
+                return Err(SceneError::Unreachable {
+                    file: self.file.to_path_buf(),
+                    target: index,
+                    center: [target.center.x, target.center.y],
+                    base_min: [base_min.x, base_min.y],
+                    base_max: [base_max.x, base_max.y],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The raster a scene implies must fit its cell budget, keep its cell
+    /// indices exact, and bound the partition's work.
+    fn raster_budget(&self, scene: &Scene) -> Result<(), SceneError> {
+        let cells = scene.covering_raster().cell_count();
+        if cells > scene.planning.max_raster_cells {
+            return Err(SceneError::RasterTooLarge {
+                file: self.file.to_path_buf(),
+                resolution: scene.planning.resolution,
+                cells,
+                limit: scene.planning.max_raster_cells,
+            });
+        }
+        // Cell indices are computed in f64 and stored as i64: the farthest
+        // support edge, in cells, must stay exactly representable.
+        let extent = scene
+            .targets
+            .iter()
+            .map(|target| {
+                target.center.x.abs().max(target.center.y.abs())
+                    + scene.robot.reach_max
+                    + target.radius
+            })
+            .fold(0.0, f64::max);
+        if extent / scene.planning.resolution > MAX_CELL_INDEX {
+            return Err(self.invalid(
+                "planning.resolution",
+                display_number(scene.planning.resolution),
+                &format!(
+                    "a cell size of at least {} for supports reaching {} m from the origin (cell indices must stay below 2^52)",
+                    display_number(extent / MAX_CELL_INDEX),
+                    display_number(extent)
+                ),
+            ));
+        }
+        let target_count = scene.targets.len() as u64;
+        if cells.saturating_mul(target_count) > MAX_RASTER_WORK {
+            return Err(self.invalid(
+                "targets",
+                format!("{target_count} entries"),
+                &format!(
+                    "at most {} targets on a raster of {cells} cells (the partition evaluates every target in every cell, at most {MAX_RASTER_WORK} evaluations): use a coarser planning.resolution",
+                    (MAX_RASTER_WORK / cells.max(1)).max(1)
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Scene {
@@ -335,257 +671,17 @@ impl Scene {
 
     fn validate(parsed: SceneFile, file: &Path) -> Result<Scene, SceneError> {
         let check = Checker { file };
-        let (field_min, field_max) =
+        let (min, max) =
             check.rectangle("field.min", "field.max", parsed.field.min, parsed.field.max)?;
-        let field = Field {
-            min: field_min,
-            max: field_max,
-        };
-        let middle = 0.5 * (field_min.y + field_max.y);
+        let field = Field { min, max };
         let robot_file = parsed.robot;
-        let start = match robot_file.start {
-            Some(start) => check.point("robot.start", start)?,
-            None => Point::new(field_min.x - DEFAULT_END_OFFSET, middle),
-        };
-        let goal = match robot_file.goal {
-            Some(goal) => check.point("robot.goal", goal)?,
-            None => Point::new(field_max.x + DEFAULT_END_OFFSET, middle),
-        };
-        let reach_min = robot_file.reach_min.unwrap_or(DEFAULT_REACH_MIN);
-        if !reach_min.is_finite() || reach_min < 0.0 {
-            return Err(check.invalid(
-                "robot.reach_min",
-                display_number(reach_min),
-                "a finite number >= 0",
-            ));
+        let mut robot = check.robot(&robot_file, &field)?;
+        let planning = check.planning(parsed.planning, &robot)?;
+        let targets = check.targets(parsed.targets, &field)?;
+        robot.observe = check.observation(&robot_file, &robot, &targets)?;
+        if let Some((base_min, base_max)) = robot.base_area {
+            check.reachable_from_base(&robot, &targets, base_min, base_max)?;
         }
-        let reach_max = check.positive(
-            "robot.reach_max",
-            robot_file.reach_max.unwrap_or(DEFAULT_REACH_MAX),
-        )?;
-        if reach_min >= reach_max {
-            return Err(check.invalid(
-                "robot.reach_min",
-                display_number(reach_min),
-                &format!("less than robot.reach_max = {reach_max}"),
-            ));
-        }
-        let base_area = match (robot_file.base_min, robot_file.base_max) {
-            (None, None) => None,
-            (Some(min), Some(max)) => {
-                Some(check.rectangle("robot.base_min", "robot.base_max", min, max)?)
-            }
-            (Some(min), None) => {
-                return Err(check.invalid(
-                    "robot.base_min",
-                    format!("{min:?}"),
-                    "robot.base_max beside it (a base area needs both corners)",
-                ))
-            }
-            (None, Some(max)) => {
-                return Err(check.invalid(
-                    "robot.base_max",
-                    format!("{max:?}"),
-                    "robot.base_min beside it (a base area needs both corners)",
-                ))
-            }
-        };
-
-        let planning_file = parsed.planning;
-        let gamma = check.positive(
-            "planning.gamma",
-            planning_file.gamma.unwrap_or(DEFAULT_GAMMA),
-        )?;
-        if gamma > MAX_GAMMA {
-            return Err(check.invalid(
-                "planning.gamma",
-                display_number(gamma),
-                &format!("an energy ratio in (0, {}]", display_number(MAX_GAMMA)),
-            ));
-        }
-        let delta = planning_file.delta.unwrap_or(DEFAULT_DELTA);
-        if !(delta > 0.0 && delta <= 1.0) {
-            return Err(check.invalid(
-                "planning.delta",
-                display_number(delta),
-                "a probability in (0, 1]",
-            ));
-        }
-        let resolution = check.positive(
-            "planning.resolution",
-            planning_file.resolution.unwrap_or(DEFAULT_RESOLUTION),
-        )?;
-        if resolution >= reach_max - reach_min {
-            // A cell as wide as the manipulation annulus cannot resolve it.
-            return Err(check.invalid(
-                "planning.resolution",
-                display_number(resolution),
-                &format!(
-                    "a cell size below the width of the reach annulus, robot.reach_max - robot.reach_min = {}",
-                    display_number(reach_max - reach_min)
-                ),
-            ));
-        }
-        let levels = planning_file.levels.unwrap_or_else(|| vec![delta]);
-        if levels.is_empty() {
-            return Err(check.invalid("planning.levels", "[]", "at least one level"));
-        }
-        for (index, &level) in levels.iter().enumerate() {
-            if !(level > 0.0 && level <= 1.0) {
-                return Err(check.invalid(
-                    &format!("planning.levels[{index}]"),
-                    display_number(level),
-                    "a probability in (0, 1]",
-                ));
-            }
-            if index > 0 && level <= levels[index - 1] {
-                return Err(check.invalid(
-                    &format!("planning.levels[{index}]"),
-                    display_number(level),
-                    "levels in increasing order",
-                ));
-            }
-        }
-        let min_region_area = planning_file
-            .min_region_area
-            .unwrap_or(DEFAULT_MIN_REGION_AREA);
-        if !min_region_area.is_finite() || min_region_area < 0.0 {
-            return Err(check.invalid(
-                "planning.min_region_area",
-                display_number(min_region_area),
-                "a finite area >= 0",
-            ));
-        }
-        let max_raster_cells = planning_file
-            .max_raster_cells
-            .unwrap_or(DEFAULT_MAX_RASTER_CELLS);
-        if !(1..=MAX_RASTER_CELLS_CEILING).contains(&max_raster_cells) {
-            return Err(check.invalid(
-                "planning.max_raster_cells",
-                max_raster_cells,
-                &format!("a budget in 1..={MAX_RASTER_CELLS_CEILING}"),
-            ));
-        }
-
-        let mut targets = Vec::with_capacity(parsed.targets.len());
-        if parsed.targets.is_empty() {
-            return Err(check.invalid("targets", "[]", "at least one [[targets]] entry"));
-        }
-        for (index, target) in parsed.targets.into_iter().enumerate() {
-            let center = check.point(&format!("targets[{index}].center"), target.center)?;
-            if center.x < field_min.x
-                || center.x > field_max.x
-                || center.y < field_min.y
-                || center.y > field_max.y
-            {
-                return Err(check.invalid(
-                    &format!("targets[{index}].center"),
-                    format!("{:?}", target.center),
-                    "a point inside the field",
-                ));
-            }
-            let radius = check.positive(&format!("targets[{index}].radius"), target.radius)?;
-            let covariance = match target.covariance {
-                None => [[radius, 0.0], [0.0, radius]],
-                Some(matrix) => {
-                    let field = format!("targets[{index}].covariance");
-                    for row in &matrix {
-                        for &entry in row {
-                            check.finite(&field, entry)?;
-                        }
-                    }
-                    let symmetric = (matrix[0][1] - matrix[1][0]).abs()
-                        <= 1e-12 * (matrix[0][1].abs() + matrix[1][0].abs()).max(1.0);
-                    let determinant = matrix[0][0] * matrix[1][1] - matrix[0][1] * matrix[1][0];
-                    if !symmetric || matrix[0][0] <= 0.0 || determinant <= 0.0 {
-                        return Err(check.invalid(
-                            &field,
-                            format!("{matrix:?}"),
-                            "a symmetric positive definite 2x2 matrix",
-                        ));
-                    }
-                    matrix
-                }
-            };
-            targets.push(TargetRegion {
-                center,
-                radius,
-                covariance,
-                label: target.label,
-            });
-        }
-
-        let observe = match (robot_file.observe_min, robot_file.observe_max) {
-            (None, None) => None,
-            (observe_min, observe_max) => {
-                let widest = targets
-                    .iter()
-                    .map(|target| target.radius)
-                    .fold(0.0, f64::max);
-                let observe_min = observe_min.unwrap_or((reach_min - widest).max(0.0));
-                let observe_max = observe_max.unwrap_or(reach_max + widest);
-                check.finite("robot.observe_min", observe_min)?;
-                check.finite("robot.observe_max", observe_max)?;
-                for (index, target) in targets.iter().enumerate() {
-                    let needed_min = (reach_min - target.radius).max(0.0);
-                    let needed_max = reach_max + target.radius;
-                    if observe_min > needed_min + GEOMETRY_TOLERANCE
-                        || observe_max < needed_max - GEOMETRY_TOLERANCE
-                    {
-                        return Err(SceneError::ObservationAnnulus {
-                            file: file.to_path_buf(),
-                            target: index,
-                            radius: target.radius,
-                            observe_min,
-                            observe_max,
-                            needed_min,
-                            needed_max,
-                        });
-                    }
-                }
-                Some((observe_min, observe_max))
-            }
-        };
-
-        if let Some((base_min, base_max)) = base_area {
-            for (index, target) in targets.iter().enumerate() {
-                let support_outer = reach_max + target.radius;
-                let support_inner = (reach_min - target.radius).max(0.0);
-                if !annulus_meets_rectangle(
-                    target.center,
-                    support_inner,
-                    support_outer,
-                    base_min,
-                    base_max,
-                ) {
-                    return Err(SceneError::Unreachable {
-                        file: file.to_path_buf(),
-                        target: index,
-                        center: [target.center.x, target.center.y],
-                        base_min: [base_min.x, base_min.y],
-                        base_max: [base_max.x, base_max.y],
-                    });
-                }
-            }
-        }
-
-        let robot = Robot {
-            start,
-            goal,
-            reach_min,
-            reach_max,
-            observe,
-            base_area,
-        };
-        let planning = Planning {
-            gamma,
-            delta,
-            resolution,
-            refinement: planning_file.partition.unwrap_or_default(),
-            levels,
-            min_region_area,
-            max_raster_cells,
-        };
         let scene = Scene {
             name: parsed.name,
             field,
@@ -593,48 +689,7 @@ impl Scene {
             planning,
             targets,
         };
-        let cells = scene.covering_raster().cell_count();
-        if cells > scene.planning.max_raster_cells {
-            return Err(SceneError::RasterTooLarge {
-                file: file.to_path_buf(),
-                resolution: scene.planning.resolution,
-                cells,
-                limit: scene.planning.max_raster_cells,
-            });
-        }
-        // Cell indices are computed in f64 and stored as i64: the farthest
-        // support edge, in cells, must stay exactly representable.
-        let extent = scene
-            .targets
-            .iter()
-            .map(|target| {
-                target.center.x.abs().max(target.center.y.abs())
-                    + scene.robot.reach_max
-                    + target.radius
-            })
-            .fold(0.0, f64::max);
-        if extent / scene.planning.resolution > MAX_CELL_INDEX {
-            return Err(check.invalid(
-                "planning.resolution",
-                display_number(scene.planning.resolution),
-                &format!(
-                    "a cell size of at least {} for supports reaching {} m from the origin (cell indices must stay below 2^52)",
-                    display_number(extent / MAX_CELL_INDEX),
-                    display_number(extent)
-                ),
-            ));
-        }
-        let target_count = scene.targets.len() as u64;
-        if cells.saturating_mul(target_count) > MAX_RASTER_WORK {
-            return Err(check.invalid(
-                "targets",
-                format!("{target_count} entries"),
-                &format!(
-                    "at most {} targets on a raster of {cells} cells (the partition evaluates every target in every cell, at most {MAX_RASTER_WORK} evaluations): use a coarser planning.resolution",
-                    (MAX_RASTER_WORK / cells.max(1)).max(1)
-                ),
-            ));
-        }
+        check.raster_budget(&scene)?;
         Ok(scene)
     }
 

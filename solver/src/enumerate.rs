@@ -28,6 +28,11 @@
 //! [`STOP_CHECK_WORK`] units of it; when either stops the enumeration the
 //! best route found is still returned, without a proof, with the lower
 //! bound the completed levels prove ([`Enumeration::bound`]).
+//!
+//! The search runs it itself (within
+//! [`Settings::enumeration_budget`](crate::Settings::enumeration_budget));
+//! the module is public, exposed for testing, so that the integration tests
+//! can check it against the reference solver and its stop checks directly.
 
 use crate::limits::StopCheck;
 use crate::model::{Demand, Instance, RouteKind, COVERAGE_TOLERANCE};

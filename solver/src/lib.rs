@@ -58,6 +58,12 @@
 //!   heterogeneous tasks" (the application this crate was written for).
 #![deny(missing_docs)]
 
+// The public API: the model and its readers, settings, solutions and the
+// `Solver` builder; the plugin traits with their built-in implementations
+// (`branch`, `nodesel`, `relax`, `cuts`, `heur`) and the formulation a
+// separator sees; the instance generator and the exact reference solver.
+// Internals are private: the backend fallback chain (`fallback`) and the
+// test fixtures (`test_support`).
 pub mod branch;
 pub mod cuts;
 pub mod enumerate;

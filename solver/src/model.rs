@@ -278,6 +278,254 @@ fn check_finite_nonnegative(value: f64, field: impl Fn() -> String) -> Result<()
     Ok(())
 }
 
+/// The node count, the travel weight, and every node's cost and position.
+fn check_nodes(nodes: &[Node], travel_weight: f64) -> Result<(), ModelError> {
+    let count = nodes.len();
+    if count == 0 {
+        return Err(ModelError::NoNodes);
+    }
+    if count > MAX_NODES {
+        return Err(ModelError::TooManyNodes {
+            count,
+            limit: MAX_NODES,
+        });
+    }
+    if !travel_weight.is_finite() || travel_weight <= 0.0 {
+        return Err(ModelError::InvalidNumber {
+            field: "travel_weight".into(),
+            value: travel_weight,
+            expected: "a finite number > 0",
+        });
+    }
+    for (index, node) in nodes.iter().enumerate() {
+        check_finite_nonnegative(node.cost, || format!("nodes[{index}].cost"))?;
+        if let Some((x, y)) = node.position {
+            for (axis, value) in [("x", x), ("y", y)] {
+                if !value.is_finite() {
+                    return Err(ModelError::InvalidNumber {
+                        field: format!("nodes[{index}].{axis}"),
+                        value,
+                        expected: "a finite coordinate",
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `node` must index one of `count` nodes; `field` names it in the error.
+fn check_node(node: usize, count: usize, field: &str) -> Result<(), ModelError> {
+    if node >= count {
+        Err(ModelError::NodeOutOfRange {
+            field: field.to_string(),
+            node,
+            count,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// The route's ends must be nodes; a path whose start equals its end becomes
+/// a depot tour.
+fn checked_route(route: RouteKind, count: usize) -> Result<RouteKind, ModelError> {
+    Ok(match route {
+        RouteKind::Path { start, end } => {
+            check_node(start, count, "start")?;
+            check_node(end, count, "end")?;
+            if start == end {
+                RouteKind::DepotTour { depot: start }
+            } else {
+                route
+            }
+        }
+        RouteKind::DepotTour { depot } => {
+            check_node(depot, count, "start")?;
+            route
+        }
+        RouteKind::FreeTour => route,
+    })
+}
+
+/// The row-major `count x count` matrix of explicit rows: finite,
+/// non-negative, symmetric up to [`SYMMETRY_TOLERANCE`] (stored as the mean
+/// of the two entries), zero diagonal.
+fn matrix_from_rows(rows: &[Vec<f64>], count: usize) -> Result<Vec<f64>, ModelError> {
+    if rows.len() != count {
+        return Err(ModelError::MatrixShape {
+            row: None,
+            found: rows.len(),
+            expected: count,
+        });
+    }
+    let mut matrix = vec![0.0; count * count];
+    for (row_index, row) in rows.iter().enumerate() {
+        if row.len() != count {
+            return Err(ModelError::MatrixShape {
+                row: Some(row_index),
+                found: row.len(),
+                expected: count,
+            });
+        }
+        for (column, &value) in row.iter().enumerate() {
+            check_finite_nonnegative(value, || format!("distance.matrix[{row_index}][{column}]"))?;
+            matrix[row_index * count + column] = value;
+        }
+    }
+    for row in 0..count {
+        matrix[row * count + row] = 0.0;
+        for column in row + 1..count {
+            let forward = matrix[row * count + column];
+            let backward = matrix[column * count + row];
+            let scale = forward.abs().max(backward.abs());
+            if (forward - backward).abs() > SYMMETRY_TOLERANCE * scale {
+                return Err(ModelError::Asymmetric {
+                    row,
+                    column,
+                    forward,
+                    backward,
+                });
+            }
+            let mean = 0.5 * (forward + backward);
+            matrix[row * count + column] = mean;
+            matrix[column * count + row] = mean;
+        }
+    }
+    Ok(matrix)
+}
+
+/// The row-major matrix of distances between node positions under a TSPLIB
+/// `rule`, or Euclidean when `rule` is `None`; every node needs a position.
+fn matrix_from_positions(nodes: &[Node], rule: Option<TsplibRule>) -> Result<Vec<f64>, ModelError> {
+    let count = nodes.len();
+    let mut positions = Vec::with_capacity(count);
+    for (index, node) in nodes.iter().enumerate() {
+        match node.position {
+            Some(position) => positions.push(position),
+            None => return Err(ModelError::MissingPosition { node: index }),
+        }
+    }
+    let mut matrix = vec![0.0; count * count];
+    for row in 0..count {
+        for column in row + 1..count {
+            let value = match rule {
+                Some(rule) => rule.distance(positions[row], positions[column]),
+                None => {
+                    let dx = positions[row].0 - positions[column].0;
+                    let dy = positions[row].1 - positions[column].1;
+                    (dx * dx + dy * dy).sqrt()
+                }
+            };
+            check_finite_nonnegative(value, || {
+                format!("distance between nodes {row} and {column}")
+            })?;
+            matrix[row * count + column] = value;
+            matrix[column * count + row] = value;
+        }
+    }
+    Ok(matrix)
+}
+
+/// Every route's objective is at most the sum of all costs plus `count + 1`
+/// edges of the largest distance; it must stay finite. Returns the largest
+/// distance.
+fn check_objective_bound(
+    nodes: &[Node],
+    travel_weight: f64,
+    matrix: &[f64],
+) -> Result<f64, ModelError> {
+    let count = nodes.len();
+    let largest_distance = matrix.iter().copied().fold(0.0, f64::max);
+    let total_cost: f64 = nodes.iter().map(|node| node.cost).sum();
+    let worst_objective = total_cost + travel_weight * largest_distance * (count as f64 + 1.0);
+    if !worst_objective.is_finite() {
+        return Err(ModelError::ObjectiveOverflow {
+            total_cost,
+            travel_weight,
+            largest_distance,
+            edges: count + 1,
+        });
+    }
+    Ok(largest_distance)
+}
+
+/// Per target, the log-space requirement `b_i` and the coverage terms of its
+/// row (capped and normalised for a probability demand, all 1 for an
+/// exactly-one demand), after checking its cover set and demand.
+#[allow(clippy::type_complexity)]
+fn coverage_rows(
+    targets: &[Target],
+    count: usize,
+) -> Result<(Vec<f64>, Vec<Vec<(usize, f64)>>), ModelError> {
+    let mut requirements = Vec::with_capacity(targets.len());
+    let mut coverage_terms = Vec::with_capacity(targets.len());
+    for (index, target) in targets.iter().enumerate() {
+        check_cover(target, index, count)?;
+        match target.demand {
+            Demand::Probability(delta) => {
+                if !(delta > 0.0 && delta <= 1.0) {
+                    return Err(ModelError::InvalidNumber {
+                        field: format!("targets[{index}].delta"),
+                        value: delta,
+                        expected: "a probability in (0, 1]",
+                    });
+                }
+                let requirement = -(-delta).ln_1p();
+                let terms = normalised_coverage(&target.cover, requirement);
+                let total: f64 = terms.iter().map(|entry| entry.1).sum();
+                if total < 1.0 - COVERAGE_TOLERANCE {
+                    let best = 1.0
+                        - target
+                            .cover
+                            .iter()
+                            .map(|&(_, probability)| 1.0 - probability)
+                            .product::<f64>();
+                    return Err(ModelError::UncoverableTarget {
+                        target: index,
+                        delta,
+                        best,
+                    });
+                }
+                requirements.push(requirement);
+                coverage_terms.push(terms);
+            }
+            Demand::ExactlyOne => {
+                if target.cover.is_empty() {
+                    return Err(ModelError::EmptyExactlyOne { target: index });
+                }
+                requirements.push(1.0);
+                coverage_terms.push(target.cover.iter().map(|&(node, _)| (node, 1.0)).collect());
+            }
+        }
+    }
+    Ok((requirements, coverage_terms))
+}
+
+/// Target `index`'s cover set: nodes in range, none twice, probabilities in
+/// `[0, 1]`.
+fn check_cover(target: &Target, index: usize, count: usize) -> Result<(), ModelError> {
+    let mut seen = vec![false; count];
+    for (position, &(node, probability)) in target.cover.iter().enumerate() {
+        check_node(node, count, &format!("targets[{index}].cover[{position}]"))?;
+        if seen[node] {
+            return Err(ModelError::DuplicateCover {
+                target: index,
+                node,
+            });
+        }
+        seen[node] = true;
+        if !(0.0..=1.0).contains(&probability) {
+            return Err(ModelError::InvalidNumber {
+                field: format!("targets[{index}].cover[{position}] probability"),
+                value: probability,
+                expected: "a probability in [0, 1]",
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Instance {
     /// Builds and validates an instance.
     ///
@@ -299,218 +547,22 @@ impl Instance {
         targets: Vec<Target>,
     ) -> Result<Self, ModelError> {
         let name = name.into();
+        check_nodes(&nodes, travel_weight)?;
         let count = nodes.len();
-        if count == 0 {
-            return Err(ModelError::NoNodes);
-        }
-        if count > MAX_NODES {
-            return Err(ModelError::TooManyNodes {
-                count,
-                limit: MAX_NODES,
-            });
-        }
-        if !travel_weight.is_finite() || travel_weight <= 0.0 {
-            return Err(ModelError::InvalidNumber {
-                field: "travel_weight".into(),
-                value: travel_weight,
-                expected: "a finite number > 0",
-            });
-        }
-        for (index, node) in nodes.iter().enumerate() {
-            check_finite_nonnegative(node.cost, || format!("nodes[{index}].cost"))?;
-            if let Some((x, y)) = node.position {
-                for (axis, value) in [("x", x), ("y", y)] {
-                    if !value.is_finite() {
-                        return Err(ModelError::InvalidNumber {
-                            field: format!("nodes[{index}].{axis}"),
-                            value,
-                            expected: "a finite coordinate",
-                        });
-                    }
-                }
-            }
-        }
-        let check_node = |node: usize, field: &str| -> Result<(), ModelError> {
-            if node >= count {
-                Err(ModelError::NodeOutOfRange {
-                    field: field.to_string(),
-                    node,
-                    count,
-                })
-            } else {
-                Ok(())
-            }
-        };
-        let route = match route {
-            RouteKind::Path { start, end } => {
-                check_node(start, "start")?;
-                check_node(end, "end")?;
-                if start == end {
-                    RouteKind::DepotTour { depot: start }
-                } else {
-                    route
-                }
-            }
-            RouteKind::DepotTour { depot } => {
-                check_node(depot, "start")?;
-                route
-            }
-            RouteKind::FreeTour => route,
-        };
-
+        let route = checked_route(route, count)?;
         let (matrix, distance_spec) = match distances {
-            Distances::Matrix(rows) => {
-                if rows.len() != count {
-                    return Err(ModelError::MatrixShape {
-                        row: None,
-                        found: rows.len(),
-                        expected: count,
-                    });
-                }
-                let mut matrix = vec![0.0; count * count];
-                for (row_index, row) in rows.iter().enumerate() {
-                    if row.len() != count {
-                        return Err(ModelError::MatrixShape {
-                            row: Some(row_index),
-                            found: row.len(),
-                            expected: count,
-                        });
-                    }
-                    for (column, &value) in row.iter().enumerate() {
-                        check_finite_nonnegative(value, || {
-                            format!("distance.matrix[{row_index}][{column}]")
-                        })?;
-                        matrix[row_index * count + column] = value;
-                    }
-                }
-                for row in 0..count {
-                    matrix[row * count + row] = 0.0;
-                    for column in row + 1..count {
-                        let forward = matrix[row * count + column];
-                        let backward = matrix[column * count + row];
-                        let scale = forward.abs().max(backward.abs());
-                        if (forward - backward).abs() > SYMMETRY_TOLERANCE * scale {
-                            return Err(ModelError::Asymmetric {
-                                row,
-                                column,
-                                forward,
-                                backward,
-                            });
-                        }
-                        let mean = 0.5 * (forward + backward);
-                        matrix[row * count + column] = mean;
-                        matrix[column * count + row] = mean;
-                    }
-                }
-                (matrix, DistanceSpec::Matrix)
-            }
-            Distances::Euclidean | Distances::Tsplib(_) => {
-                let mut positions = Vec::with_capacity(count);
-                for (index, node) in nodes.iter().enumerate() {
-                    match node.position {
-                        Some(position) => positions.push(position),
-                        None => return Err(ModelError::MissingPosition { node: index }),
-                    }
-                }
-                let (rule, spec) = match distances {
-                    Distances::Tsplib(rule) => (Some(rule), DistanceSpec::Tsplib(rule)),
-                    _ => (None, DistanceSpec::Euclidean),
-                };
-                let mut matrix = vec![0.0; count * count];
-                for row in 0..count {
-                    for column in row + 1..count {
-                        let value = match rule {
-                            Some(rule) => rule.distance(positions[row], positions[column]),
-                            None => {
-                                let dx = positions[row].0 - positions[column].0;
-                                let dy = positions[row].1 - positions[column].1;
-                                (dx * dx + dy * dy).sqrt()
-                            }
-                        };
-                        check_finite_nonnegative(value, || {
-                            format!("distance between nodes {row} and {column}")
-                        })?;
-                        matrix[row * count + column] = value;
-                        matrix[column * count + row] = value;
-                    }
-                }
-                (matrix, spec)
-            }
+            Distances::Matrix(rows) => (matrix_from_rows(&rows, count)?, DistanceSpec::Matrix),
+            Distances::Euclidean => (
+                matrix_from_positions(&nodes, None)?,
+                DistanceSpec::Euclidean,
+            ),
+            Distances::Tsplib(rule) => (
+                matrix_from_positions(&nodes, Some(rule))?,
+                DistanceSpec::Tsplib(rule),
+            ),
         };
-
-        // Every route's objective is at most the sum of all costs plus
-        // `count + 1` edges of the largest distance; it must stay finite.
-        let largest_distance = matrix.iter().copied().fold(0.0, f64::max);
-        let total_cost: f64 = nodes.iter().map(|node| node.cost).sum();
-        let worst_objective = total_cost + travel_weight * largest_distance * (count as f64 + 1.0);
-        if !worst_objective.is_finite() {
-            return Err(ModelError::ObjectiveOverflow {
-                total_cost,
-                travel_weight,
-                largest_distance,
-                edges: count + 1,
-            });
-        }
-
-        let mut requirements = Vec::with_capacity(targets.len());
-        let mut coverage_terms = Vec::with_capacity(targets.len());
-        for (index, target) in targets.iter().enumerate() {
-            let mut seen = vec![false; count];
-            for (position, &(node, probability)) in target.cover.iter().enumerate() {
-                check_node(node, &format!("targets[{index}].cover[{position}]"))?;
-                if seen[node] {
-                    return Err(ModelError::DuplicateCover {
-                        target: index,
-                        node,
-                    });
-                }
-                seen[node] = true;
-                if !(0.0..=1.0).contains(&probability) {
-                    return Err(ModelError::InvalidNumber {
-                        field: format!("targets[{index}].cover[{position}] probability"),
-                        value: probability,
-                        expected: "a probability in [0, 1]",
-                    });
-                }
-            }
-            match target.demand {
-                Demand::Probability(delta) => {
-                    if !(delta > 0.0 && delta <= 1.0) {
-                        return Err(ModelError::InvalidNumber {
-                            field: format!("targets[{index}].delta"),
-                            value: delta,
-                            expected: "a probability in (0, 1]",
-                        });
-                    }
-                    let requirement = -(-delta).ln_1p();
-                    let terms = normalised_coverage(&target.cover, requirement);
-                    let total: f64 = terms.iter().map(|entry| entry.1).sum();
-                    if total < 1.0 - COVERAGE_TOLERANCE {
-                        let best = 1.0
-                            - target
-                                .cover
-                                .iter()
-                                .map(|&(_, probability)| 1.0 - probability)
-                                .product::<f64>();
-                        return Err(ModelError::UncoverableTarget {
-                            target: index,
-                            delta,
-                            best,
-                        });
-                    }
-                    requirements.push(requirement);
-                    coverage_terms.push(terms);
-                }
-                Demand::ExactlyOne => {
-                    if target.cover.is_empty() {
-                        return Err(ModelError::EmptyExactlyOne { target: index });
-                    }
-                    requirements.push(1.0);
-                    coverage_terms
-                        .push(target.cover.iter().map(|&(node, _)| (node, 1.0)).collect());
-                }
-            }
-        }
+        let largest_distance = check_objective_bound(&nodes, travel_weight, &matrix)?;
+        let (requirements, coverage_terms) = coverage_rows(&targets, count)?;
         let largest_cost = nodes.iter().map(|node| node.cost).fold(0.0, f64::max);
         let objective_scale = match largest_cost.max(travel_weight * largest_distance) {
             scale if scale > 0.0 => scale,

@@ -38,7 +38,7 @@ pub enum FileFormat {
 /// The text without a leading UTF-8 byte order mark (U+FEFF), which some
 /// editors write at the start of a file. Every reader accepts one and
 /// ignores it; it changes no line number.
-pub fn without_byte_order_mark(text: &str) -> &str {
+pub(crate) fn without_byte_order_mark(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 

@@ -17,25 +17,30 @@
 //! # Method
 //!
 //! - **Dual simplex** (phase 2) with dual steepest-edge pricing
-//!   (Forrest and Goldfarb's update) and Harris' two-pass ratio test. A
-//!   nonbasic boxed column is placed at whichever bound makes its reduced
-//!   cost dual feasible, so after a bound change, an added row or an added
-//!   column the old basis is a dual feasible start.
+//!   (Forrest and Goldfarb's update) and a bound-flipping ratio test that
+//!   chooses the entering variable by Harris' two-pass rule. A nonbasic
+//!   boxed column is placed at whichever bound makes its reduced cost dual
+//!   feasible, so after a bound change, an added row or an added column the
+//!   old basis is a dual feasible start.
 //! - A nonbasic variable whose reduced cost asks for an infinite bound is put
 //!   at an **artificial bound** [`ARTIFICIAL_BOUND`] away; when the dual
 //!   simplex stops optimal with such a variable still there, a **primal
 //!   simplex** (phase 2, the basis is then primal feasible for the true
 //!   bounds) finishes the job.
 //! - An infeasibility claim is **verified** by a Farkas certificate over the
-//!   true bounds ([`DualSimplex::farkas_slope`]); a claim that fails the check is retried
-//!   from the slack basis once and otherwise reported as
+//!   true bounds ([`DualSimplex::farkas_slope`]); a claim that fails the
+//!   check is retried from the slack basis once and otherwise reported as
 //!   [`SimplexStatus::Numerical`].
 //! - **Basis factorisation**: the logical columns of the basis are unit
 //!   columns, so only the kernel (the rows whose logical is nonbasic times
-//!   the basic structural columns) is factorised, densely with partial
-//!   pivoting; updates are product-form etas, refactorised every
-//!   [`REFACTOR_INTERVAL`] pivots. A singular kernel is repaired by making
-//!   logicals basic.
+//!   the basic structural columns) is factorised, as a sparse LU: the
+//!   elimination (on a dense working copy) runs in Markowitz order (among
+//!   the few sparsest active columns, the pivot of least `(r - 1)(c - 1)`)
+//!   with threshold pivoting (a pivot is at least [`MARKOWITZ_THRESHOLD`] =
+//!   0.5 of the largest remaining entry of its column), and `L` and `U` are
+//!   stored packed, by row and by column, so that solves skip zeros. Updates
+//!   are product-form etas, refactorised every [`REFACTOR_INTERVAL`] pivots.
+//!   A singular kernel is repaired by making logicals basic.
 //!
 //! # Duals
 //!
@@ -350,6 +355,352 @@ enum Factorisation {
         dropped: Vec<usize>,
         unpivoted: Vec<usize>,
     },
+}
+
+/// The pivot row of the dual simplex over the structural columns, kept
+/// sparse: only the columns it touched are nonzero and reset.
+struct PivotRow {
+    /// Per column, its pivot-row entry `rho^T a_j`.
+    alpha: Vec<f64>,
+    /// The columns with a (possibly) nonzero entry.
+    touched: Vec<usize>,
+    is_touched: Vec<bool>,
+}
+
+impl PivotRow {
+    fn new(column_count: usize) -> Self {
+        PivotRow {
+            alpha: vec![0.0; column_count],
+            touched: Vec::new(),
+            is_touched: vec![false; column_count],
+        }
+    }
+
+    /// Recomputes the row as `rho^T A` over the rows' terms.
+    fn compute(&mut self, rows: &[Row], rho: &[f64]) {
+        for &column in &self.touched {
+            self.alpha[column] = 0.0;
+            self.is_touched[column] = false;
+        }
+        self.touched.clear();
+        for (row, &multiplier) in rho.iter().enumerate() {
+            if multiplier == 0.0 {
+                continue;
+            }
+            for &(column, coefficient) in &rows[row].terms {
+                self.alpha[column] += multiplier * coefficient;
+                if !self.is_touched[column] {
+                    self.is_touched[column] = true;
+                    self.touched.push(column);
+                }
+            }
+        }
+    }
+}
+
+/// The slope `sigma alpha` of a nonbasic variable in the dual ratio test,
+/// when the variable is a candidate to enter: not fixed, a pivot entry above
+/// [`PIVOT_TOLERANCE`], and a reduced cost that moves towards zero.
+fn ratio_slope(vars: &Vars, index: usize, alpha: f64, sigma: f64) -> Option<f64> {
+    if vars.lower[index] == vars.upper[index] {
+        return None;
+    }
+    let slope = sigma * alpha;
+    if slope.abs() <= PIVOT_TOLERANCE {
+        return None;
+    }
+    let eligible = match vars.state[index] {
+        State::Basic(_) => false,
+        State::Lower => slope < 0.0,
+        State::Upper => slope > 0.0,
+        State::Between => true,
+    };
+    eligible.then_some(slope)
+}
+
+impl Breakpoint {
+    /// The breakpoint of candidate `var` (entry `index` of `vars`) with
+    /// ratio-test slope `slope`.
+    fn new(vars: &Vars, index: usize, slope: f64, var: Var) -> Self {
+        let reduced = vars.reduced[index];
+        let relaxed = if slope < 0.0 {
+            reduced + DUAL_FEASIBILITY_TOLERANCE
+        } else {
+            reduced - DUAL_FEASIBILITY_TOLERANCE
+        };
+        let boxed = matches!(vars.state[index], State::Lower | State::Upper)
+            && vars.lower[index].is_finite()
+            && vars.upper[index].is_finite()
+            && !vars.artificial[index];
+        Breakpoint {
+            ratio: (reduced / -slope).max(0.0),
+            relaxed: relaxed / -slope,
+            magnitude: slope.abs(),
+            range: if boxed {
+                vars.upper[index] - vars.lower[index]
+            } else {
+                f64::INFINITY
+            },
+            var,
+        }
+    }
+}
+
+/// The bound-flipping ratio test: passes the breakpoints of boxed
+/// candidates (flipping them to their other bound) while the leaving row,
+/// `remaining` away from its bound, stays infeasible, then chooses the
+/// entering variable among the rest by Harris' rule. Returns the number of
+/// breakpoints passed (the flips, `breakpoints[..start]` in ratio order)
+/// and the index of the entering one; `None` when every breakpoint is
+/// passed (the row proves the LP infeasible).
+fn dual_ratio_test(breakpoints: &mut [Breakpoint], mut remaining: f64) -> Option<(usize, usize)> {
+    // Only the first breakpoints are usually passed: order a prefix and the
+    // rest only when the walk reaches it.
+    let by_ratio = |a: &Breakpoint, b: &Breakpoint| a.ratio.total_cmp(&b.ratio);
+    let mut ordered = breakpoints.len().min(BREAKPOINT_BATCH);
+    if ordered < breakpoints.len() {
+        breakpoints.select_nth_unstable_by(ordered, by_ratio);
+    }
+    breakpoints[..ordered].sort_unstable_by(by_ratio);
+    let mut start = 0;
+    while start < breakpoints.len() {
+        if start == ordered {
+            breakpoints[ordered..].sort_unstable_by(by_ratio);
+            ordered = breakpoints.len();
+        }
+        let point = &breakpoints[start];
+        let after = remaining - point.magnitude * point.range;
+        if !after.is_finite() || after <= PRIMAL_FEASIBILITY_TOLERANCE {
+            break;
+        }
+        remaining = after;
+        start += 1;
+    }
+    if start == breakpoints.len() {
+        return None;
+    }
+    let theta_max = breakpoints[start..]
+        .iter()
+        .map(|point| point.relaxed)
+        .fold(f64::INFINITY, f64::min);
+    let mut chosen = start;
+    // Every breakpoint from `start` on has a ratio at least that of `start`
+    // (the unordered tail lies above the ordered prefix).
+    for (index, point) in breakpoints.iter().enumerate().skip(start) {
+        if point.ratio <= theta_max && point.magnitude > breakpoints[chosen].magnitude {
+            chosen = index;
+        }
+    }
+    Some((start, chosen))
+}
+
+/// The kernel of a basis, gathered for factorisation.
+struct Kernel {
+    /// Model row -> basis position of its logical, when basic.
+    logical_position: Vec<Option<usize>>,
+    /// Kernel column -> basis position (a structural column).
+    positions: Vec<usize>,
+    /// Kernel row -> model row.
+    rows: Vec<usize>,
+    /// Kernel column -> model column.
+    columns: Vec<usize>,
+    /// Row-major `rows.len() x positions.len()`.
+    matrix: Vec<f64>,
+}
+
+/// Markowitz elimination with threshold pivoting on a dense working copy of
+/// a kernel: each step takes, among the few ([`MARKOWITZ_CANDIDATES`])
+/// active columns with the fewest nonzeros, the entry within
+/// [`MARKOWITZ_THRESHOLD`] of its column's largest that minimises
+/// `(row count - 1) (column count - 1)`, which keeps the factors sparse
+/// (most basis columns of these LPs have a handful of entries).
+struct Elimination {
+    height: usize,
+    width: usize,
+    /// Row-major `height x width`; its active part is the Schur complement.
+    matrix: Vec<f64>,
+    /// Nonzeros per row and per column of the active part.
+    row_count: Vec<usize>,
+    column_count: Vec<usize>,
+    row_active: Vec<bool>,
+    column_active: Vec<bool>,
+    /// Kernel row or column -> the step that pivoted it.
+    row_step: Vec<usize>,
+    column_step: Vec<usize>,
+    /// Step -> kernel row, and step -> kernel column.
+    permutation: Vec<usize>,
+    column_order: Vec<usize>,
+    /// Kernel columns found dependent, in the order found.
+    dropped: Vec<usize>,
+    /// `(kernel row, step, multiplier)` and `(step, kernel column, value)`.
+    lower_entries: Vec<(usize, usize, f64)>,
+    upper_entries: Vec<(usize, usize, f64)>,
+    /// The pivots, by step.
+    diagonal: Vec<f64>,
+    /// Scratch: the pivot row's active entries, the pivot column's active
+    /// rows, the candidate columns.
+    pivot_row: Vec<(usize, f64)>,
+    pivot_column: Vec<usize>,
+    candidates: Vec<usize>,
+}
+
+impl Elimination {
+    fn new(matrix: Vec<f64>, height: usize, width: usize) -> Self {
+        let mut row_count = vec![0usize; height];
+        let mut column_count = vec![0usize; width];
+        for row in 0..height {
+            for column in 0..width {
+                if matrix[row * width + column] != 0.0 {
+                    row_count[row] += 1;
+                    column_count[column] += 1;
+                }
+            }
+        }
+        Elimination {
+            height,
+            width,
+            matrix,
+            row_count,
+            column_count,
+            row_active: vec![true; height],
+            column_active: vec![true; width],
+            row_step: vec![usize::MAX; height],
+            column_step: vec![usize::MAX; width],
+            permutation: Vec::with_capacity(height),
+            column_order: Vec::with_capacity(width),
+            dropped: Vec::new(),
+            lower_entries: Vec::new(),
+            upper_entries: Vec::new(),
+            diagonal: Vec::with_capacity(height),
+            pivot_row: Vec::new(),
+            pivot_column: Vec::new(),
+            candidates: Vec::with_capacity(MARKOWITZ_CANDIDATES + 1),
+        }
+    }
+
+    /// Pivots until every row has a pivot or no active column is left;
+    /// columns without an acceptable pivot, and those left over, are
+    /// dropped as dependent.
+    fn run(&mut self) {
+        while self.permutation.len() < self.height {
+            self.collect_candidates();
+            if self.candidates.is_empty() {
+                break;
+            }
+            match self.choose_pivot() {
+                Some((row, column)) => self.pivot_on(row, column),
+                None => {
+                    // Every candidate column is (numerically) zero on the
+                    // active rows: dependent on the pivoted ones.
+                    for &column in &self.candidates {
+                        self.column_active[column] = false;
+                        self.dropped.push(column);
+                    }
+                }
+            }
+        }
+        for column in 0..self.width {
+            if self.column_active[column] {
+                self.dropped.push(column);
+            }
+        }
+    }
+
+    /// The active columns with the fewest nonzeros, fewest first.
+    fn collect_candidates(&mut self) {
+        self.candidates.clear();
+        for column in 0..self.width {
+            if !self.column_active[column] {
+                continue;
+            }
+            let position = self
+                .candidates
+                .iter()
+                .position(|&other| self.column_count[column] < self.column_count[other])
+                .unwrap_or(self.candidates.len());
+            if position < MARKOWITZ_CANDIDATES {
+                self.candidates.insert(position, column);
+                self.candidates.truncate(MARKOWITZ_CANDIDATES);
+            }
+        }
+    }
+
+    /// The acceptable entry of the candidate columns with the least
+    /// Markowitz cost (the first found on ties), as `(row, column)`.
+    fn choose_pivot(&self) -> Option<(usize, usize)> {
+        let (height, width) = (self.height, self.width);
+        let mut best: Option<(usize, usize, usize)> = None;
+        for &column in &self.candidates {
+            let largest = (0..height)
+                .filter(|&row| self.row_active[row])
+                .map(|row| self.matrix[row * width + column].abs())
+                .fold(0.0f64, f64::max);
+            if largest < SINGULARITY_TOLERANCE {
+                continue;
+            }
+            for row in (0..height).filter(|&row| self.row_active[row]) {
+                let value = self.matrix[row * width + column].abs();
+                if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
+                    continue;
+                }
+                let cost = (self.row_count[row] - 1) * (self.column_count[column] - 1);
+                if best.is_none_or(|(_, _, known)| cost < known) {
+                    best = Some((row, column, cost));
+                }
+            }
+        }
+        best.map(|(row, column, _)| (row, column))
+    }
+
+    /// One elimination step on the pivot `(pivot_at_row, pivot_at_column)`:
+    /// records the row of `U` and the column of `L`, and updates the Schur
+    /// complement and the nonzero counts.
+    fn pivot_on(&mut self, pivot_at_row: usize, pivot_at_column: usize) {
+        let (height, width) = (self.height, self.width);
+        let step = self.permutation.len();
+        self.permutation.push(pivot_at_row);
+        self.column_order.push(pivot_at_column);
+        self.row_step[pivot_at_row] = step;
+        self.column_step[pivot_at_column] = step;
+        self.row_active[pivot_at_row] = false;
+        self.column_active[pivot_at_column] = false;
+        let matrix = &mut self.matrix;
+        let pivot = matrix[pivot_at_row * width + pivot_at_column];
+        self.diagonal.push(pivot);
+        let column_active = &self.column_active;
+        self.pivot_row.clear();
+        self.pivot_row.extend(
+            (0..width)
+                .filter(|&column| column_active[column])
+                .map(|column| (column, matrix[pivot_at_row * width + column]))
+                .filter(|&(_, value)| value != 0.0),
+        );
+        for &(column, value) in &self.pivot_row {
+            self.upper_entries.push((step, column, value));
+            self.column_count[column] -= 1;
+        }
+        let row_active = &self.row_active;
+        self.pivot_column.clear();
+        self.pivot_column.extend(
+            (0..height)
+                .filter(|&row| row_active[row])
+                .filter(|&row| matrix[row * width + pivot_at_column] != 0.0),
+        );
+        for &row in &self.pivot_column {
+            let factor = matrix[row * width + pivot_at_column] / pivot;
+            matrix[row * width + pivot_at_column] = 0.0;
+            self.row_count[row] -= 1;
+            self.lower_entries.push((row, step, factor));
+            for &(column, above) in &self.pivot_row {
+                let entry = &mut matrix[row * width + column];
+                if *entry == 0.0 {
+                    self.row_count[row] += 1;
+                    self.column_count[column] += 1;
+                }
+                *entry -= factor * above;
+            }
+        }
+    }
 }
 
 /// A breakpoint of the dual ratio test.
@@ -943,184 +1294,38 @@ impl DualSimplex {
 
     // ----- factorisation ---------------------------------------------------
 
+    /// Factorises the basis: gathers the kernel, eliminates it in Markowitz
+    /// order with threshold pivoting, and packs the factors; or names the
+    /// dependent basis positions and the rows left without a pivot.
     fn factorise(&self) -> Factorisation {
-        let row_count = self.rows.len();
-        let mut logical_position = vec![None; row_count];
-        let mut kernel_positions = Vec::new();
-        for (position, &var) in self.basis.iter().enumerate() {
-            match var {
-                Var::Logical(row) => logical_position[row] = Some(position),
-                Var::Column(_) => kernel_positions.push(position),
-            }
-        }
-        let kernel_rows: Vec<usize> = (0..row_count)
-            .filter(|&row| logical_position[row].is_none())
-            .collect();
-        let mut row_in_kernel = vec![None; row_count];
-        for (index, &row) in kernel_rows.iter().enumerate() {
-            row_in_kernel[row] = Some(index);
-        }
-        let height = kernel_rows.len();
-        let width = kernel_positions.len();
-        // Row-major height x width.
-        let mut matrix = vec![0.0; height * width];
-        for (column_index, &position) in kernel_positions.iter().enumerate() {
-            let Var::Column(column) = self.basis[position] else {
-                unreachable!("kernel positions hold structural columns");
-            };
-            for &(row, coefficient) in &self.columns[column] {
-                if let Some(kernel_row) = row_in_kernel[row] {
-                    matrix[kernel_row * width + column_index] = coefficient;
-                }
-            }
-        }
-        let kernel_columns: Vec<usize> = kernel_positions
-            .iter()
-            .map(|&position| match self.basis[position] {
-                Var::Column(column) => column,
-                Var::Logical(_) => unreachable!("kernel positions hold structural columns"),
-            })
-            .collect();
-        // Markowitz elimination with threshold pivoting on a dense working
-        // copy: each step takes, among the few active columns with the
-        // fewest nonzeros, the entry within MARKOWITZ_THRESHOLD of its
-        // column's largest that minimises (row count - 1) (column count - 1),
-        // which keeps the factors sparse (most basis columns of these LPs
-        // have a handful of entries).
-        let mut row_count = vec![0usize; height];
-        let mut column_count = vec![0usize; width];
-        for row in 0..height {
-            for column in 0..width {
-                if matrix[row * width + column] != 0.0 {
-                    row_count[row] += 1;
-                    column_count[column] += 1;
-                }
-            }
-        }
-        let mut row_active = vec![true; height];
-        let mut column_active = vec![true; width];
-        let mut row_step = vec![usize::MAX; height];
-        let mut column_step = vec![usize::MAX; width];
-        let mut permutation: Vec<usize> = Vec::with_capacity(height);
-        let mut column_order: Vec<usize> = Vec::with_capacity(width);
-        let mut dropped = Vec::new();
-        // (kernel row, step, multiplier) and (step, kernel column, value).
-        let mut lower_entries: Vec<(usize, usize, f64)> = Vec::new();
-        let mut upper_entries: Vec<(usize, usize, f64)> = Vec::new();
-        let mut diagonal_by_step: Vec<f64> = Vec::with_capacity(height);
-        let mut pivot_row: Vec<(usize, f64)> = Vec::new();
-        let mut pivot_column: Vec<usize> = Vec::new();
-        let mut candidates: Vec<usize> = Vec::with_capacity(MARKOWITZ_CANDIDATES + 1);
-        loop {
-            if permutation.len() == height {
-                break;
-            }
-            // The active columns with the fewest nonzeros.
-            candidates.clear();
-            for column in (0..width).filter(|&column| column_active[column]) {
-                let position = candidates
-                    .iter()
-                    .position(|&other| column_count[column] < column_count[other])
-                    .unwrap_or(candidates.len());
-                if position < MARKOWITZ_CANDIDATES {
-                    candidates.insert(position, column);
-                    candidates.truncate(MARKOWITZ_CANDIDATES);
-                }
-            }
-            if candidates.is_empty() {
-                break;
-            }
-            let mut best: Option<(usize, usize, usize)> = None;
-            for &column in &candidates {
-                let largest = (0..height)
-                    .filter(|&row| row_active[row])
-                    .map(|row| matrix[row * width + column].abs())
-                    .fold(0.0f64, f64::max);
-                if largest < SINGULARITY_TOLERANCE {
-                    continue;
-                }
-                for row in (0..height).filter(|&row| row_active[row]) {
-                    let value = matrix[row * width + column].abs();
-                    if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
-                        continue;
-                    }
-                    let cost = (row_count[row] - 1) * (column_count[column] - 1);
-                    if best.is_none_or(|(_, _, known)| cost < known) {
-                        best = Some((row, column, cost));
-                    }
-                }
-            }
-            let Some((pivot_at_row, pivot_at_column, _)) = best else {
-                // Every candidate column is (numerically) zero on the
-                // active rows: dependent on the pivoted ones.
-                for &column in &candidates {
-                    column_active[column] = false;
-                    dropped.push(kernel_positions[column]);
-                }
-                continue;
-            };
-            let step = permutation.len();
-            permutation.push(pivot_at_row);
-            column_order.push(pivot_at_column);
-            row_step[pivot_at_row] = step;
-            column_step[pivot_at_column] = step;
-            row_active[pivot_at_row] = false;
-            column_active[pivot_at_column] = false;
-            let pivot = matrix[pivot_at_row * width + pivot_at_column];
-            diagonal_by_step.push(pivot);
-            pivot_row.clear();
-            pivot_row.extend(
-                (0..width)
-                    .filter(|&column| column_active[column])
-                    .map(|column| (column, matrix[pivot_at_row * width + column]))
-                    .filter(|&(_, value)| value != 0.0),
-            );
-            for &(column, value) in &pivot_row {
-                upper_entries.push((step, column, value));
-                column_count[column] -= 1;
-            }
-            pivot_column.clear();
-            pivot_column.extend(
-                (0..height)
-                    .filter(|&row| row_active[row])
-                    .filter(|&row| matrix[row * width + pivot_at_column] != 0.0),
-            );
-            for &row in &pivot_column {
-                let factor = matrix[row * width + pivot_at_column] / pivot;
-                matrix[row * width + pivot_at_column] = 0.0;
-                row_count[row] -= 1;
-                lower_entries.push((row, step, factor));
-                for &(column, above) in &pivot_row {
-                    let entry = &mut matrix[row * width + column];
-                    if *entry == 0.0 {
-                        row_count[row] += 1;
-                        column_count[column] += 1;
-                    }
-                    *entry -= factor * above;
-                }
-            }
-        }
-        for column in (0..width).filter(|&column| column_active[column]) {
-            dropped.push(kernel_positions[column]);
-        }
-        let slot = permutation.len();
-        if !dropped.is_empty() || slot < height {
+        let kernel = self.kernel();
+        let height = kernel.rows.len();
+        let width = kernel.positions.len();
+        let mut elimination = Elimination::new(kernel.matrix, height, width);
+        elimination.run();
+        if !elimination.dropped.is_empty() || elimination.permutation.len() < height {
+            let dropped = elimination
+                .dropped
+                .iter()
+                .map(|&column| kernel.positions[column])
+                .collect();
             let unpivoted = (0..height)
-                .filter(|&row| row_active[row])
-                .map(|kernel_row| kernel_rows[kernel_row])
+                .filter(|&row| elimination.row_active[row])
+                .map(|kernel_row| kernel.rows[kernel_row])
                 .collect();
             return Factorisation::Singular { dropped, unpivoted };
         }
         // In step order: L below the diagonal, U above it.
-        let lower: Vec<(usize, usize, f64)> = lower_entries
+        let lower: Vec<(usize, usize, f64)> = elimination
+            .lower_entries
             .into_iter()
-            .map(|(row, step, value)| (row_step[row], step, value))
+            .map(|(row, step, value)| (elimination.row_step[row], step, value))
             .collect();
-        let upper: Vec<(usize, usize, f64)> = upper_entries
+        let upper: Vec<(usize, usize, f64)> = elimination
+            .upper_entries
             .into_iter()
-            .map(|(step, column, value)| (step, column_step[column], value))
+            .map(|(step, column, value)| (step, elimination.column_step[column], value))
             .collect();
-        let diagonal = diagonal_by_step;
         let transpose = |triplets: &[(usize, usize, f64)]| -> Vec<(usize, usize, f64)> {
             triplets
                 .iter()
@@ -1131,7 +1336,9 @@ impl DualSimplex {
         let upper_by_row = Packed::from_triplets(height, &upper);
         let lower_by_column = Packed::from_triplets(height, &transpose(&lower));
         let upper_by_column = Packed::from_triplets(height, &transpose(&upper));
-        let logical_entries = kernel_columns
+        let logical_position = kernel.logical_position;
+        let logical_entries = kernel
+            .columns
             .iter()
             .map(|&column| {
                 self.columns[column]
@@ -1146,15 +1353,59 @@ impl DualSimplex {
             lower_by_row,
             upper_by_column,
             upper_by_row,
-            diagonal,
-            kernel_rows,
-            kernel_positions,
+            diagonal: elimination.diagonal,
+            kernel_rows: kernel.rows,
+            kernel_positions: kernel.positions,
             logical_position,
-            permutation,
-            column_order,
+            permutation: elimination.permutation,
+            column_order: elimination.column_order,
             etas: Vec::new(),
             logical_entries,
         }))
+    }
+
+    /// The kernel of the basis: the rows whose logical is nonbasic times the
+    /// basic structural columns, densely.
+    fn kernel(&self) -> Kernel {
+        let row_count = self.rows.len();
+        let mut logical_position = vec![None; row_count];
+        let mut positions = Vec::new();
+        for (position, &var) in self.basis.iter().enumerate() {
+            match var {
+                Var::Logical(row) => logical_position[row] = Some(position),
+                Var::Column(_) => positions.push(position),
+            }
+        }
+        let rows: Vec<usize> = (0..row_count)
+            .filter(|&row| logical_position[row].is_none())
+            .collect();
+        let mut row_in_kernel = vec![None; row_count];
+        for (index, &row) in rows.iter().enumerate() {
+            row_in_kernel[row] = Some(index);
+        }
+        let columns: Vec<usize> = positions
+            .iter()
+            .map(|&position| match self.basis[position] {
+                Var::Column(column) => column,
+                Var::Logical(_) => unreachable!("kernel positions hold structural columns"),
+            })
+            .collect();
+        let width = positions.len();
+        let mut matrix = vec![0.0; rows.len() * width];
+        for (column_index, &column) in columns.iter().enumerate() {
+            for &(row, coefficient) in &self.columns[column] {
+                if let Some(kernel_row) = row_in_kernel[row] {
+                    matrix[kernel_row * width + column_index] = coefficient;
+                }
+            }
+        }
+        Kernel {
+            logical_position,
+            positions,
+            rows,
+            columns,
+            matrix,
+        }
     }
 
     /// Factorises the basis, repairing it when singular. Returns whether the
@@ -1570,11 +1821,7 @@ impl DualSimplex {
 
     /// The dual simplex from a dual feasible basis.
     fn dual_phase(&mut self) -> Phase {
-        let column_count = self.costs.len();
-        let mut row_alpha = vec![0.0; column_count];
-        // The columns with a (possibly) nonzero pivot-row entry.
-        let mut touched: Vec<usize> = Vec::new();
-        let mut is_touched = vec![false; column_count];
+        let mut pivot_row = PivotRow::new(self.costs.len());
         let mut retried_consistency = false;
         loop {
             if self.iterations >= self.iteration_limit {
@@ -1584,26 +1831,7 @@ impl DualSimplex {
                 return Phase::Stopped;
             }
             self.maybe_refactor();
-            // Pricing: the largest scaled primal infeasibility.
-            let mut leaving = None;
-            let mut best_score = 0.0;
-            for (position, &var) in self.basis.iter().enumerate() {
-                let (lower, upper) = self.bounds_of(var);
-                let value = self.value(var);
-                let infeasibility = if value < lower - PRIMAL_FEASIBILITY_TOLERANCE {
-                    lower - value
-                } else if value > upper + PRIMAL_FEASIBILITY_TOLERANCE {
-                    value - upper
-                } else {
-                    continue;
-                };
-                let score = infeasibility * infeasibility / self.weights[position];
-                if score > best_score {
-                    best_score = score;
-                    leaving = Some(position);
-                }
-            }
-            let Some(position) = leaving else {
+            let Some(position) = self.dual_pricing() else {
                 return Phase::Optimal;
             };
             let leaving_var = self.basis[position];
@@ -1617,134 +1845,24 @@ impl DualSimplex {
             let mut unit = vec![0.0; self.basis.len()];
             unit[position] = 1.0;
             let rho = self.btran(&unit);
-            // The pivot row over the columns.
-            for &column in &touched {
-                row_alpha[column] = 0.0;
-                is_touched[column] = false;
-            }
-            touched.clear();
-            for (row, &multiplier) in rho.iter().enumerate() {
-                if multiplier == 0.0 {
-                    continue;
-                }
-                for &(column, coefficient) in &self.rows[row].terms {
-                    row_alpha[column] += multiplier * coefficient;
-                    if !is_touched[column] {
-                        is_touched[column] = true;
-                        touched.push(column);
-                    }
-                }
-            }
-            let logical_alpha = |row: usize| -rho[row];
-            // Bound-flipping ratio test: pass the breakpoints of boxed
-            // candidates (flipping them to their other bound) while the
-            // leaving row stays infeasible, then choose the entering
-            // variable among the rest by Harris' rule.
-            let candidate = |vars: &Vars, index: usize, alpha: f64| -> Option<f64> {
-                if vars.lower[index] == vars.upper[index] {
-                    return None;
-                }
-                let slope = sigma * alpha;
-                if slope.abs() <= PIVOT_TOLERANCE {
-                    return None;
-                }
-                let eligible = match vars.state[index] {
-                    State::Basic(_) => false,
-                    State::Lower => slope < 0.0,
-                    State::Upper => slope > 0.0,
-                    State::Between => true,
-                };
-                eligible.then_some(slope)
-            };
-            let breakpoint = |vars: &Vars, index: usize, slope: f64, var: Var| -> Breakpoint {
-                let reduced = vars.reduced[index];
-                let relaxed = if slope < 0.0 {
-                    reduced + DUAL_FEASIBILITY_TOLERANCE
-                } else {
-                    reduced - DUAL_FEASIBILITY_TOLERANCE
-                };
-                let boxed = matches!(vars.state[index], State::Lower | State::Upper)
-                    && vars.lower[index].is_finite()
-                    && vars.upper[index].is_finite()
-                    && !vars.artificial[index];
-                Breakpoint {
-                    ratio: (reduced / -slope).max(0.0),
-                    relaxed: relaxed / -slope,
-                    magnitude: slope.abs(),
-                    range: if boxed {
-                        vars.upper[index] - vars.lower[index]
-                    } else {
-                        f64::INFINITY
-                    },
-                    var,
-                }
-            };
-            let mut breakpoints: Vec<Breakpoint> = Vec::new();
-            for &column in &touched {
-                if let Some(slope) = candidate(&self.structural, column, row_alpha[column]) {
-                    breakpoints.push(breakpoint(
-                        &self.structural,
-                        column,
-                        slope,
-                        Var::Column(column),
-                    ));
-                }
-            }
-            for row in 0..self.rows.len() {
-                if let Some(slope) = candidate(&self.logical, row, logical_alpha(row)) {
-                    breakpoints.push(breakpoint(&self.logical, row, slope, Var::Logical(row)));
-                }
-            }
-            // Only the first breakpoints are usually passed: order a prefix
-            // and the rest only when the walk reaches it.
-            let by_ratio = |a: &Breakpoint, b: &Breakpoint| a.ratio.total_cmp(&b.ratio);
-            let mut ordered = breakpoints.len().min(BREAKPOINT_BATCH);
-            if ordered < breakpoints.len() {
-                breakpoints.select_nth_unstable_by(ordered, by_ratio);
-            }
-            breakpoints[..ordered].sort_unstable_by(by_ratio);
-            let mut remaining = if to_lower {
+            pivot_row.compute(&self.rows, &rho);
+            let mut breakpoints = self.dual_breakpoints(&pivot_row, &rho, sigma);
+            let remaining = if to_lower {
                 lower - self.value(leaving_var)
             } else {
                 self.value(leaving_var) - upper
             };
-            let mut start = 0;
-            while start < breakpoints.len() {
-                if start == ordered {
-                    breakpoints[ordered..].sort_unstable_by(by_ratio);
-                    ordered = breakpoints.len();
-                }
-                let point = &breakpoints[start];
-                let after = remaining - point.magnitude * point.range;
-                if !after.is_finite() || after <= PRIMAL_FEASIBILITY_TOLERANCE {
-                    break;
-                }
-                remaining = after;
-                start += 1;
-            }
-            if start == breakpoints.len() {
+            let Some((start, chosen)) = dual_ratio_test(&mut breakpoints, remaining) else {
                 let ray: Vec<f64> = rho.iter().map(|value| -sigma * value).collect();
                 return Phase::Infeasible { row_ray: ray };
-            }
-            let theta_max = breakpoints[start..]
-                .iter()
-                .map(|point| point.relaxed)
-                .fold(f64::INFINITY, f64::min);
-            let mut chosen = start;
-            // Every breakpoint from `start` on has a ratio at least that of
-            // `start` (the unordered tail lies above the ordered prefix).
-            for (index, point) in breakpoints.iter().enumerate().skip(start) {
-                if point.ratio <= theta_max && point.magnitude > breakpoints[chosen].magnitude {
-                    chosen = index;
-                }
-            }
+            };
             let entering = breakpoints[chosen].var;
             let theta = breakpoints[chosen].ratio;
             let flips: Vec<Var> = breakpoints[..start].iter().map(|point| point.var).collect();
             let alpha = self.ftran(&self.dense_column(entering));
             let pivot_from_row = match entering {
-                Var::Column(column) => row_alpha[column],
-                Var::Logical(row) => logical_alpha(row),
+                Var::Column(column) => pivot_row.alpha[column],
+                Var::Logical(row) => -rho[row],
             };
             let pivot = alpha[position];
             if (pivot - pivot_from_row).abs() > PIVOT_CONSISTENCY_TOLERANCE * (1.0 + pivot.abs())
@@ -1760,50 +1878,10 @@ impl DualSimplex {
             }
             retried_consistency = false;
             let tau = self.ftran(&rho);
-            // Dual update.
             let step = sigma * theta;
-            if step != 0.0 {
-                for &column in &touched {
-                    if !matches!(self.structural.state[column], State::Basic(_)) {
-                        self.structural.reduced[column] += step * row_alpha[column];
-                    }
-                }
-                for row in 0..self.rows.len() {
-                    if !matches!(self.logical.state[row], State::Basic(_)) {
-                        self.logical.reduced[row] += step * logical_alpha(row);
-                    }
-                }
-            }
+            self.update_reduced_costs(step, &pivot_row, &rho);
             // Bound flips, then the primal step.
-            if !flips.is_empty() {
-                let mut moved = vec![0.0; self.rows.len()];
-                for &var in &flips {
-                    let (vars, at) = self.vars_mut(var);
-                    let (state, value) = if vars.state[at] == State::Lower {
-                        (State::Upper, vars.upper[at])
-                    } else {
-                        (State::Lower, vars.lower[at])
-                    };
-                    let change = value - vars.value[at];
-                    vars.state[at] = state;
-                    vars.value[at] = value;
-                    match var {
-                        Var::Column(column) => {
-                            for &(row, coefficient) in &self.columns[column] {
-                                moved[row] += coefficient * change;
-                            }
-                        }
-                        Var::Logical(row) => moved[row] -= change,
-                    }
-                }
-                let shift = self.ftran(&moved);
-                for (index, &var) in self.basis.clone().iter().enumerate() {
-                    if shift[index] != 0.0 {
-                        let (vars, at) = self.vars_mut(var);
-                        vars.value[at] -= shift[index];
-                    }
-                }
-            }
+            self.flip_bounds(&flips);
             let delta = (self.value(leaving_var) - target) / pivot;
             for (index, &var) in self.basis.clone().iter().enumerate() {
                 if alpha[index] != 0.0 {
@@ -1815,17 +1893,7 @@ impl DualSimplex {
                 let (vars, at) = self.vars_mut(entering);
                 vars.value[at] += delta;
             }
-            // Dual steepest-edge weights.
-            let leaving_weight: f64 = rho.iter().map(|value| value * value).sum();
-            for (index, weight) in self.weights.iter_mut().enumerate() {
-                if index == position || alpha[index] == 0.0 {
-                    continue;
-                }
-                let ratio = alpha[index] / pivot;
-                *weight = (*weight + ratio * (ratio * leaving_weight - 2.0 * tau[index]))
-                    .max(MINIMUM_WEIGHT);
-            }
-            self.weights[position] = (leaving_weight / (pivot * pivot)).max(MINIMUM_WEIGHT);
+            self.update_dual_weights(position, &alpha, &rho, &tau);
             {
                 let (vars, at) = self.vars_mut(leaving_var);
                 vars.value[at] = target;
@@ -1836,6 +1904,130 @@ impl DualSimplex {
             self.pivot(position, entering, &alpha);
             self.iterations += 1;
         }
+    }
+
+    /// Dual pricing: the basis position with the largest scaled primal
+    /// infeasibility (squared, over its steepest-edge weight), if any.
+    fn dual_pricing(&self) -> Option<usize> {
+        let mut leaving = None;
+        let mut best_score = 0.0;
+        for (position, &var) in self.basis.iter().enumerate() {
+            let (lower, upper) = self.bounds_of(var);
+            let value = self.value(var);
+            let infeasibility = if value < lower - PRIMAL_FEASIBILITY_TOLERANCE {
+                lower - value
+            } else if value > upper + PRIMAL_FEASIBILITY_TOLERANCE {
+                value - upper
+            } else {
+                continue;
+            };
+            let score = infeasibility * infeasibility / self.weights[position];
+            if score > best_score {
+                best_score = score;
+                leaving = Some(position);
+            }
+        }
+        leaving
+    }
+
+    /// The breakpoints of the dual ratio test over the pivot row (the
+    /// logical entries are `-rho`), for a leaving row moving in direction
+    /// `sigma`.
+    fn dual_breakpoints(&self, pivot_row: &PivotRow, rho: &[f64], sigma: f64) -> Vec<Breakpoint> {
+        let mut breakpoints: Vec<Breakpoint> = Vec::new();
+        for &column in &pivot_row.touched {
+            if let Some(slope) =
+                ratio_slope(&self.structural, column, pivot_row.alpha[column], sigma)
+            {
+                breakpoints.push(Breakpoint::new(
+                    &self.structural,
+                    column,
+                    slope,
+                    Var::Column(column),
+                ));
+            }
+        }
+        for row in 0..self.rows.len() {
+            if let Some(slope) = ratio_slope(&self.logical, row, -rho[row], sigma) {
+                breakpoints.push(Breakpoint::new(
+                    &self.logical,
+                    row,
+                    slope,
+                    Var::Logical(row),
+                ));
+            }
+        }
+        breakpoints
+    }
+
+    /// The dual update: the nonbasic reduced costs move by `step` times the
+    /// pivot row.
+    fn update_reduced_costs(&mut self, step: f64, pivot_row: &PivotRow, rho: &[f64]) {
+        if step == 0.0 {
+            return;
+        }
+        for &column in &pivot_row.touched {
+            if !matches!(self.structural.state[column], State::Basic(_)) {
+                self.structural.reduced[column] += step * pivot_row.alpha[column];
+            }
+        }
+        for row in 0..self.rows.len() {
+            if !matches!(self.logical.state[row], State::Basic(_)) {
+                self.logical.reduced[row] += step * -rho[row];
+            }
+        }
+    }
+
+    /// Moves the boxed nonbasic variables `flips` to their other bound and
+    /// shifts the basic values to match.
+    fn flip_bounds(&mut self, flips: &[Var]) {
+        if flips.is_empty() {
+            return;
+        }
+        let mut moved = vec![0.0; self.rows.len()];
+        for &var in flips {
+            let (vars, at) = self.vars_mut(var);
+            let (state, value) = if vars.state[at] == State::Lower {
+                (State::Upper, vars.upper[at])
+            } else {
+                (State::Lower, vars.lower[at])
+            };
+            let change = value - vars.value[at];
+            vars.state[at] = state;
+            vars.value[at] = value;
+            match var {
+                Var::Column(column) => {
+                    for &(row, coefficient) in &self.columns[column] {
+                        moved[row] += coefficient * change;
+                    }
+                }
+                Var::Logical(row) => moved[row] -= change,
+            }
+        }
+        let shift = self.ftran(&moved);
+        for (index, &var) in self.basis.clone().iter().enumerate() {
+            if shift[index] != 0.0 {
+                let (vars, at) = self.vars_mut(var);
+                vars.value[at] -= shift[index];
+            }
+        }
+    }
+
+    /// Forrest and Goldfarb's update of the dual steepest-edge weights for
+    /// a pivot at `position` with entering column `alpha`, `rho` the
+    /// leaving row of the inverse and `tau = B^-1 rho`.
+    fn update_dual_weights(&mut self, position: usize, alpha: &[f64], rho: &[f64], tau: &[f64]) {
+        let pivot = alpha[position];
+        let leaving_weight: f64 = rho.iter().map(|value| value * value).sum();
+        for (index, weight) in self.weights.iter_mut().enumerate() {
+            if index == position || alpha[index] == 0.0 {
+                continue;
+            }
+            let ratio = alpha[index] / pivot;
+            *weight =
+                (*weight + ratio * (ratio * leaving_weight - 2.0 * tau[index])).max(MINIMUM_WEIGHT);
+        }
+        self.weights[position] = (leaving_weight / (pivot * pivot)).max(MINIMUM_WEIGHT);
     }
 
     /// The primal simplex from a primal feasible basis (used after the
