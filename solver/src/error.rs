@@ -99,6 +99,17 @@ pub enum ModelError {
         /// The limit.
         limit: usize,
     },
+    /// The dense distance matrix of this many nodes needs more memory than
+    /// the system has available (checked before it is allocated).
+    #[error("the {count} nodes need a {bytes}-byte distance matrix, more than the {available} bytes available")]
+    MatrixTooLarge {
+        /// Number of nodes.
+        count: usize,
+        /// Bytes the matrix needs.
+        bytes: u64,
+        /// Bytes the system has available.
+        available: u64,
+    },
     /// A number that is NaN, infinite or out of its range.
     #[error("{field} = {shown} is invalid: expected {expected}", shown = display_number(*value))]
     InvalidNumber {

@@ -47,6 +47,11 @@ pub const NEGLIGIBLE_COVERAGE: f64 = COVERAGE_TOLERANCE / 10.0;
 /// that size is allocated.
 pub const MAX_NODES: usize = 20_000;
 
+/// A distance matrix larger than this is checked against the memory the
+/// system has available before it is allocated
+/// ([`ModelError::MatrixTooLarge`]); smaller ones are allocated directly.
+pub const MATRIX_CHECK_BYTES: u64 = 64 * 1024 * 1024;
+
 /// How the route starts and ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RouteKind {
@@ -279,6 +284,28 @@ fn check_finite_nonnegative(value: f64, field: impl Fn() -> String) -> Result<()
 }
 
 /// The node count, the travel weight, and every node's cost and position.
+/// Refuses a dense distance matrix of `count` nodes that needs more than
+/// the memory `available` reports, before it is allocated (more than the
+/// system can give would abort the process instead of failing). Matrices up
+/// to [`MATRIX_CHECK_BYTES`] are not checked.
+fn check_matrix_memory(
+    count: usize,
+    available: impl FnOnce() -> Option<u64>,
+) -> Result<(), ModelError> {
+    let bytes = (count as u64).pow(2) * std::mem::size_of::<f64>() as u64;
+    if bytes <= MATRIX_CHECK_BYTES {
+        return Ok(());
+    }
+    match available() {
+        Some(available) if bytes > available => Err(ModelError::MatrixTooLarge {
+            count,
+            bytes,
+            available,
+        }),
+        _ => Ok(()),
+    }
+}
+
 fn check_nodes(nodes: &[Node], travel_weight: f64) -> Result<(), ModelError> {
     let count = nodes.len();
     if count == 0 {
@@ -290,6 +317,7 @@ fn check_nodes(nodes: &[Node], travel_weight: f64) -> Result<(), ModelError> {
             limit: MAX_NODES,
         });
     }
+    check_matrix_memory(count, crate::limits::available_memory)?;
     if !travel_weight.is_finite() || travel_weight <= 0.0 {
         return Err(ModelError::InvalidNumber {
             field: "travel_weight".into(),
@@ -842,4 +870,28 @@ fn normalised_coverage(cover: &[(usize, f64)], requirement: f64) -> Vec<(usize, 
     let mut flags = keep.iter();
     terms.retain(|_| *flags.next().unwrap_or(&true));
     terms
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_matrix_larger_than_the_memory_available_is_refused_before_it_is_made() {
+        // 10,000 nodes: an 800 MB matrix.
+        let error = check_matrix_memory(10_000, || Some(500_000_000)).expect_err("too large");
+        assert_eq!(
+            error,
+            ModelError::MatrixTooLarge {
+                count: 10_000,
+                bytes: 800_000_000,
+                available: 500_000_000
+            }
+        );
+        assert!(error.to_string().contains("10000 nodes"), "{error}");
+        assert!(check_matrix_memory(10_000, || Some(900_000_000)).is_ok());
+        assert!(check_matrix_memory(10_000, || None).is_ok());
+        // Small matrices are not checked at all.
+        assert!(check_matrix_memory(100, || Some(0)).is_ok());
+    }
 }
