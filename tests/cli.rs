@@ -259,3 +259,24 @@ fn bench_keeps_the_readme_command_working() {
         "{stdout}"
     );
 }
+
+/// The command line: `--node-limit 1` processes the root (its LP runs and
+/// its bound is reported), and a root that proves the optimum says so.
+#[test]
+fn the_command_line_node_limit_of_one_solves_the_root() {
+    let output = covertour()
+        .args(["solve", "--json", "--no-enumeration", "--node-limit", "1"])
+        .arg(instance("tiny-path.json"))
+        .output()
+        .unwrap();
+    assert_succeeded(&output);
+    let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(solution["stats"]["nodes"], 1);
+    assert!(solution["stats"]["lp_solves"].as_u64().unwrap() >= 1);
+    assert!(solution["bound"].as_f64().is_some(), "{solution}");
+    assert_eq!(solution["stats"]["unreliable_solves"], 0);
+    assert!(solution["stats"]["backend_switches"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+}

@@ -355,34 +355,6 @@ fn a_formulation_larger_than_the_memory_limit_is_not_built() {
     assert!(clock.elapsed().as_secs_f64() < 5.0);
 }
 
-/// The command line: `--node-limit 1` processes the root (its LP runs and
-/// its bound is reported), and a root that proves the optimum says so.
-#[test]
-fn the_command_line_node_limit_of_one_solves_the_root() {
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_covertour"))
-        .args(["solve", "--json", "--no-enumeration", "--node-limit", "1"])
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/instances/tiny-path.json"
-        ))
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
-    assert_eq!(solution["stats"]["nodes"], 1);
-    assert!(solution["stats"]["lp_solves"].as_u64().unwrap() >= 1);
-    assert!(solution["bound"].as_f64().is_some(), "{solution}");
-    assert_eq!(solution["stats"]["unreliable_solves"], 0);
-    assert!(solution["stats"]["backend_switches"]
-        .as_array()
-        .unwrap()
-        .is_empty());
-}
-
 /// An interrupt raised while the enumeration runs stops it with status
 /// `Interrupted` (the enumeration looks at the flag as it looks at the
 /// clock), keeping the incumbent.
