@@ -280,3 +280,105 @@ fn the_command_line_node_limit_of_one_solves_the_root() {
         .unwrap()
         .is_empty());
 }
+
+/// The solve log reads like an OR solver's: a header with the non-default
+/// settings, a progress table, a summary with the gap and the per-plugin
+/// statistics, and no Rust debug text.
+#[test]
+fn the_solve_log_has_a_header_a_table_and_a_summary() {
+    let output = covertour()
+        .args(["solve", "--time-limit", "30", "--no-enumeration"])
+        .arg(instance("reference/tsplib/st70.tsp"))
+        .output()
+        .unwrap();
+    assert_succeeded(&output);
+    let log = String::from_utf8_lossy(&output.stderr);
+    assert!(log.starts_with("covertour st70: 70 nodes"), "{log}");
+    assert!(
+        log.contains("settings: enumeration_budget = 0, time_limit = 30 s"),
+        "{log}"
+    );
+    for column in [
+        "time",
+        "nodes",
+        "open",
+        "lp iter",
+        "lp rows",
+        "dual bound",
+        "primal bound",
+        "gap",
+    ] {
+        assert!(log.contains(column), "no column {column:?} in {log}");
+    }
+    // A root round line and an incumbent line.
+    assert!(log.lines().any(|line| line.starts_with('r')), "{log}");
+    assert!(log.lines().any(|line| line.starts_with('*')), "{log}");
+    for line in [
+        "status         optimal",
+        "gap            0.00%",
+        "subtour",
+        "greedy-cover",
+    ] {
+        assert!(log.contains(line), "no {line:?} in {log}");
+    }
+    for debug in ["Some(", "None", "Settings {", "Optimal"] {
+        assert!(!log.contains(debug), "debug text {debug:?} in {log}");
+    }
+    let summary = String::from_utf8_lossy(&output.stdout);
+    assert!(summary.contains("status     optimal"), "{summary}");
+    assert!(summary.contains("gap        0.0000%"), "{summary}");
+    assert!(summary.contains("(1-based node ids)"), "{summary}");
+}
+
+/// `--tour` writes a TSPLIB TOUR file whose 1-based ids give the reported
+/// objective, and a covertour-route/1 file for covertour/1 input.
+#[test]
+fn tour_files_hold_the_route_in_the_file_ids() {
+    let directory = scratch_dir("tour");
+    let tour = directory.join("burma14.tour");
+    let file = instance("reference/tsplib/burma14.tsp");
+    let output = covertour()
+        .args(["solve", "--json", "--tour"])
+        .arg(&tour)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_succeeded(&output);
+    let solution: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let text = std::fs::read_to_string(&tour).unwrap();
+    assert!(
+        text.contains("TYPE : TOUR") && text.contains("DIMENSION : 14"),
+        "{text}"
+    );
+    let section = text.split("TOUR_SECTION").nth(1).expect("a tour section");
+    let ids: Vec<i64> = section
+        .split_whitespace()
+        .take_while(|word| *word != "EOF")
+        .map(|word| word.parse().unwrap())
+        .collect();
+    assert_eq!(ids.last(), Some(&-1));
+    let route: Vec<usize> = ids[..ids.len() - 1]
+        .iter()
+        .map(|&id| usize::try_from(id - 1).unwrap())
+        .collect();
+    let mut sorted = route.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..14).collect::<Vec<_>>());
+    let read = covertour::io::read_instance_file(Path::new(&file)).unwrap();
+    let objective = solution["objective"].as_f64().unwrap();
+    assert!((read.objective_of(&route) - objective).abs() < 1e-9);
+
+    let route_file = directory.join("tiny.json");
+    let output = covertour()
+        .args(["solve", "--quiet", "--tour"])
+        .arg(&route_file)
+        .arg(instance("tiny-path.json"))
+        .output()
+        .unwrap();
+    assert_succeeded(&output);
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&route_file).unwrap()).unwrap();
+    assert_eq!(written["format"], "covertour-route/1");
+    assert_eq!(written["status"], "optimal");
+    assert_eq!(written["route"][0], 0);
+}

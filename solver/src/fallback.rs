@@ -63,6 +63,8 @@ pub(crate) struct FallbackRelaxation<'a> {
     pub(crate) unreliable_solves: u64,
     pub(crate) unreliable_probes: u64,
     pub(crate) switches: Vec<BackendSwitch>,
+    /// Iterations of the backends switched away from.
+    retired_iterations: u64,
 }
 
 impl<'a> FallbackRelaxation<'a> {
@@ -81,6 +83,7 @@ impl<'a> FallbackRelaxation<'a> {
             used: kind.into_iter().collect(),
             stop: StopCheck::never(),
             streak: 0,
+            retired_iterations: 0,
             node: 0,
             unreliable_solves: 0,
             unreliable_probes: 0,
@@ -150,6 +153,7 @@ impl<'a> FallbackRelaxation<'a> {
             from,
             to,
         });
+        self.retired_iterations += self.inner.iterations();
         self.inner = backend;
         self.kind = Some(kind);
         self.used.push(kind);
@@ -184,6 +188,10 @@ impl Relaxation for FallbackRelaxation<'_> {
     fn set_stop(&mut self, stop: StopCheck) {
         self.inner.set_stop(stop.clone());
         self.stop = stop;
+    }
+
+    fn iterations(&self) -> u64 {
+        self.retired_iterations + self.inner.iterations()
     }
 
     fn name(&self) -> &'static str {

@@ -224,6 +224,9 @@ pub struct Progress {
     pub open_nodes: usize,
     /// Relaxation solves so far.
     pub lp_solves: u64,
+    /// Simplex iterations so far (0 with a backend that does not count
+    /// them).
+    pub lp_iterations: u64,
     /// Rows of the current relaxation.
     pub rows: usize,
     /// The global lower bound.

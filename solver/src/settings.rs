@@ -322,6 +322,33 @@ impl Settings {
         self
     }
 
+    /// The settings that differ from [`Settings::default`], as
+    /// `(name, value)` pairs in alphabetical order (for the solve log's
+    /// header); the verbosity and the interrupt flag are left out.
+    pub fn non_default(&self) -> Vec<(String, String)> {
+        let (Ok(serde_json::Value::Object(ours)), Ok(serde_json::Value::Object(defaults))) = (
+            serde_json::to_value(self),
+            serde_json::to_value(Settings::default()),
+        ) else {
+            return Vec::new();
+        };
+        ours.into_iter()
+            .filter(|(name, value)| name != "verbosity" && defaults.get(name) != Some(value))
+            .map(|(name, value)| {
+                let shown = match &value {
+                    serde_json::Value::String(text) => text.clone(),
+                    serde_json::Value::Object(map) if map.contains_key("secs") => {
+                        let seconds = map["secs"].as_f64().unwrap_or(0.0)
+                            + map["nanos"].as_f64().unwrap_or(0.0) * 1e-9;
+                        format!("{seconds} s")
+                    }
+                    other => other.to_string(),
+                };
+                (name, shown)
+            })
+            .collect()
+    }
+
     /// Sets the schedule of the plugin named `name` ([`Settings::schedules`];
     /// a later call for the same name wins).
     pub fn with_schedule(

@@ -25,6 +25,22 @@ pub enum Status {
     Interrupted,
 }
 
+impl std::fmt::Display for Status {
+    /// The status in words, as logs and summaries show it (`optimal`,
+    /// `time limit`, ...).
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(match self {
+            Status::Optimal => "optimal",
+            Status::Infeasible => "infeasible",
+            Status::TimeLimit => "time limit",
+            Status::NodeLimit => "node limit",
+            Status::GapLimit => "gap limit",
+            Status::MemoryLimit => "memory limit",
+            Status::Interrupted => "interrupted",
+        })
+    }
+}
+
 /// Search statistics.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {

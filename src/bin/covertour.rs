@@ -38,6 +38,11 @@ enum Command {
         /// No solve log on stderr.
         #[arg(long)]
         quiet: bool,
+        /// Write the route to this file: a TSPLIB TOUR file (1-based ids,
+        /// -1 terminated) for TSPLIB and GTSPLIB inputs, a covertour-route/1
+        /// JSON file (0-based node indices) for covertour/1 inputs.
+        #[arg(long, value_name = "OUT")]
+        tour: Option<PathBuf>,
     },
     /// Run a matrix of strategies over instance files: a markdown table per
     /// run and shifted geometric means per strategy on stdout, optionally a
@@ -272,10 +277,50 @@ fn value_name<T: ValueEnum>(value: &T) -> String {
 fn solve_file(
     file: &std::path::Path,
     settings: &Settings,
-) -> Result<(covertour::Instance, Solution)> {
+) -> Result<(covertour::Instance, Solution, io::FileFormat)> {
     let instance = io::read_instance_file(file)?;
+    let text = io::read_text_bounded(file, io::MAX_FILE_BYTES).unwrap_or_default();
+    let format = io::detect_format(file, &text).unwrap_or(io::FileFormat::Json);
     let solution = covertour::solve(&instance, settings)?;
-    Ok((instance, solution))
+    Ok((instance, solution, format))
+}
+
+/// The route of a solution as a file: a TSPLIB TOUR file (1-based node
+/// ids, `-1` terminated) for TSPLIB and GTSPLIB inputs, a small
+/// covertour-route/1 JSON object for covertour/1 inputs.
+fn route_file(
+    instance: &covertour::Instance,
+    solution: &Solution,
+    format: io::FileFormat,
+    source: &std::path::Path,
+) -> String {
+    let objective = solution.objective.map_or("none".into(), shown_value);
+    match format {
+        io::FileFormat::Json => {
+            let document = serde_json::json!({
+                "format": "covertour-route/1",
+                "instance": instance.name(),
+                "status": solution.status.to_string(),
+                "objective": solution.objective,
+                "route": solution.route,
+            });
+            format!("{document:#}\n")
+        }
+        _ => {
+            let mut text = format!(
+                "NAME : {}.tour\nCOMMENT : covertour on {}, {}, objective {objective}\nTYPE : TOUR\nDIMENSION : {}\nTOUR_SECTION\n",
+                instance.name(),
+                source.display(),
+                solution.status,
+                solution.route.len()
+            );
+            for node in &solution.route {
+                text.push_str(&format!("{}\n", node + 1));
+            }
+            text.push_str("-1\nEOF\n");
+            text
+        }
+    }
 }
 
 /// The same instance with its distances as an explicit matrix.
@@ -298,23 +343,52 @@ fn run(cli: Cli) -> Result<()> {
             options,
             json,
             quiet,
+            tour,
         } => {
             let mut settings = options.settings()?;
             if !json && !quiet {
                 settings = settings.with_verbosity(Verbosity::Normal);
             }
-            let (instance, solution) = solve_file(&file, &settings)?;
+            let (instance, solution, format) = solve_file(&file, &settings)?;
+            // TSPLIB and GTSPLIB number their nodes from 1, covertour/1 from 0.
+            let first_id = match format {
+                io::FileFormat::Json => 0,
+                _ => 1,
+            };
+            if let Some(path) = &tour {
+                io::write_atomically(path, &route_file(&instance, &solution, format, &file))
+                    .with_context(|| format!("cannot write the route to {}", path.display()))?;
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&solution)?);
             } else {
                 println!("instance   {}", instance.name());
-                println!("status     {:?}", solution.status);
+                println!("status     {}", solution.status);
                 match solution.objective {
                     Some(objective) => println!("objective  {}", shown_value(objective)),
                     None => println!("objective  none"),
                 }
                 println!("bound      {}", shown_value(solution.bound));
-                println!("route      {:?}", solution.route);
+                println!(
+                    "gap        {}",
+                    solution
+                        .gap
+                        .map_or("none".into(), |gap| format!("{:.4}%", 100.0 * gap))
+                );
+                let ids: Vec<String> = solution
+                    .route
+                    .iter()
+                    .map(|node| (node + first_id).to_string())
+                    .collect();
+                println!(
+                    "route      {} ({}-based node ids)",
+                    if ids.is_empty() {
+                        "none".into()
+                    } else {
+                        ids.join(" ")
+                    },
+                    first_id
+                );
                 println!(
                     "nodes {}  lp solves {}  time {:.3} s",
                     solution.stats.nodes, solution.stats.lp_solves, solution.stats.time_seconds

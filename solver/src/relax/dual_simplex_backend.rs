@@ -52,6 +52,8 @@ pub struct DualSimplexBackend {
     priced: u64,
     /// The search's limits, handed to every simplex built.
     stop: StopCheck,
+    /// Iterations of the simplexes dropped so far (cold rebuilds).
+    total_iterations: u64,
 }
 
 /// A column bound replaced for one solve (a probe).
@@ -65,6 +67,13 @@ fn bounds_with(model: &LpModel, replaced: Override, column: usize) -> (f64, f64)
 }
 
 impl DualSimplexBackend {
+    /// Drops the loaded simplex, keeping the count of its iterations.
+    fn retire_simplex(&mut self) {
+        if let Some(simplex) = self.simplex.take() {
+            self.total_iterations += simplex.total_iterations();
+        }
+    }
+
     /// A backend with every column active (no pricing).
     pub fn new() -> Self {
         Self::default()
@@ -145,6 +154,7 @@ impl DualSimplexBackend {
                 self.model_column.push(column);
             }
         }
+        self.retire_simplex();
         self.simplex = Some(simplex);
         self.rows_loaded = 0;
         self.load_rows(model)
@@ -312,7 +322,7 @@ impl Relaxation for DualSimplexBackend {
         }
         let result = self.evaluate(model, None, true);
         if matches!(result, RelaxationOutcome::Unreliable(_)) {
-            self.simplex = None;
+            self.retire_simplex();
         }
         result
     }
@@ -346,7 +356,7 @@ impl Relaxation for DualSimplexBackend {
             .as_mut()
             .is_some_and(|simplex| simplex.restore(snapshot));
         if !restored {
-            self.simplex = None;
+            self.retire_simplex();
         }
         result
     }
@@ -357,7 +367,7 @@ impl Relaxation for DualSimplexBackend {
             return true;
         };
         if rows.iter().any(|&row| row >= self.rows_loaded) {
-            self.simplex = None;
+            self.retire_simplex();
             return true;
         }
         simplex.remove_rows(rows);
@@ -391,6 +401,10 @@ impl Relaxation for DualSimplexBackend {
             simplex.set_stop(stop.clone());
         }
         self.stop = stop;
+    }
+
+    fn iterations(&self) -> u64 {
+        self.total_iterations + DualSimplexBackend::iterations(self)
     }
 
     fn name(&self) -> &'static str {

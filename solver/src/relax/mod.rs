@@ -157,6 +157,13 @@ pub trait Relaxation {
         let _ = stop;
     }
 
+    /// Simplex iterations (or the backend's own unit of work) of every solve
+    /// and probe so far, for the solve log; 0 when the backend does not
+    /// count them (the default).
+    fn iterations(&self) -> u64 {
+        0
+    }
+
     /// The backend's name, for logs.
     fn name(&self) -> &'static str {
         "relaxation"

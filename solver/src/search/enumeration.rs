@@ -59,15 +59,14 @@ impl Search<'_> {
         if let Some((route, _)) = found.improved {
             self.offer(route, "enumeration");
         }
-        self.log(|| {
+        self.log_info(|| {
             format!(
-                "{:9.3}s  enumeration: {} subsets, {} routes: {}",
-                self.elapsed(),
+                "enumeration: {} subsets, {} routes: {}",
                 found.subsets,
                 found.routes,
                 match (found.proven, found.stopped) {
                     (true, _) => "the incumbent is optimal".to_string(),
-                    (false, Some(status)) => format!("stopped by {status:?}, no proof"),
+                    (false, Some(status)) => format!("stopped by the {status}, no proof"),
                     (false, None) => "budget spent, no proof".to_string(),
                 }
             )

@@ -76,10 +76,9 @@ impl Search<'_> {
         let is_root = node.open.depth == 0;
         self.stats.reduced_cost_fixings += implied.len() as u64;
         if is_root {
-            self.log(|| {
+            self.log_info(|| {
                 format!(
-                    "{:9.3}s  {} columns fixed by reduced cost at the root",
-                    self.elapsed(),
+                    "{} columns fixed by reduced cost at the root",
                     implied.len()
                 )
             });

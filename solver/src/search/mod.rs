@@ -21,6 +21,7 @@
 mod children;
 mod enumeration;
 mod fixing;
+mod log;
 mod node;
 mod plugins;
 mod tree;
@@ -33,9 +34,9 @@ use crate::cuts::pool::CutPool;
 use crate::limits::StopCheck;
 use crate::model::{Instance, RouteKind};
 use crate::nodesel::NodeSelector;
-use crate::plugin::{Event, HeuristicTiming, Observer, Progress};
+use crate::plugin::{Event, HeuristicTiming, Observer};
 use crate::relax::Relaxation;
-use crate::settings::{Backend, Settings, SettingsError, Verbosity};
+use crate::settings::{Backend, Settings, SettingsError};
 use crate::solution::{relative_gap, Solution, Stats, Status};
 use crate::solver::PluginSet;
 use enumeration::EnumerationEnd;
@@ -161,10 +162,8 @@ pub(crate) struct Search<'a> {
     /// The branching rule, node selector, starting route and observer of a
     /// [`crate::Solver`].
     extras: Extras<'a>,
-    /// The global bound last reported by [`Event::BoundChanged`].
-    reported_bound: f64,
-    /// When the last [`Event::Progress`] was sent (seconds).
-    reported_at: f64,
+    /// What the progress lines and events show.
+    progress: log::ProgressState,
     /// Cut rows removed from the LP (re-added when violated), and the ages
     /// of the rows in it.
     cut_pool: CutPool,
@@ -205,8 +204,7 @@ impl<'a> Search<'a> {
             stats: Stats::default(),
             plugins,
             extras,
-            reported_bound: f64::NEG_INFINITY,
-            reported_at: 0.0,
+            progress: log::ProgressState::default(),
             cut_pool: CutPool::default(),
             global_lower: Vec::new(),
             global_upper: Vec::new(),
@@ -219,12 +217,6 @@ impl<'a> Search<'a> {
 
     fn elapsed(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
-    }
-
-    fn log(&self, line: impl FnOnce() -> String) {
-        if self.settings.verbosity == Verbosity::Normal {
-            eprintln!("{}", line());
-        }
     }
 
     /// Offers a route; keeps it when it is legal and better.
@@ -251,53 +243,19 @@ impl<'a> Search<'a> {
         }
         self.stats.time_to_best = Some(time);
         self.history.push((time, objective));
-        self.log(|| {
-            format!(
-                "{time:9.3}s  nodes {:>7}  incumbent {objective:.9}  ({source})",
-                self.stats.nodes
-            )
-        });
         self.incumbent = Some(Incumbent { route, objective });
         self.notify(|| Event::NewIncumbent {
             time_seconds: time,
             objective,
             source: source.to_string(),
         });
+        self.progress('*', true);
     }
 
     /// Sends an event to the observer, if there is one.
     fn notify(&mut self, event: impl FnOnce() -> Event) {
         if let Some(observer) = self.extras.observer.as_mut() {
             observer.notify(&event());
-        }
-    }
-
-    /// Reports a rise of the global bound and, at most every
-    /// [`PROGRESS_INTERVAL_SECONDS`], the search's progress.
-    fn report(&mut self, bound: f64, open_nodes: usize, rows: usize) {
-        if self.extras.observer.is_none() {
-            return;
-        }
-        let time_seconds = self.elapsed();
-        if bound > self.reported_bound {
-            self.reported_bound = bound;
-            self.notify(|| Event::BoundChanged {
-                time_seconds,
-                bound,
-            });
-        }
-        if time_seconds - self.reported_at >= PROGRESS_INTERVAL_SECONDS || self.stats.nodes == 0 {
-            self.reported_at = time_seconds;
-            let progress = Progress {
-                time_seconds,
-                nodes: self.stats.nodes,
-                open_nodes,
-                lp_solves: self.stats.lp_solves,
-                rows,
-                bound,
-                incumbent: self.incumbent.as_ref().map(|incumbent| incumbent.objective),
-            };
-            self.notify(|| Event::Progress(progress));
         }
     }
 
@@ -342,17 +300,7 @@ impl<'a> Search<'a> {
     /// heuristics before the search, the enumeration, then branch-and-cut.
     pub(crate) fn run(mut self) -> Solution {
         let instance = self.instance;
-        self.log(|| {
-            format!(
-                "covertour: {} — {} nodes, {} targets, route {:?}, travel weight {}\nsettings: {:?}",
-                instance.name(),
-                instance.node_count(),
-                instance.targets().len(),
-                instance.route(),
-                instance.travel_weight(),
-                self.settings
-            )
-        });
+        self.log_header();
         self.enumerate_small_tours();
         if let Some(start) = self.extras.start.take() {
             self.offer(start, "starting route");
@@ -401,32 +349,7 @@ impl<'a> Search<'a> {
             _ => bound.max(required_cost(instance)).min(self.upper()),
         };
         let solution = Solution::from_route(instance, status, route, bound, self.stats.clone());
-        self.log(|| {
-            format!(
-                "status {:?}  objective {:?}  bound {:.9}  nodes {}  lp solves {}  cuts {}+{}+{}+{}+{}  time {:.3}s",
-                solution.status,
-                solution.objective,
-                solution.bound,
-                solution.stats.nodes,
-                solution.stats.lp_solves,
-                solution.stats.cuts_subtour_integer,
-                solution.stats.cuts_subtour_fractional,
-                solution.stats.cuts_coverage,
-                solution.stats.cuts_node_cluster,
-                solution.stats.cuts_blossom,
-                solution.stats.time_seconds
-            )
-        });
-        if solution.stats.unreliable_solves + solution.stats.unreliable_probes > 0 {
-            self.log(|| {
-                format!(
-                    "unreliable relaxations: {} solves, {} probes; {} backend switches",
-                    solution.stats.unreliable_solves,
-                    solution.stats.unreliable_probes,
-                    solution.stats.backend_switches.len()
-                )
-            });
-        }
+        self.log_summary(&solution);
         solution
     }
 

@@ -64,10 +64,9 @@ impl Search<'_> {
             Err(outcome) => return outcome,
         };
         if node.open.depth == 0 {
-            self.log(|| {
+            self.log_info(|| {
                 format!(
-                    "{:9.3}s  root bound {:.9} after {} cut rounds, {} rows",
-                    self.elapsed(),
+                    "root bound {:.9e} after {} cut rounds, {} rows",
                     end.bound,
                     end.rounds,
                     tools.model.rows.len()
@@ -119,9 +118,15 @@ impl Search<'_> {
             let point = self.solve_node_lp(tools, node, reached)?;
             let bound = point.lp_bound.max(node.open.bound);
             reached = reached.max(bound);
+            self.progress.rows = tools.model.rows.len();
+            self.progress.lp_iterations = tools.backend.iterations();
             if is_root {
                 self.stats.root_bound = bound;
+                self.progress.open_nodes = 1;
+                self.progress.bound = bound;
             }
+            // A line at each root round, at least every interval elsewhere.
+            self.progress(if is_root { 'r' } else { ' ' }, is_root);
             if rounds == 0 {
                 if let Some(origin) = node.origin {
                     tools.pseudocosts.record(
@@ -202,7 +207,9 @@ impl Search<'_> {
             }),
             RelaxationOutcome::Infeasible => Err(NodeOutcome::Done),
             RelaxationOutcome::Unreliable(reason) => {
-                self.log(|| format!("unreliable relaxation at node {}: {reason}", node.open.id));
+                self.log_info(|| {
+                    format!("unreliable relaxation at node {}: {reason}", node.open.id)
+                });
                 Err(self.branch_unreliable(tools.formulation, tools.model, node))
             }
             RelaxationOutcome::Stopped(status) => {

@@ -91,7 +91,7 @@ impl Search<'_> {
         if estimate <= room {
             return false;
         }
-        self.log(|| {
+        self.log_info(|| {
             format!(
                 "memory: the formulation needs about {estimate} bytes, {what} leaves {room}; not building it"
             )
@@ -111,10 +111,9 @@ impl Search<'_> {
             return (Status::MemoryLimit, f64::NEG_INFINITY);
         }
         let formulation = Formulation::new(self.instance);
-        self.log(|| {
+        self.log_info(|| {
             format!(
-                "{:9.3}s  formulation: {} columns, {} rows",
-                self.elapsed(),
+                "formulation: {} columns, {} rows",
                 formulation.model.column_count(),
                 formulation.model.rows.len()
             )
@@ -140,7 +139,7 @@ impl Search<'_> {
             scale: formulation.objective_scale,
         };
         backend.set_stop(self.stop.clone());
-        self.log(|| format!("{:9.3}s  backend: {}", self.elapsed(), backend.name()));
+        self.log_info(|| format!("backend: {}", backend.name()));
         let result = self.search_tree(&formulation, &mut backend);
         let fallback = &mut backend.inner;
         self.stats.unreliable_solves = fallback.unreliable_solves;
@@ -238,7 +237,10 @@ impl Search<'_> {
             return Some((self.exhausted_status(), self.upper()));
         }
         let lower = global_bound.min(self.upper());
-        self.report(lower, open.nodes.len(), rows);
+        self.progress.open_nodes = open.nodes.len();
+        self.progress.rows = rows;
+        self.progress.bound = lower;
+        self.progress(' ', false);
         if self.settings.gap_limit > 0.0
             && self.incumbent.is_some()
             && relative_gap(self.upper(), lower) <= self.settings.gap_limit

@@ -61,6 +61,10 @@ impl<R: Relaxation> Relaxation for InstanceUnits<R> {
         self.inner.set_stop(stop);
     }
 
+    fn iterations(&self) -> u64 {
+        self.inner.iterations()
+    }
+
     fn name(&self) -> &'static str {
         self.inner.name()
     }
