@@ -38,6 +38,22 @@ impl Rng {
     }
 }
 
+/// An exactly-one target of the random generators: each node joins with
+/// probability `1 / one_in`, and one random node when none did.
+fn random_cluster(rng: &mut Rng, count: usize, one_in: usize) -> Target {
+    let mut cover: Vec<(usize, f64)> = (0..count)
+        .filter(|_| rng.below(one_in) == 0)
+        .map(|node| (node, 0.0))
+        .collect();
+    if cover.is_empty() {
+        cover.push((rng.below(count), 0.0));
+    }
+    Target {
+        demand: Demand::ExactlyOne,
+        cover,
+    }
+}
+
 /// The route kind of the random generators: `kind` 0 a path between two
 /// random distinct nodes (a depot tour for one node), 1 a depot tour at a
 /// random node, otherwise a free tour.
@@ -100,17 +116,7 @@ pub fn random_instance(count: usize, kind: u8, seed: u64) -> Instance {
         });
     }
     for _ in 0..rng.below(3) {
-        let mut cover: Vec<(usize, f64)> = (0..count)
-            .filter(|_| rng.below(3) == 0)
-            .map(|node| (node, 0.0))
-            .collect();
-        if cover.is_empty() {
-            cover.push((rng.below(count), 0.0));
-        }
-        targets.push(Target {
-            demand: Demand::ExactlyOne,
-            cover,
-        });
+        targets.push(random_cluster(&mut rng, count, 3));
     }
     Instance::new(
         "random",
@@ -211,17 +217,7 @@ pub fn random_edge_instance(count: usize, kind: u8, seed: u64) -> Instance {
         });
     }
     if rng.below(4) == 0 {
-        let mut cover: Vec<(usize, f64)> = (0..count)
-            .filter(|_| rng.below(2) == 0)
-            .map(|node| (node, 0.0))
-            .collect();
-        if cover.is_empty() {
-            cover.push((rng.below(count), 0.0));
-        }
-        targets.push(Target {
-            demand: Demand::ExactlyOne,
-            cover,
-        });
+        targets.push(random_cluster(&mut rng, count, 2));
     }
     Instance::new(
         "random-edge",

@@ -110,11 +110,7 @@ impl CutPool {
 
 /// How far a point is inside a row (0 for an equality).
 fn row_slack(row: &LpRow, values: &[f64]) -> f64 {
-    let activity: f64 = row
-        .terms
-        .iter()
-        .map(|&(column, coefficient)| coefficient * values[column])
-        .sum();
+    let activity = row.activity(values);
     match row.sense {
         RowSense::GreaterEqual => activity - row.rhs,
         RowSense::LessEqual => row.rhs - activity,

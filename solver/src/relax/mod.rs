@@ -42,13 +42,17 @@ pub struct LpRow {
 }
 
 impl LpRow {
-    /// How much the point violates the row (0 when satisfied).
-    pub fn violation(&self, values: &[f64]) -> f64 {
-        let activity: f64 = self
-            .terms
+    /// The row's left-hand side at a point.
+    pub fn activity(&self, values: &[f64]) -> f64 {
+        self.terms
             .iter()
             .map(|&(column, coefficient)| coefficient * values[column])
-            .sum();
+            .sum()
+    }
+
+    /// How much the point violates the row (0 when satisfied).
+    pub fn violation(&self, values: &[f64]) -> f64 {
+        let activity = self.activity(values);
         match self.sense {
             RowSense::GreaterEqual => (self.rhs - activity).max(0.0),
             RowSense::LessEqual => (activity - self.rhs).max(0.0),
