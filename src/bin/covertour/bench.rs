@@ -292,7 +292,7 @@ pub fn run(files: &[PathBuf], options: &BenchOptions) -> Result<()> {
     println!();
     print!("{}", summary_table(&runs, &strategies));
     if let Some(path) = &options.csv {
-        io::write_atomically(path, &csv(&runs))?;
+        io::write_atomically(path, &csv(&runs)?)?;
     }
     Ok(())
 }
@@ -397,33 +397,47 @@ fn summary_table(runs: &[Run], strategies: &[Strategy]) -> String {
     text
 }
 
-/// A CSV field: quoted when it holds a comma, a quote or a line break.
-fn field(value: &str) -> String {
-    if value.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", value.replace('"', "\"\""))
-    } else {
-        value.to_string()
-    }
-}
-
 fn optional(value: Option<f64>) -> String {
     value.map_or_else(String::new, |value| value.to_string())
 }
 
-/// One header line and one line per run.
-fn csv(runs: &[Run]) -> String {
-    let mut text = String::from(
-        "instance,instance_nodes,strategy,node_selection,branching,backend,cut_policy,\
-         fractional_cuts,heuristics,enumeration,status,objective,bound,bb_nodes,lp_solves,cuts,\
-         root_gap,final_gap,time_s,time_to_best_s,primal_integral\n",
-    );
+/// The column names of the run CSV.
+const CSV_HEADER: [&str; 21] = [
+    "instance",
+    "instance_nodes",
+    "strategy",
+    "node_selection",
+    "branching",
+    "backend",
+    "cut_policy",
+    "fractional_cuts",
+    "heuristics",
+    "enumeration",
+    "status",
+    "objective",
+    "bound",
+    "bb_nodes",
+    "lp_solves",
+    "cuts",
+    "root_gap",
+    "final_gap",
+    "time_s",
+    "time_to_best_s",
+    "primal_integral",
+];
+
+/// One header line and one line per run, written by the `csv` crate (which
+/// quotes a field holding a comma, a quote or a line break).
+fn csv(runs: &[Run]) -> Result<String> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.write_record(CSV_HEADER)?;
     for run in runs {
         let solution = &run.solution;
         let strategy = &run.strategy;
-        let columns = [
-            field(&run.label),
+        writer.write_record([
+            run.label.clone(),
             run.node_count.to_string(),
-            field(&strategy.label()),
+            strategy.label(),
             value_name(&strategy.node_selection),
             value_name(&strategy.branching),
             value_name(&strategy.backend),
@@ -442,11 +456,9 @@ fn csv(runs: &[Run]) -> String {
             solution.stats.time_seconds.to_string(),
             optional(solution.stats.time_to_best),
             solution.stats.primal_integral.to_string(),
-        ];
-        text.push_str(&columns.join(","));
-        text.push('\n');
+        ])?;
     }
-    text
+    Ok(String::from_utf8(writer.into_inner()?)?)
 }
 
 #[cfg(test)]
@@ -510,8 +522,9 @@ mod tests {
 
     #[test]
     fn csv_fields_with_commas_are_quoted() {
-        assert_eq!(field("a,b"), "\"a,b\"");
-        assert_eq!(field("say \"hi\","), "\"say \"\"hi\"\",\"");
-        assert_eq!(field("plain"), "plain");
+        let mut writer = csv::Writer::from_writer(Vec::new());
+        writer.write_record(["a,b", "say \"hi\",", "plain"]).unwrap();
+        let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
+        assert_eq!(text, "\"a,b\",\"say \"\"hi\"\",\",plain\n");
     }
 }
