@@ -57,6 +57,7 @@ impl PluginSet {
     ) -> Result<Self, SettingsError> {
         let mut separators: Vec<Box<dyn Separator>> = vec![
             Box::new(CoverageSeparator),
+            Box::new(crate::cuts::coverage_connectivity::CoverageConnectivitySeparator::default()),
             Box::new(SubtourSeparator::default()),
             Box::new(NodeClusterSeparator),
             Box::new(BlossomSeparator),

@@ -5,6 +5,7 @@
 //! exactly-one clusters and blossom inequalities ([`blossom`]).
 
 pub mod blossom;
+pub mod coverage_connectivity;
 pub mod maxflow;
 pub mod pool;
 pub mod separators;
