@@ -191,7 +191,8 @@ fn random_points_of_random_instances_get_cuts() {
         let mut rng = Rng::new(seed);
         let point = random_degree_point(&instance, &formulation, &mut rng);
         let mut stop = StopCheck::new(None, None, None);
-        found += separate_coverage_connectivity(&instance, &formulation, &point, 50, &mut stop).len();
+        found +=
+            separate_coverage_connectivity(&instance, &formulation, &point, 50, &mut stop).len();
     }
     assert!(found > 20, "only {found} cuts");
 }

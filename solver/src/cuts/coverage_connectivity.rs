@@ -189,7 +189,11 @@ pub fn separate_coverage_connectivity(
     stop: &mut StopCheck,
 ) -> Vec<(Vec<usize>, LpRow)> {
     let mut found: Vec<(Vec<usize>, LpRow)> = Vec::new();
-    let Some(anchor) = anchor(instance, formulation) else {
+    let has_probability_target = instance
+        .targets()
+        .iter()
+        .any(|target| target.demand != Demand::ExactlyOne);
+    let Some(anchor) = anchor(instance, formulation).filter(|_| has_probability_target) else {
         return found;
     };
     let count = formulation.node_count;
@@ -260,6 +264,14 @@ pub fn separate_coverage_connectivity(
 /// ([`separate_coverage_connectivity`]), at fractional points where
 /// fractional separation is allowed and at integer points. A cut is
 /// returned once per search (the search keeps it in its pool afterwards).
+///
+/// Registered among the built-ins but **off by default** (frequency
+/// `None`): on the long RHTP rows it raises the bound per cut round but
+/// makes the relaxations slower, which costs more than it gains within 30 s
+/// on a 1,050-node row and doubles the time of one small reference instance
+/// without enumeration (measurements: `docs/large-rhtp.md`). Switch it on
+/// with [`crate::Settings::with_schedule`]`("coverage-connectivity",
+/// Schedule::EVERY_NODE.with_priority(45))`.
 #[derive(Debug, Default)]
 pub struct CoverageConnectivitySeparator {
     seen: HashSet<Vec<usize>>,
@@ -295,6 +307,9 @@ impl Separator for CoverageConnectivitySeparator {
     }
 
     fn default_schedule(&self) -> Schedule {
-        Schedule::EVERY_NODE.with_priority(45)
+        Schedule {
+            frequency: None,
+            ..Schedule::EVERY_NODE.with_priority(45)
+        }
     }
 }
