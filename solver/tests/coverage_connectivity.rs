@@ -108,7 +108,7 @@ fn route_points(instance: &Instance, formulation: &Formulation) -> Vec<(Vec<usiz
             let point = if is_path {
                 point_of(formulation, &[], Some(&route))
             } else {
-                point_of(formulation, &[route.clone()], None)
+                point_of(formulation, std::slice::from_ref(&route), None)
             };
             (route, point)
         })
