@@ -215,7 +215,8 @@ pub struct Settings {
     pub unreliable_fallback: u32,
     /// Per-plugin schedules by plugin name (separators and heuristics, the
     /// built-in ones included: `coverage`, `subtour`, `node-cluster`,
-    /// `blossom`, `edge-node`, `greedy-cover`, `relaxation-rounding`),
+    /// `blossom`, `edge-node`, `coverage-connectivity` (off unless
+    /// scheduled), `greedy-cover`, `relaxation-rounding`),
     /// replacing the plugin's own [`crate::plugin::Schedule`]. A name that
     /// no plugin has is an error when the solve starts. Default: none.
     #[serde(default)]
