@@ -237,3 +237,42 @@ pub enum PlanError {
         min_region_area: f64,
     },
 }
+
+/// Parameters of a generated field that cannot be used
+/// ([`crate::field::generate_field`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FieldError {
+    /// A parameter outside its domain.
+    #[error("--{parameter} {shown}: expected {expected}", shown = display_number(*value))]
+    InvalidParameter {
+        /// The parameter's name on the command line (`length`, `width`,
+        /// `density`).
+        parameter: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must be.
+        expected: String,
+    },
+    /// The field would hold more weeds than a scene file may.
+    #[error(
+        "a field of {length} m x {width} m at {density} weeds per square metre holds about \
+         {mean} weeds, more than the {limit} a scene file may hold",
+        length = display_number(*length),
+        width = display_number(*width),
+        density = display_number(*density),
+        mean = display_number(*mean)
+    )]
+    TooManyWeeds {
+        /// Row length, metres.
+        length: f64,
+        /// Row width, metres.
+        width: f64,
+        /// Weeds per square metre.
+        density: f64,
+        /// The expected number of weeds.
+        mean: f64,
+        /// [`crate::field::MAX_FIELD_WEEDS`].
+        limit: usize,
+    },
+}

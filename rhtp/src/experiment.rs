@@ -27,7 +27,7 @@ use serde::Serialize;
 
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
-use crate::random::{mix, normal_pair, uniform};
+use crate::random::{mix, normal_pair, uniform, Pcg64, Rng};
 use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::simulate::{
@@ -81,30 +81,67 @@ pub fn run_seed(experiment_seed: u64, scene: usize, sample: usize) -> u64 {
     mix(mix(experiment_seed ^ mix(scene as u64)) ^ sample as u64)
 }
 
-/// A generated scene: `count` weeds in a 1 m x 1 m field (Thomas process
-/// along the row), TROI radius `radius`, the project's robot defaults.
-pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene {
-    let mut rng = SceneBits(covertour::generate::Rng::new(mix(seed)));
-    let field = Field {
-        min: Point::new(0.0, 0.0),
-        max: Point::new(1.0, 1.0),
+/// The random numbers a scene generator needs: the bits of a `rand_core`
+/// generator and a uniform index below a bound.
+pub trait SceneRandom: Rng {
+    /// A uniformly distributed index in `0..bound` (`bound >= 1`).
+    fn below(&mut self, bound: usize) -> usize;
+}
+
+impl SceneRandom for SceneBits {
+    fn below(&mut self, bound: usize) -> usize {
+        self.0.below(bound)
+    }
+}
+
+impl SceneRandom for Pcg64 {
+    /// The high 64 bits of the next 64 random bits times `bound` (Lemire's
+    /// multiply-shift: no division, a bias below `bound / 2^64`).
+    fn below(&mut self, bound: usize) -> usize {
+        ((u128::from(self.next_u64()) * bound as u128) >> 64) as usize
+    }
+}
+
+/// The Thomas cluster process of the generated scenes along a crop row
+/// that runs along `x` through the middle of `field`: `ceil(count / 3)`
+/// (at least one) patch centres, uniform along the row and normal (sd
+/// [`ROW_SPREAD`]) across it about its middle line, each redrawn until it
+/// falls inside the field; then `count` weeds, each at a normal offset (sd
+/// [`PATCH_SPREAD`]) from a uniformly chosen patch centre, rounded to the
+/// millimetre and redrawn until it falls inside the field.
+///
+/// On the unit field with [`generate_scene`]'s bits it draws exactly the
+/// shipped experiment scenes; [`crate::field`] draws long rows with it.
+pub fn thomas_process<R: SceneRandom + ?Sized>(
+    rng: &mut R,
+    field: Field,
+    count: usize,
+) -> Vec<Point> {
+    let inside = |point: Point| {
+        point.x >= field.min.x
+            && point.x <= field.max.x
+            && point.y >= field.min.y
+            && point.y <= field.max.y
     };
-    let inside =
-        |point: Point| point.x >= 0.0 && point.x <= 1.0 && point.y >= 0.0 && point.y <= 1.0;
+    let length = field.max.x - field.min.x;
+    let middle = 0.5 * (field.min.y + field.max.y);
     let patches: Vec<Point> = (0..count.div_ceil(3).max(1))
         .map(|_| loop {
-            let across = normal_pair(&mut rng).0;
-            let point = Point::new(uniform(&mut rng), 0.5 + ROW_SPREAD * across);
+            let across = normal_pair(rng).0;
+            let point = Point::new(
+                field.min.x + length * uniform(rng),
+                middle + ROW_SPREAD * across,
+            );
             if inside(point) {
                 break point;
             }
         })
         .collect();
-    let targets = (0..count)
+    (0..count)
         .map(|_| {
-            let patch = patches[rng.0.below(patches.len())];
-            let center = loop {
-                let (dx, dy) = normal_pair(&mut rng);
+            let patch = patches[rng.below(patches.len())];
+            loop {
+                let (dx, dy) = normal_pair(rng);
                 let point = Point::new(
                     round_mm(patch.x + PATCH_SPREAD * dx),
                     round_mm(patch.y + PATCH_SPREAD * dy),
@@ -112,13 +149,27 @@ pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene
                 if inside(point) {
                     break point;
                 }
-            };
-            TargetRegion {
-                center,
-                radius,
-                covariance: [[radius, 0.0], [0.0, radius]],
-                label: None,
             }
+        })
+        .collect()
+}
+
+/// A generated scene: `count` weeds in a 1 m x 1 m field (the
+/// [`thomas_process`] along the row), TROI radius `radius`, the project's
+/// robot defaults.
+pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene {
+    let mut rng = SceneBits(covertour::generate::Rng::new(mix(seed)));
+    let field = Field {
+        min: Point::new(0.0, 0.0),
+        max: Point::new(1.0, 1.0),
+    };
+    let targets = thomas_process(&mut rng, field, count)
+        .into_iter()
+        .map(|center| TargetRegion {
+            center,
+            radius,
+            covariance: [[radius, 0.0], [0.0, radius]],
+            label: None,
         })
         .collect();
     let delta = crate::scene::DEFAULT_DELTA;
@@ -142,11 +193,13 @@ pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene
             min_region_area: crate::scene::DEFAULT_MIN_REGION_AREA,
             max_raster_cells: crate::scene::DEFAULT_MAX_RASTER_CELLS,
         },
+        camera: None,
         targets,
     }
 }
 
-fn round_mm(value: f64) -> f64 {
+/// `value` rounded to the millimetre (scene coordinates are written so).
+pub fn round_mm(value: f64) -> f64 {
     (value * 1000.0).round() / 1000.0
 }
 
@@ -269,6 +322,35 @@ pub struct ExperimentScene {
     pub density: usize,
 }
 
+/// What every run of one scene shares: RHTP's plan of the scene with
+/// nothing observed (the same for every draw) and Naive-CAPM's tables.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// RHTP's initial plan, or why the scene cannot be planned. A scene
+    /// without targets has no plan and needs none (the robot walks to the
+    /// goal).
+    pub initial: Result<Option<Plan>, String>,
+    /// Naive-CAPM's precomputed expected costs.
+    pub naive: NaiveCapm,
+}
+
+/// Prepares every scene (in parallel on the current rayon pool).
+pub fn prepare(scenes: &[ExperimentScene], settings: &SimulationSettings) -> Vec<Prepared> {
+    scenes
+        .par_iter()
+        .map(|entry| Prepared {
+            initial: if entry.scene.targets.is_empty() {
+                Ok(None)
+            } else {
+                plan_scene(&entry.scene, &settings.solver)
+                    .map(Some)
+                    .map_err(|error| error.to_string())
+            },
+            naive: NaiveCapm::new(&entry.scene),
+        })
+        .collect()
+}
+
 /// Runs both planners on `samples` draws of every scene. `progress` is
 /// called once per finished (scene, sample) pair. When the solver settings
 /// carry an [`covertour::settings::Interrupt`] and it is raised, no new pair
@@ -281,20 +363,26 @@ pub fn run(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
-    struct Prepared {
-        initial: Result<Plan, String>,
-        naive: NaiveCapm,
-    }
-    let prepared: Vec<Prepared> = scenes
-        .par_iter()
-        .map(|entry| Prepared {
-            initial: plan_scene(&entry.scene, &settings.solver).map_err(|error| error.to_string()),
-            naive: NaiveCapm::new(&entry.scene),
-        })
-        .collect();
+    let prepared = prepare(scenes, settings);
     let pairs: Vec<(usize, usize)> = (0..scenes.len())
         .flat_map(|scene| (0..samples).map(move |sample| (scene, sample)))
         .collect();
+    run_pairs(scenes, &prepared, &pairs, seed, settings, progress)
+}
+
+/// Runs both planners on the given `(scene index, sample index)` pairs, in
+/// parallel on the current rayon pool, as [`run`] does; `prepared` is
+/// [`prepare`]'s answer for `scenes`. The records come in the order of the
+/// pairs (RHTP, then Naive-CAPM, for each), so that the caller's order
+/// decides which pairs an interrupt leaves complete.
+pub fn run_pairs(
+    scenes: &[ExperimentScene],
+    prepared: &[Prepared],
+    pairs: &[(usize, usize)],
+    seed: u64,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunRecord> {
     let interrupted = || {
         settings
             .solver
@@ -315,7 +403,10 @@ pub fn run(
                 |planner: Planner, status: RunStatus, outcome: Option<&Outcome>| RunRecord {
                     scene: scene.name.clone(),
                     density: entry.density,
-                    radius: scene.targets[0].radius,
+                    radius: scene
+                        .targets
+                        .first()
+                        .map_or(f64::NAN, |target| target.radius),
                     partition: scene.planning.refinement,
                     sample,
                     planner,
@@ -325,7 +416,7 @@ pub fn run(
                         .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
                 };
             let rhtp = match &prepared[index].initial {
-                Ok(initial) => match simulate_rhtp(scene, &truth, Some(initial), settings) {
+                Ok(initial) => match simulate_rhtp(scene, &truth, initial.as_ref(), settings) {
                     Ok(outcome) => {
                         let status = if outcome.capped {
                             RunStatus::Capped

@@ -18,6 +18,10 @@
 //!    `1 - prod_j (1 - phi_j P_ij) >= delta`), its exact solution, and the
 //!    base poses: the shortest path with one pose per chosen region.
 //!
+//! 5. [`field`]: a field (a scene with a `[camera]`) is run as the paper's
+//!    renewal process, one camera view per cycle, each planned as a scene of
+//!    its own and simulated with [`simulate`].
+//!
 //! The crate contains no search of its own: every optimisation is
 //! `covertour`'s.
 //!
@@ -52,6 +56,7 @@ pub mod deadline;
 pub mod draw;
 pub mod error;
 pub mod experiment;
+pub mod field;
 pub mod geometry;
 pub mod nearest;
 pub mod partition;
@@ -63,6 +68,6 @@ pub mod refinement;
 pub mod scene;
 pub mod simulate;
 
-pub use error::{PlanError, SceneError};
+pub use error::{FieldError, PlanError, SceneError};
 pub use geometry::Point;
 pub use scene::Scene;

@@ -31,6 +31,8 @@ pub enum Stream {
     /// Naive-CAPM's fixed draws of one target's prior
     /// ([`crate::simulate::NaiveCapm`]).
     NaivePrior,
+    /// The weeds of a generated field ([`crate::field::generate_field`]).
+    Field,
 }
 
 impl Stream {
@@ -39,6 +41,7 @@ impl Stream {
         match self {
             Stream::TrueMpois => 1,
             Stream::NaivePrior => 2,
+            Stream::Field => 3,
         }
     }
 }
@@ -104,7 +107,7 @@ mod tests {
     #[test]
     fn streams_and_seeds_give_different_sequences() {
         let mut draws: Vec<u64> = Vec::new();
-        for stream in [Stream::TrueMpois, Stream::NaivePrior] {
+        for stream in [Stream::TrueMpois, Stream::NaivePrior, Stream::Field] {
             for seed in 0..64 {
                 draws.push(generator(stream, seed).next_u64());
             }

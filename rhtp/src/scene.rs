@@ -93,6 +93,10 @@ pub const MAX_RASTER_WORK: u64 = 2_000_000_000;
 /// energies of eq. (2) lose all meaning and overflow.
 pub const MAX_GAMMA: f64 = 1e6;
 
+/// Most cycles (camera views) along a field: a bound on the work of one
+/// pass before anything is planned.
+pub const MAX_CYCLES: usize = 1_000_000;
+
 /// Largest absolute value of a coordinate in a scene, metres (1000 km):
 /// keeps every distance, raster index and squared distance far from
 /// overflow.
@@ -107,8 +111,17 @@ struct SceneFile {
     robot: RobotFile,
     #[serde(default)]
     planning: PlanningFile,
+    camera: Option<CameraFile>,
     #[serde(default)]
     targets: Vec<TargetFile>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct CameraFile {
+    view_length: Option<f64>,
+    view_width: Option<f64>,
+    offset: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -215,6 +228,49 @@ pub struct Field {
     pub max: Point,
 }
 
+/// Default length of the camera's view along the row, metres: the paper's
+/// 1 m x 1 m workspace.
+pub const DEFAULT_VIEW_LENGTH: f64 = 1.0;
+/// Default width of the camera's view across the row, metres (the paper's
+/// workspace).
+pub const DEFAULT_VIEW_WIDTH: f64 = 1.0;
+/// Default position of the view's centre relative to the robot's base when
+/// the photo is taken, metres ahead along the row and to the left across
+/// it: with the default view the photo starts 0.5 m ahead of the base,
+/// which is where the shipped scenes put the start before their 1 m x 1 m
+/// field ([`DEFAULT_END_OFFSET`]).
+pub const DEFAULT_VIEW_OFFSET: [f64; 2] = [DEFAULT_END_OFFSET + 0.5 * DEFAULT_VIEW_LENGTH, 0.0];
+
+/// The overhead camera of a field scene (the `[camera]` table): at each
+/// regenerative point the robot photographs the rectangle of this size
+/// whose centre lies `offset` from its base; the rows run along `x`.
+///
+/// A scene with a camera is a *field*: [`crate::field`] runs it cycle by
+/// cycle, one cycle per view, and it may have no targets at all.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Camera {
+    /// Length of the view along the row (`x`), metres. Default
+    /// [`DEFAULT_VIEW_LENGTH`]; at least `robot.reach_max`.
+    pub view_length: f64,
+    /// Width of the view across the row (`y`), metres. Default
+    /// [`DEFAULT_VIEW_WIDTH`]; at least `robot.reach_max`, and the view must
+    /// hold the field's whole width.
+    pub view_width: f64,
+    /// The view's centre relative to the base at the regenerative point:
+    /// `[ahead, left]`, metres. Default [`DEFAULT_VIEW_OFFSET`].
+    pub offset: [f64; 2],
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            view_length: DEFAULT_VIEW_LENGTH,
+            view_width: DEFAULT_VIEW_WIDTH,
+            offset: DEFAULT_VIEW_OFFSET,
+        }
+    }
+}
+
 /// A validated scene.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Scene {
@@ -226,7 +282,10 @@ pub struct Scene {
     pub robot: Robot,
     /// Planning parameters.
     pub planning: Planning,
-    /// The targets.
+    /// The overhead camera, for a field scene (`[camera]`); `None`: the
+    /// scene is one cycle, planned whole.
+    pub camera: Option<Camera>,
+    /// The targets (none only in a field scene).
     pub targets: Vec<TargetRegion>,
 }
 
@@ -356,6 +415,102 @@ impl Checker<'_> {
         })
     }
 
+    /// The `[camera]` table of a field scene: a view at least as long and
+    /// as wide as the reach annulus' outer radius, that holds the field's
+    /// whole width, and whose first photo (taken at `robot.start`) reaches
+    /// back to the start of the field without lying wholly before it.
+    fn camera(
+        &self,
+        camera_file: &CameraFile,
+        field: &Field,
+        robot: &Robot,
+    ) -> Result<Camera, SceneError> {
+        let reach_rule = format!(
+            "a finite number of at least robot.reach_max = {} (a view smaller than the reach annulus)",
+            display_number(robot.reach_max)
+        );
+        let at_least_reach = |name: &str, value: f64| -> Result<f64, SceneError> {
+            if value.is_finite() && value >= robot.reach_max && value <= MAX_COORDINATE {
+                Ok(value)
+            } else {
+                Err(self.invalid(name, display_number(value), &reach_rule))
+            }
+        };
+        let view_length = at_least_reach(
+            "camera.view_length",
+            camera_file.view_length.unwrap_or(DEFAULT_VIEW_LENGTH),
+        )?;
+        let view_width = at_least_reach(
+            "camera.view_width",
+            camera_file.view_width.unwrap_or(DEFAULT_VIEW_WIDTH),
+        )?;
+        let offset = camera_file.offset.unwrap_or(DEFAULT_VIEW_OFFSET);
+        let offset_point = self.point("camera.offset", offset)?;
+        let field_width = field.max.y - field.min.y;
+        if view_width < field_width {
+            return Err(self.invalid(
+                "camera.view_width",
+                display_number(view_width),
+                &format!(
+                    "at least the field's width {} (a view that does not hold the row across would skip weeds)",
+                    display_number(field_width)
+                ),
+            ));
+        }
+        let middle = 0.5 * (field.min.y + field.max.y);
+        let (view_low, view_high) = (
+            middle + offset_point.y - 0.5 * view_width,
+            middle + offset_point.y + 0.5 * view_width,
+        );
+        if view_low > field.min.y || view_high < field.max.y {
+            return Err(self.invalid(
+                "camera.offset",
+                format!("{offset:?}"),
+                &format!(
+                    "a sideways offset of at most {} m: the view from the row's centre line spans y = {}..{}, outside the field's {}..{}",
+                    display_number(0.5 * (view_width - field_width)),
+                    display_number(view_low),
+                    display_number(view_high),
+                    display_number(field.min.y),
+                    display_number(field.max.y)
+                ),
+            ));
+        }
+        let first_low = robot.start.x + offset_point.x - 0.5 * view_length;
+        if first_low > field.min.x || first_low + view_length <= field.min.x {
+            return Err(self.invalid(
+                "camera.offset",
+                format!("{offset:?}"),
+                &format!(
+                    "a camera whose first photo, taken at robot.start, holds the start of the field x = {}: it spans x = {}..{}{}",
+                    display_number(field.min.x),
+                    display_number(first_low),
+                    display_number(first_low + view_length),
+                    if first_low > field.min.x {
+                        " (weeds before it would never be photographed)"
+                    } else {
+                        " (the camera looks outside the field)"
+                    }
+                ),
+            ));
+        }
+        let cycles = ((field.max.x - first_low) / view_length).ceil();
+        if cycles > MAX_CYCLES as f64 {
+            return Err(self.invalid(
+                "camera.view_length",
+                display_number(view_length),
+                &format!(
+                    "a view long enough for at most {MAX_CYCLES} cycles along the field (it needs {cycles})"
+                ),
+            ));
+        }
+        Ok(Camera {
+            view_length,
+            view_width,
+            offset,
+        })
+    }
+
     /// The `[planning]` table; the resolution is checked against the
     /// robot's reach annulus.
     fn planning(&self, planning_file: PlanningFile, robot: &Robot) -> Result<Planning, SceneError> {
@@ -450,14 +605,16 @@ impl Checker<'_> {
         Ok(levels)
     }
 
-    /// The `[[targets]]` entries: at least one, each centred inside the
-    /// field, with a positive radius and a valid covariance.
+    /// The `[[targets]]` entries: at least one (unless the scene is a field,
+    /// which may have none), each centred inside the field, with a positive
+    /// radius and a valid covariance.
     fn targets(
         &self,
         target_files: Vec<TargetFile>,
         field: &Field,
+        is_field: bool,
     ) -> Result<Vec<TargetRegion>, SceneError> {
-        if target_files.is_empty() {
+        if target_files.is_empty() && !is_field {
             return Err(self.invalid("targets", "[]", "at least one [[targets]] entry"));
         }
         let mut targets = Vec::with_capacity(target_files.len());
@@ -585,6 +742,14 @@ impl Checker<'_> {
     /// The raster a scene implies must fit its cell budget, keep its cell
     /// indices exact, and bound the partition's work.
     fn raster_budget(&self, scene: &Scene) -> Result<(), SceneError> {
+        if scene.camera.is_some() {
+            // A field is planned one view at a time: every cycle's scene
+            // must fit the budget, the whole field need not.
+            for cycle in crate::field::cycles(scene) {
+                self.raster_budget(&cycle.scene(scene))?;
+            }
+            return Ok(());
+        }
         let cells = scene.covering_raster().cell_count();
         if cells > scene.planning.max_raster_cells {
             return Err(SceneError::RasterTooLarge {
@@ -677,7 +842,11 @@ impl Scene {
         let robot_file = parsed.robot;
         let mut robot = check.robot(&robot_file, &field)?;
         let planning = check.planning(parsed.planning, &robot)?;
-        let targets = check.targets(parsed.targets, &field)?;
+        let camera = match parsed.camera {
+            Some(camera_file) => Some(check.camera(&camera_file, &field, &robot)?),
+            None => None,
+        };
+        let targets = check.targets(parsed.targets, &field, camera.is_some())?;
         robot.observe = check.observation(&robot_file, &robot, &targets)?;
         if let Some((base_min, base_max)) = robot.base_area {
             check.reachable_from_base(&robot, &targets, base_min, base_max)?;
@@ -687,6 +856,7 @@ impl Scene {
             field,
             robot,
             planning,
+            camera,
             targets,
         };
         check.raster_budget(&scene)?;
@@ -761,6 +931,12 @@ impl Scene {
             text.push_str(&format!(
                 "max_raster_cells = {}\n",
                 planning.max_raster_cells
+            ));
+        }
+        if let Some(camera) = &self.camera {
+            text.push_str(&format!(
+                "\n[camera]\nview_length = {}\nview_width = {}\noffset = [{}, {}]\n",
+                camera.view_length, camera.view_width, camera.offset[0], camera.offset[1]
             ));
         }
         for target in &self.targets {

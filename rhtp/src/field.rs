@@ -1,0 +1,739 @@
+//! Fields: long rows run as the paper's renewal process, one camera view
+//! per cycle.
+//!
+//! **Generated fields** ([`generate_field`]): one row along `x`, the field
+//! rectangle `[0, L] x [0, W]`. The number of weeds is Poisson with mean
+//! `D * L * W` (counted as the arrivals of a unit-rate Poisson process in
+//! `[0, D L W]`, so that any mean is exact); they are placed uniformly
+//! ([`FieldPattern::Uniform`]) or by the experiment scenes' Thomas cluster
+//! process along the row ([`crate::experiment::thomas_process`],
+//! [`FieldPattern::Thomas`]), rounded to the millimetre and sorted along the
+//! row. Every weed is a TROI of the experiment scenes' radius
+//! ([`crate::experiment::DENSITY_SWEEP_RADIUS`]) with the project's robot
+//! and planning defaults at the experiments' resolution; the start is
+//! [`DEFAULT_END_OFFSET`] before the row and the goal as far after it, on
+//! its middle line; the camera is the default one, widened to the row if
+//! the row is wider. All numbers come from the PCG stream
+//! [`Stream::Field`] of the seed, so a seed gives the same field on every
+//! machine.
+//!
+//! **Cycles** ([`cycles`]): the regenerative points lie on the field's
+//! centre line `y = c`, one view length `V` apart, from the start's `x`:
+//! `R_k = (start.x + k V, c)`. At `R_k` the robot photographs view `k`,
+//! the rectangle `[a + k V, a + (k + 1) V) x [c + o_y - w/2, c + o_y + w/2]`
+//! with `a = start.x + o_x - V/2` (`o` the camera offset, `w` the view
+//! width). Cycle 0 starts at the scene's start, cycle `k > 0` at `R_k`;
+//! every cycle but the last ends at the next regenerative point, the last
+//! at the scene's goal. Validation makes the views tile the field along
+//! `x` (the first reaches back to its start) and hold it across.
+//!
+//! **The edge of the view.** A TROI belongs to the one view that holds its
+//! *centre* (views are half-open along the row, the last one closed), and
+//! is planned whole in that cycle: the cycle's scene holds its full TROI,
+//! and its raster, PTRM and partition cover the supports of that cycle's
+//! TROIs only, so the window is in effect widened to whatever its TROIs
+//! need. A TROI whose centre lies in a later view is not part of this
+//! cycle, even where the robot could already see or reach it. Every weed
+//! is therefore planned in exactly one cycle, and the simulator flames each
+//! planned weed once: none is skipped, none is flamed twice.
+//!
+//! **Runs** ([`run`]): the cycles are independent given their start and
+//! goal, so every (cycle, sample) pair is one run of
+//! [`crate::experiment::run_pairs`] on the cycle's scene, RHTP and
+//! Naive-CAPM on the same draw, on the experiment runner's threads, with
+//! its progress and interrupt handling; pairs run sample by sample, and a
+//! sample counts only when all its cycles are complete.
+//!
+//! **Long-run averages** ([`summarise`]): by the renewal-reward theorem the
+//! long-run energy per metre of row is `E[R] / E[L]` for a cycle's energy
+//! `R` and row length `L` (per target: `L` = the cycle's targets; per
+//! cycle: `L = 1`). It is estimated by `sum R / sum L` over every (cycle,
+//! sample) pair, with the 95% interval of the ratio estimator,
+//! `1.96 sqrt(sum (R_i - r L_i)^2 / (n (n - 1))) / mean(L)` (the cycles of a
+//! row are treated as independent cycles of the renewal process).
+//!
+//! # References
+//! S. Asmussen, P. W. Glynn, *Stochastic Simulation* (Springer, 2007),
+//! Ch. III.3 (ratio estimators) and IV.4 (regenerative simulation).
+
+use serde::Serialize;
+
+use crate::error::FieldError;
+use crate::experiment::{
+    prepare, round_mm, run_pairs, thomas_process, Estimate, ExperimentScene, Planner, RunStatus,
+    DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
+};
+use crate::geometry::Point;
+use crate::random::{generator, uniform, Stream};
+use crate::refinement::Refinement;
+use crate::scene::{
+    Camera, Field, Planning, Robot, Scene, TargetRegion, DEFAULT_DELTA, DEFAULT_END_OFFSET,
+    DEFAULT_GAMMA, DEFAULT_MAX_RASTER_CELLS, DEFAULT_MIN_REGION_AREA, DEFAULT_REACH_MAX,
+    DEFAULT_REACH_MIN,
+};
+use crate::simulate::{Outcome, SimulationSettings};
+
+/// Most weeds a generated field may hold on average (a scene file holds
+/// at most [`crate::scene::MAX_SCENE_BYTES`], some 60 bytes per weed).
+pub const MAX_FIELD_WEEDS: usize = 200_000;
+
+/// Longest generated row, metres (100 km).
+pub const MAX_FIELD_LENGTH: f64 = 100_000.0;
+
+/// Widest generated row, metres.
+pub const MAX_FIELD_WIDTH: f64 = 100.0;
+
+/// How the weeds of a generated field are placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FieldPattern {
+    /// Uniformly over the field (a homogeneous Poisson process).
+    Uniform,
+    /// The experiment scenes' Thomas cluster process along the row.
+    Thomas,
+}
+
+impl FieldPattern {
+    /// The name on the command line and in scene names.
+    pub fn name(self) -> &'static str {
+        match self {
+            FieldPattern::Uniform => "uniform",
+            FieldPattern::Thomas => "thomas",
+        }
+    }
+}
+
+/// What [`generate_field`] draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldSpec {
+    /// Row length `L` along `x`, metres.
+    pub length: f64,
+    /// Row width `W` across it, metres.
+    pub width: f64,
+    /// Weeds per square metre `D` (the Poisson mean is `D L W`).
+    pub density: f64,
+    /// How weeds are placed.
+    pub pattern: FieldPattern,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// A generated field (see the module documentation).
+///
+/// # Errors
+/// [`FieldError::InvalidParameter`] for a length, width or density outside
+/// its domain, [`FieldError::TooManyWeeds`] over [`MAX_FIELD_WEEDS`] on
+/// average.
+pub fn generate_field(spec: &FieldSpec) -> Result<Scene, FieldError> {
+    let invalid = |parameter: &'static str, value: f64, expected: String| {
+        Err(FieldError::InvalidParameter {
+            parameter,
+            value,
+            expected,
+        })
+    };
+    if !(spec.length > 0.0 && spec.length <= MAX_FIELD_LENGTH) {
+        return invalid(
+            "length",
+            spec.length,
+            format!("a length in (0, {MAX_FIELD_LENGTH}] metres"),
+        );
+    }
+    if !(spec.width > 0.0 && spec.width <= MAX_FIELD_WIDTH) {
+        return invalid(
+            "width",
+            spec.width,
+            format!("a width in (0, {MAX_FIELD_WIDTH}] metres"),
+        );
+    }
+    if !(spec.density >= 0.0 && spec.density.is_finite()) {
+        return invalid(
+            "density",
+            spec.density,
+            "a finite number of weeds per square metre >= 0".into(),
+        );
+    }
+    let mean = spec.density * spec.length * spec.width;
+    if mean > MAX_FIELD_WEEDS as f64 {
+        return Err(FieldError::TooManyWeeds {
+            length: spec.length,
+            width: spec.width,
+            density: spec.density,
+            mean,
+            limit: MAX_FIELD_WEEDS,
+        });
+    }
+    let field = Field {
+        min: Point::new(0.0, 0.0),
+        max: Point::new(spec.length, spec.width),
+    };
+    let mut rng = generator(Stream::Field, spec.seed);
+    // Arrivals of a unit-rate Poisson process in [0, mean].
+    let mut count = 0usize;
+    let mut time = -(1.0 - uniform(&mut rng)).ln();
+    while time <= mean {
+        count += 1;
+        time -= (1.0 - uniform(&mut rng)).ln();
+    }
+    let mut centers = match spec.pattern {
+        FieldPattern::Uniform => (0..count)
+            .map(|_| loop {
+                let point = Point::new(
+                    round_mm(spec.length * uniform(&mut rng)),
+                    round_mm(spec.width * uniform(&mut rng)),
+                );
+                if point.x <= spec.length && point.y <= spec.width {
+                    break point;
+                }
+            })
+            .collect(),
+        FieldPattern::Thomas => thomas_process(&mut rng, field, count),
+    };
+    centers.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let radius = DENSITY_SWEEP_RADIUS;
+    let middle = 0.5 * spec.width;
+    let camera = Camera {
+        view_width: Camera::default().view_width.max(spec.width),
+        ..Camera::default()
+    };
+    Ok(Scene {
+        name: format!(
+            "field-{}-{}x{}-d{}-seed{}",
+            spec.pattern.name(),
+            spec.length,
+            spec.width,
+            spec.density,
+            spec.seed
+        ),
+        field,
+        robot: Robot {
+            start: Point::new(-DEFAULT_END_OFFSET, middle),
+            goal: Point::new(spec.length + DEFAULT_END_OFFSET, middle),
+            reach_min: DEFAULT_REACH_MIN,
+            reach_max: DEFAULT_REACH_MAX,
+            observe: None,
+            base_area: None,
+        },
+        planning: Planning {
+            gamma: DEFAULT_GAMMA,
+            delta: DEFAULT_DELTA,
+            resolution: EXPERIMENT_RESOLUTION,
+            refinement: Refinement::Levels,
+            levels: vec![DEFAULT_DELTA],
+            min_region_area: DEFAULT_MIN_REGION_AREA,
+            max_raster_cells: DEFAULT_MAX_RASTER_CELLS,
+        },
+        camera: Some(camera),
+        targets: centers
+            .into_iter()
+            .map(|center| TargetRegion {
+                center,
+                radius,
+                covariance: [[radius, 0.0], [0.0, radius]],
+                label: None,
+            })
+            .collect(),
+    })
+}
+
+/// One cycle of a field: a camera view, the TROIs whose centres it holds,
+/// and where the cycle starts and ends.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cycle {
+    /// Its index along the row.
+    pub index: usize,
+    /// Lower corner of the view.
+    pub view_min: Point,
+    /// Upper corner of the view.
+    pub view_max: Point,
+    /// Where the cycle starts (the scene's start, or its regenerative
+    /// point).
+    pub start: Point,
+    /// Where it ends (the next regenerative point, or the scene's goal).
+    pub goal: Point,
+    /// Scene indices of its targets, increasing.
+    pub targets: Vec<usize>,
+    /// Length of the row inside the view along `x`, metres (the lengths of
+    /// all cycles add up to the field's).
+    pub row_length: f64,
+}
+
+impl Cycle {
+    /// The cycle's own scene: the field's parameters, the cycle's start,
+    /// goal and targets, the field rectangle cut to the view along the row,
+    /// no camera.
+    pub fn scene(&self, field_scene: &Scene) -> Scene {
+        let field = &field_scene.field;
+        Scene {
+            name: format!("{}/cycle-{}", field_scene.name, self.index),
+            field: Field {
+                min: Point::new(self.view_min.x.max(field.min.x), field.min.y),
+                max: Point::new(self.view_max.x.min(field.max.x), field.max.y),
+            },
+            robot: Robot {
+                start: self.start,
+                goal: self.goal,
+                ..field_scene.robot.clone()
+            },
+            planning: field_scene.planning.clone(),
+            camera: None,
+            targets: self
+                .targets
+                .iter()
+                .map(|&target| field_scene.targets[target].clone())
+                .collect(),
+        }
+    }
+}
+
+/// The cycles of a scene (see the module documentation); a scene without
+/// a camera is one cycle over its whole field.
+pub fn cycles(scene: &Scene) -> Vec<Cycle> {
+    let field = &scene.field;
+    let Some(camera) = scene.camera else {
+        return vec![Cycle {
+            index: 0,
+            view_min: field.min,
+            view_max: field.max,
+            start: scene.robot.start,
+            goal: scene.robot.goal,
+            targets: (0..scene.targets.len()).collect(),
+            row_length: field.max.x - field.min.x,
+        }];
+    };
+    let length = camera.view_length;
+    let middle = 0.5 * (field.min.y + field.max.y);
+    let first = scene.robot.start.x + camera.offset[0] - 0.5 * length;
+    let count = (((field.max.x - first) / length).ceil() as usize).max(1);
+    let view_index = |x: f64| (((x - first) / length).floor().max(0.0) as usize).min(count - 1);
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (index, target) in scene.targets.iter().enumerate() {
+        members[view_index(target.center.x)].push(index);
+    }
+    let point = |index: usize| Point::new(scene.robot.start.x + index as f64 * length, middle);
+    let (low, high) = (
+        middle + camera.offset[1] - 0.5 * camera.view_width,
+        middle + camera.offset[1] + 0.5 * camera.view_width,
+    );
+    members
+        .into_iter()
+        .enumerate()
+        .map(|(index, targets)| {
+            let left = first + index as f64 * length;
+            let right = left + length;
+            Cycle {
+                index,
+                view_min: Point::new(left, low),
+                view_max: Point::new(right, high),
+                start: if index == 0 {
+                    scene.robot.start
+                } else {
+                    point(index)
+                },
+                goal: if index + 1 == count {
+                    scene.robot.goal
+                } else {
+                    point(index + 1)
+                },
+                targets,
+                row_length: (right.min(field.max.x) - left.max(field.min.x)).max(0.0),
+            }
+        })
+        .collect()
+}
+
+/// One planner's run of one cycle on one draw.
+#[derive(Debug, Clone, Serialize)]
+pub struct CycleRun {
+    /// Sample index.
+    pub sample: usize,
+    /// Cycle index.
+    pub cycle: usize,
+    /// The planner.
+    pub planner: Planner,
+    /// How the run ended.
+    pub status: RunStatus,
+    /// What it measured (NaN metrics when it could not be made).
+    pub outcome: Outcome,
+    /// Seconds of planning: RHTP's initial plan of the cycle (made once and
+    /// shared by every draw) plus its replans; Naive-CAPM's decisions.
+    pub plan_seconds: f64,
+}
+
+/// A whole field run over several draws.
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldRun {
+    /// The cycles.
+    pub cycles: Vec<Cycle>,
+    /// Samples asked for.
+    pub samples_requested: usize,
+    /// Samples whose every cycle is complete (all of them unless the run
+    /// was interrupted); `runs` holds these only.
+    pub samples: Vec<usize>,
+    /// The runs, by sample, then cycle, then planner (RHTP first).
+    pub runs: Vec<CycleRun>,
+}
+
+/// Runs a field (see the module documentation) on `samples` draws, on the
+/// current rayon pool; `progress` is called once per finished (cycle,
+/// sample) pair. After an interrupt (raised in the solver settings'
+/// [`covertour::settings::Interrupt`]) only complete samples are kept.
+pub fn run(
+    scene: &Scene,
+    samples: usize,
+    seed: u64,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> FieldRun {
+    let cycles = cycles(scene);
+    let scenes: Vec<ExperimentScene> = cycles
+        .iter()
+        .map(|cycle| ExperimentScene {
+            scene: cycle.scene(scene),
+            density: 0,
+        })
+        .collect();
+    let prepared = prepare(&scenes, settings);
+    let pairs: Vec<(usize, usize)> = (0..samples)
+        .flat_map(|sample| (0..cycles.len()).map(move |cycle| (cycle, sample)))
+        .collect();
+    let records = run_pairs(&scenes, &prepared, &pairs, seed, settings, progress);
+    let by_name: std::collections::HashMap<&str, usize> = scenes
+        .iter()
+        .enumerate()
+        .map(|(index, entry)| (entry.scene.name.as_str(), index))
+        .collect();
+    let index_of = |name: &str| by_name.get(name).copied();
+    let mut per_sample = vec![0usize; samples];
+    let mut runs: Vec<CycleRun> = Vec::with_capacity(records.len());
+    for record in records {
+        let Some(cycle) = index_of(&record.scene) else {
+            continue;
+        };
+        let initial_seconds = match (&prepared[cycle].initial, record.planner) {
+            (Ok(Some(plan)), Planner::Rhtp) => plan.times.total(),
+            _ => 0.0,
+        };
+        per_sample[record.sample] += 1;
+        runs.push(CycleRun {
+            sample: record.sample,
+            cycle,
+            planner: record.planner,
+            status: record.status,
+            plan_seconds: record.outcome.planning_seconds + initial_seconds,
+            outcome: record.outcome,
+        });
+    }
+    let complete: Vec<usize> = (0..samples)
+        .filter(|&sample| per_sample[sample] == 2 * cycles.len())
+        .collect();
+    runs.retain(|run| per_sample[run.sample] == 2 * cycles.len());
+    runs.sort_by_key(|run| (run.sample, run.cycle, run.planner));
+    FieldRun {
+        cycles,
+        samples_requested: samples,
+        samples: complete,
+        runs,
+    }
+}
+
+/// Means over the samples of one planner's metrics (of one cycle, or of
+/// the whole field), with 95% intervals over the samples.
+#[derive(Debug, Clone, Serialize)]
+pub struct Totals {
+    /// Energy of eq. (2) (each cycle's moves, its last one to its goal
+    /// included).
+    pub energy: Estimate,
+    /// Base stops.
+    pub stops: Estimate,
+    /// Path length, metres.
+    pub path_length: Estimate,
+    /// Replans.
+    pub replans: Estimate,
+    /// Planning seconds.
+    pub plan_seconds: Estimate,
+}
+
+/// One planner's summary of a field run.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlannerSummary {
+    /// The planner.
+    pub planner: Planner,
+    /// Per field pass (sum over the cycles), over the samples.
+    pub total: Totals,
+    /// Long-run energy per cycle (renewal-reward, ratio estimator).
+    pub energy_per_cycle: Estimate,
+    /// Long-run energy per target.
+    pub energy_per_target: Estimate,
+    /// Long-run energy per metre of row.
+    pub energy_per_metre: Estimate,
+    /// Targets left unflamed over every run.
+    pub unflamed: usize,
+    /// Runs that did not end `ok` (capped, or no plan).
+    pub failed: usize,
+}
+
+/// One cycle's means over the samples.
+#[derive(Debug, Clone, Serialize)]
+pub struct CycleSummary {
+    /// The cycle's index.
+    pub cycle: usize,
+    /// Its targets.
+    pub targets: usize,
+    /// Its row length, metres.
+    pub row_length: f64,
+    /// RHTP's metrics.
+    pub rhtp: Totals,
+    /// Naive-CAPM's metrics.
+    pub naive: Totals,
+}
+
+/// The summary of a field run: the object `rhtp field --json` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldSummary {
+    /// The scene's name.
+    pub scene: String,
+    /// Row length, metres.
+    pub row_length: f64,
+    /// Targets of the field.
+    pub targets: usize,
+    /// Cycles per pass.
+    pub cycles: usize,
+    /// Complete samples.
+    pub samples: usize,
+    /// Samples asked for.
+    pub samples_requested: usize,
+    /// Targets RHTP left unflamed over every run (0 when every run ended
+    /// `ok`).
+    pub unflamed: usize,
+    /// RHTP's long-run energy per metre of row (mean of
+    /// `rhtp.energy_per_metre`).
+    pub energy_per_metre: f64,
+    /// RHTP's long-run energy per target.
+    pub energy_per_target: f64,
+    /// Naive-CAPM's long-run energy per metre of row.
+    pub naive_energy_per_metre: f64,
+    /// Naive-CAPM's long-run energy per target.
+    pub naive_energy_per_target: f64,
+    /// RHTP in full.
+    pub rhtp: PlannerSummary,
+    /// Naive-CAPM in full.
+    pub naive: PlannerSummary,
+    /// Every cycle.
+    pub per_cycle: Vec<CycleSummary>,
+}
+
+/// Mean and 95% half-width of plain values (NaN half-width below two).
+fn sample_estimate(values: &[f64]) -> Estimate {
+    ratio_estimate(&values.iter().map(|&value| (value, 1.0)).collect::<Vec<_>>())
+}
+
+/// The ratio estimator `sum R / sum L` of `(R, L)` pairs with its 95%
+/// half-width (NaN below two pairs or without any `L`).
+pub fn ratio_estimate(pairs: &[(f64, f64)]) -> Estimate {
+    let count = pairs.len() as f64;
+    let reward: f64 = pairs.iter().map(|pair| pair.0).sum();
+    let length: f64 = pairs.iter().map(|pair| pair.1).sum();
+    if pairs.is_empty() || length <= 0.0 {
+        return Estimate {
+            mean: f64::NAN,
+            half_width: f64::NAN,
+        };
+    }
+    let ratio = reward / length;
+    let half_width = if pairs.len() < 2 {
+        f64::NAN
+    } else {
+        let residuals: f64 = pairs
+            .iter()
+            .map(|&(value, weight)| (value - ratio * weight).powi(2))
+            .sum();
+        1.96 * (residuals / (count * (count - 1.0))).sqrt() / (length / count)
+    };
+    Estimate {
+        mean: ratio,
+        half_width,
+    }
+}
+
+/// Per-sample sums of one planner's runs (of one cycle or of all), as
+/// estimates over the samples (a sample without runs counts zero).
+fn totals(runs: &[&CycleRun], samples: &[usize]) -> Totals {
+    let mut sums: std::collections::BTreeMap<usize, [f64; 5]> =
+        samples.iter().map(|&sample| (sample, [0.0; 5])).collect();
+    for run in runs {
+        if let Some(sum) = sums.get_mut(&run.sample) {
+            let values = [
+                run.outcome.energy,
+                run.outcome.stops as f64,
+                run.outcome.path_length,
+                run.outcome.replans as f64,
+                run.plan_seconds,
+            ];
+            for (total, value) in sum.iter_mut().zip(values) {
+                *total += value;
+            }
+        }
+    }
+    let metric = |position: usize| {
+        sample_estimate(&sums.values().map(|sum| sum[position]).collect::<Vec<_>>())
+    };
+    Totals {
+        energy: metric(0),
+        stops: metric(1),
+        path_length: metric(2),
+        replans: metric(3),
+        plan_seconds: metric(4),
+    }
+}
+
+/// Summarises a field run (see the module documentation).
+pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
+    let cycles = &field_run.cycles;
+    let planner_summary = |planner: Planner| {
+        let runs: Vec<&CycleRun> = field_run
+            .runs
+            .iter()
+            .filter(|run| run.planner == planner)
+            .collect();
+        let ratio = |length: &dyn Fn(&Cycle) -> f64| {
+            ratio_estimate(
+                &runs
+                    .iter()
+                    .map(|run| (run.outcome.energy, length(&cycles[run.cycle])))
+                    .collect::<Vec<_>>(),
+            )
+        };
+        PlannerSummary {
+            planner,
+            total: totals(&runs, &field_run.samples),
+            energy_per_cycle: ratio(&|_| 1.0),
+            energy_per_target: ratio(&|cycle| cycle.targets.len() as f64),
+            energy_per_metre: ratio(&|cycle| cycle.row_length),
+            unflamed: runs.iter().map(|run| run.outcome.unflamed).sum(),
+            failed: runs
+                .iter()
+                .filter(|run| run.status != RunStatus::Ok)
+                .count(),
+        }
+    };
+    let rhtp = planner_summary(Planner::Rhtp);
+    let naive = planner_summary(Planner::NaiveCapm);
+    let mut by_cycle: Vec<[Vec<&CycleRun>; 2]> = vec![[Vec::new(), Vec::new()]; cycles.len()];
+    for run in &field_run.runs {
+        by_cycle[run.cycle][usize::from(run.planner == Planner::NaiveCapm)].push(run);
+    }
+    let per_cycle = cycles
+        .iter()
+        .map(|cycle| {
+            let of = |planner: Planner| {
+                totals(
+                    &by_cycle[cycle.index][usize::from(planner == Planner::NaiveCapm)],
+                    &field_run.samples,
+                )
+            };
+            CycleSummary {
+                cycle: cycle.index,
+                targets: cycle.targets.len(),
+                row_length: cycle.row_length,
+                rhtp: of(Planner::Rhtp),
+                naive: of(Planner::NaiveCapm),
+            }
+        })
+        .collect();
+    FieldSummary {
+        scene: scene.name.clone(),
+        row_length: cycles.iter().map(|cycle| cycle.row_length).sum(),
+        targets: scene.targets.len(),
+        cycles: cycles.len(),
+        samples: field_run.samples.len(),
+        samples_requested: field_run.samples_requested,
+        unflamed: rhtp.unflamed,
+        energy_per_metre: rhtp.energy_per_metre.mean,
+        energy_per_target: rhtp.energy_per_target.mean,
+        naive_energy_per_metre: naive.energy_per_metre.mean,
+        naive_energy_per_target: naive.energy_per_target.mean,
+        rhtp,
+        naive,
+        per_cycle,
+    }
+}
+
+/// Every run as CSV: one line per (sample, cycle, planner). Timing is the
+/// last column, so that the rest compares across machines and threads.
+pub fn runs_csv(field_run: &FieldRun) -> String {
+    let mut text = String::from(
+        "sample,cycle,planner,status,targets,row_length,energy,stops,path_length,replans,unflamed,capped,plan_seconds\n",
+    );
+    for run in &field_run.runs {
+        let cycle = &field_run.cycles[run.cycle];
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            run.sample,
+            run.cycle,
+            run.planner,
+            run.status,
+            cycle.targets.len(),
+            cycle.row_length,
+            run.outcome.energy,
+            run.outcome.stops,
+            run.outcome.path_length,
+            run.outcome.replans,
+            run.outcome.unflamed,
+            run.outcome.capped,
+            run.plan_seconds
+        ));
+    }
+    text
+}
+
+/// The summary as CSV: one line per (scope, planner, metric) with mean and
+/// 95% half-width; scope `field` is a whole pass or a long-run average,
+/// `cycle-K` one cycle's means.
+pub fn summary_csv(summary: &FieldSummary) -> String {
+    fn line(text: &mut String, scope: &str, planner: Planner, metric: &str, estimate: Estimate) {
+        text.push_str(&format!(
+            "{scope},{planner},{metric},{},{}\n",
+            estimate.mean, estimate.half_width
+        ));
+    }
+    fn totals_lines(text: &mut String, scope: &str, planner: Planner, totals: &Totals) {
+        line(text, scope, planner, "energy", totals.energy);
+        line(text, scope, planner, "stops", totals.stops);
+        line(text, scope, planner, "path_length", totals.path_length);
+        line(text, scope, planner, "replans", totals.replans);
+        line(text, scope, planner, "plan_seconds", totals.plan_seconds);
+    }
+    let mut text = String::from("scope,planner,metric,mean,half_width\n");
+    for planner_summary in [&summary.rhtp, &summary.naive] {
+        let planner = planner_summary.planner;
+        totals_lines(&mut text, "field", planner, &planner_summary.total);
+        line(
+            &mut text,
+            "field",
+            planner,
+            "energy_per_cycle",
+            planner_summary.energy_per_cycle,
+        );
+        line(
+            &mut text,
+            "field",
+            planner,
+            "energy_per_target",
+            planner_summary.energy_per_target,
+        );
+        line(
+            &mut text,
+            "field",
+            planner,
+            "energy_per_metre",
+            planner_summary.energy_per_metre,
+        );
+    }
+    for cycle in &summary.per_cycle {
+        let scope = format!("cycle-{}", cycle.cycle);
+        totals_lines(&mut text, &scope, Planner::Rhtp, &cycle.rhtp);
+        totals_lines(&mut text, &scope, Planner::NaiveCapm, &cycle.naive);
+    }
+    text
+}
