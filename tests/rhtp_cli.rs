@@ -299,3 +299,159 @@ fn an_unusable_time_limit_is_a_one_line_error() {
         );
     }
 }
+
+fn generate_field(args: &[&str], output: &Path) -> std::process::Output {
+    rhtp()
+        .arg("generate-field")
+        .args(args)
+        .arg("-o")
+        .arg(output)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn generate_field_writes_the_same_valid_scene_for_a_seed() {
+    let args = [
+        "--length",
+        "5",
+        "--width",
+        "1",
+        "--density",
+        "3",
+        "--pattern",
+        "uniform",
+        "--seed",
+        "4",
+    ];
+    let (first, second) = (scratch("field-a.rhtp"), scratch("field-b.rhtp"));
+    for path in [&first, &second] {
+        let output = generate_field(&args, path);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let text = std::fs::read_to_string(&first).unwrap();
+    assert_eq!(text, std::fs::read_to_string(&second).unwrap());
+    assert!(text.contains("[camera]"), "{text}");
+    let scene = rhtp::Scene::from_file(&first).unwrap();
+    assert_eq!(scene.field.max, rhtp::Point::new(5.0, 1.0));
+    // A bad parameter is one line naming it.
+    let output = generate_field(&["--length", "-3", "--density", "5"], &scratch("bad.rhtp"));
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("--length -3"), "{stderr}");
+}
+
+#[test]
+fn field_prints_json_and_writes_csv() {
+    let path = scratch("field-json.rhtp");
+    let output = generate_field(
+        &[
+            "--length",
+            "3",
+            "--density",
+            "2",
+            "--pattern",
+            "thomas",
+            "--seed",
+            "2",
+        ],
+        &path,
+    );
+    assert!(output.status.success());
+    let out = scratch("field-out");
+    let output = rhtp()
+        .arg("field")
+        .arg(&path)
+        .args([
+            "--samples",
+            "2",
+            "--seed",
+            "3",
+            "--threads",
+            "2",
+            "--json",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let scene = rhtp::Scene::from_file(&path).unwrap();
+    assert_eq!(summary["targets"], scene.targets.len());
+    assert_eq!(summary["cycles"], 3);
+    assert_eq!(summary["samples"], 2);
+    assert_eq!(summary["unflamed"], 0);
+    for key in [
+        "energy_per_metre",
+        "energy_per_target",
+        "naive_energy_per_metre",
+    ] {
+        assert!(summary[key].as_f64().unwrap() > 0.0, "{key}: {summary}");
+    }
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert!(runs.starts_with("sample,cycle,planner,status,"));
+    // Two samples of three cycles, two planners each, and the header.
+    assert_eq!(runs.lines().count(), 1 + 2 * 3 * 2);
+    let summary_csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary_csv.contains("field,rhtp,energy_per_metre,"));
+    assert!(summary_csv.contains("cycle-2,naive-capm,energy,"));
+}
+
+#[test]
+fn field_on_a_row_without_weeds_walks_to_the_goal() {
+    let path = scratch("field-empty.rhtp");
+    assert!(generate_field(&["--length", "2", "--density", "0"], &path)
+        .status
+        .success());
+    let output = rhtp()
+        .arg("field")
+        .arg(&path)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(summary["targets"], 0);
+    assert_eq!(summary["unflamed"], 0);
+    assert_eq!(summary["rhtp"]["total"]["stops"]["mean"], 0.0);
+    let length = summary["rhtp"]["total"]["path_length"]["mean"]
+        .as_f64()
+        .unwrap();
+    assert!((length - 3.0).abs() < 1e-12, "{length}");
+    // `plan` of the same scene is the walk too.
+    let output = rhtp()
+        .arg("plan")
+        .arg(&path)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert!(plan["stops"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn a_bad_camera_is_a_one_line_error_naming_file_and_field() {
+    let path = scratch("bad-camera.rhtp");
+    std::fs::write(
+        &path,
+        "name = \"x\"\n[field]\nmin = [0.0, 0.0]\nmax = [3.0, 1.0]\n[camera]\nview_length = 0.4\n",
+    )
+    .unwrap();
+    let output = rhtp().arg("field").arg(&path).output().unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("bad-camera.rhtp"), "{stderr}");
+    assert!(stderr.contains("camera.view_length = 0.4"), "{stderr}");
+}

@@ -389,3 +389,21 @@ fn the_ratio_estimator_has_its_interval() {
         .mean
         .is_nan());
 }
+
+/// An interrupt keeps complete samples only: raised before the run, none.
+#[test]
+fn an_interrupted_field_run_keeps_complete_samples_only() {
+    let scene = field(&spec(2.0, 2.0, FieldPattern::Uniform, 1));
+    let interrupt = covertour::settings::Interrupt::new();
+    interrupt.raise();
+    let settings = SimulationSettings {
+        solver: covertour::Settings::default().with_interrupt(interrupt),
+        ..Default::default()
+    };
+    let field_run = run(&scene, 3, 1, &settings, &|| {});
+    assert!(field_run.samples.is_empty());
+    assert!(field_run.runs.is_empty());
+    let summary = summarise(&scene, &field_run);
+    assert_eq!(summary.samples, 0);
+    assert_eq!(summary.samples_requested, 3);
+}

@@ -99,13 +99,13 @@ enum Command {
 #[derive(Args)]
 struct GenerateFieldOptions {
     /// Row length along x, metres.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     length: f64,
     /// Row width across it, metres.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     width: f64,
     /// Weeds per square metre (the mean of the Poisson count).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     density: f64,
     /// How weeds are placed.
     #[arg(long, value_enum, default_value = "thomas")]
