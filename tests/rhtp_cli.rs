@@ -220,7 +220,7 @@ fn plan_at_its_time_limit_reports_status_bound_and_gap() {
         .find(|line| line.starts_with("solver: "))
         .unwrap_or_else(|| panic!("no solver line in:\n{text}"));
     assert!(
-        line.starts_with("solver: TimeLimit (time limit 1 s), objective ")
+        line.starts_with("solver: time limit (time limit 1 s), objective ")
             && line.contains(", bound ")
             && line.contains(", gap "),
         "{line}"

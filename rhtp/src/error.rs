@@ -147,7 +147,7 @@ pub enum PlanError {
     Settings(#[from] covertour::settings::SettingsError),
     /// The solver stopped at a limit without a plan.
     #[error(
-        "the solver stopped ({status:?}{limit}) without finding a plan (lower bound {bound})",
+        "the solver stopped ({status}{limit}) without finding a plan (lower bound {bound})",
         limit = time_limit
             .map(|seconds| format!(" within the time limit of {} s", display_number(seconds)))
             .unwrap_or_default(),

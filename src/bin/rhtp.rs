@@ -232,7 +232,7 @@ fn print_plan(plan: &Plan, scene: &Scene) {
         }
     );
     println!(
-        "solver: {:?}{}, objective {:.6}, bound {}, gap {}",
+        "solver: {}{}, objective {:.6}, bound {}, gap {}",
         plan.status,
         plan.time_limit
             .map(|seconds| format!(" (time limit {seconds} s)"))

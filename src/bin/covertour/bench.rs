@@ -523,7 +523,9 @@ mod tests {
     #[test]
     fn csv_fields_with_commas_are_quoted() {
         let mut writer = csv::Writer::from_writer(Vec::new());
-        writer.write_record(["a,b", "say \"hi\",", "plain"]).unwrap();
+        writer
+            .write_record(["a,b", "say \"hi\",", "plain"])
+            .unwrap();
         let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
         assert_eq!(text, "\"a,b\",\"say \"\"hi\"\",\",plain\n");
     }
