@@ -455,3 +455,44 @@ fn a_bad_camera_is_a_one_line_error_naming_file_and_field() {
     assert!(stderr.contains("bad-camera.rhtp"), "{stderr}");
     assert!(stderr.contains("camera.view_length = 0.4"), "{stderr}");
 }
+
+/// A hard camera view does not hold up the field: each plan gets the
+/// per-plan solver limit, and the plans it stopped are counted, while every
+/// weed is still flamed (a 10 m Thomas row whose densest view holds 18
+/// weeds, which unlimited takes many minutes).
+#[test]
+fn field_plans_stopped_by_the_limit_are_counted() {
+    let path = scratch("field-hard.rhtp");
+    let output = generate_field(
+        &[
+            "--length",
+            "10",
+            "--density",
+            "5",
+            "--pattern",
+            "thomas",
+            "--seed",
+            "1",
+        ],
+        &path,
+    );
+    assert!(output.status.success());
+    let output = rhtp()
+        .arg("field")
+        .arg(&path)
+        .args(["--samples", "1", "--time-limit", "0.3", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(summary["unflamed"], 0);
+    assert!(
+        summary["rhtp"]["limited_plans"].as_u64().unwrap() >= 1,
+        "{summary}"
+    );
+    assert_eq!(summary["naive"]["limited_plans"], 0);
+}

@@ -471,6 +471,9 @@ pub struct PlannerSummary {
     pub unflamed: usize,
     /// Runs that did not end `ok` (capped, or no plan).
     pub failed: usize,
+    /// Plans (initial plans and replans) that a solver limit stopped, with
+    /// their best plan rather than a proven optimum.
+    pub limited_plans: usize,
 }
 
 /// One cycle's means over the samples.
@@ -611,6 +614,7 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
             energy_per_target: ratio(&|cycle| cycle.targets.len() as f64),
             energy_per_metre: ratio(&|cycle| cycle.row_length),
             unflamed: runs.iter().map(|run| run.outcome.unflamed).sum(),
+            limited_plans: runs.iter().map(|run| run.outcome.limited_plans).sum(),
             failed: runs
                 .iter()
                 .filter(|run| run.status != RunStatus::Ok)
@@ -663,12 +667,12 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
 /// last column, so that the rest compares across machines and threads.
 pub fn runs_csv(field_run: &FieldRun) -> String {
     let mut text = String::from(
-        "sample,cycle,planner,status,targets,row_length,energy,stops,path_length,replans,unflamed,capped,plan_seconds\n",
+        "sample,cycle,planner,status,targets,row_length,energy,stops,path_length,replans,unflamed,capped,limited_plans,plan_seconds\n",
     );
     for run in &field_run.runs {
         let cycle = &field_run.cycles[run.cycle];
         text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             run.sample,
             run.cycle,
             run.planner,
@@ -681,6 +685,7 @@ pub fn runs_csv(field_run: &FieldRun) -> String {
             run.outcome.replans,
             run.outcome.unflamed,
             run.outcome.capped,
+            run.outcome.limited_plans,
             run.plan_seconds
         ));
     }

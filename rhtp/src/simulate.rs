@@ -67,6 +67,7 @@ impl Outcome {
             unflamed: targets,
             planning_seconds: 0.0,
             capped: false,
+            limited_plans: 0,
         }
     }
 }
@@ -97,6 +98,9 @@ pub struct Outcome {
     pub planning_seconds: f64,
     /// Whether the run hit [`SimulationSettings::max_plans`].
     pub capped: bool,
+    /// Plans whose solve a limit stopped (status other than optimal): their
+    /// stops are the best found, not proven optimal.
+    pub limited_plans: usize,
 }
 
 /// One draw of a target's MPOI from its truncated-normal prior.
@@ -218,6 +222,7 @@ impl<'a> Execution<'a> {
             unflamed: self.flamed.iter().filter(|&&flamed| !flamed).count(),
             planning_seconds,
             capped,
+            limited_plans: 0,
         }
     }
 }
@@ -266,6 +271,7 @@ pub fn simulate_rhtp(
 ) -> Result<Outcome, PlanError> {
     let mut execution = Execution::start(scene, truth);
     let mut plans = 0;
+    let mut limited_plans = 0;
     let mut planning_seconds = 0.0;
     loop {
         let unfinished = execution.unfinished();
@@ -273,12 +279,14 @@ pub fn simulate_rhtp(
             break;
         }
         if plans >= settings.max_plans {
-            return Ok(execution.finish(
+            let mut outcome = execution.finish(
                 scene.planning.gamma,
                 plans.saturating_sub(1),
                 planning_seconds,
                 true,
-            ));
+            );
+            outcome.limited_plans = limited_plans;
+            return Ok(outcome);
         }
         let owned;
         let current: &Plan = match (plans, initial) {
@@ -309,6 +317,9 @@ pub fn simulate_rhtp(
             }
         };
         plans += 1;
+        if current.status != covertour::Status::Optimal {
+            limited_plans += 1;
+        }
         for (index, stop) in current.stops.iter().enumerate() {
             execution.move_to(stop.pose);
             execution.work_here();
@@ -318,12 +329,14 @@ pub fn simulate_rhtp(
             }
         }
     }
-    Ok(execution.finish(
+    let mut outcome = execution.finish(
         scene.planning.gamma,
         plans.saturating_sub(1),
         planning_seconds,
         false,
-    ))
+    );
+    outcome.limited_plans = limited_plans;
+    Ok(outcome)
 }
 
 /// The nearest point of the annulus `R_m(point)` to `from`.

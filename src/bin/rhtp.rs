@@ -146,10 +146,16 @@ struct FieldOptions {
     /// Write runs.csv and summary.csv into this folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Solver time limit per plan in seconds (default: none).
-    #[arg(long, value_name = "SECONDS")]
-    time_limit: Option<f64>,
+    /// Solver time limit per plan in seconds: a plan stopped by it keeps its
+    /// best stops and is counted as a limited plan in the output.
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_FIELD_PLAN_SECONDS)]
+    time_limit: f64,
 }
+
+/// The default solver time limit of each plan of `rhtp field`, in seconds:
+/// one hard camera view must not hold up a whole field (a plan it stops
+/// keeps its best stops and is counted in the output).
+const DEFAULT_FIELD_PLAN_SECONDS: f64 = 10.0;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum SweepArg {
@@ -615,7 +621,7 @@ fn run_field(options: FieldOptions) -> Result<()> {
     );
     let scene = load(&options.scene, None)?;
     let simulation = rhtp::simulate::SimulationSettings {
-        solver: settings(options.time_limit)?,
+        solver: settings(Some(options.time_limit))?,
         ..Default::default()
     };
     let pool = thread_pool(options.threads)?;
@@ -714,6 +720,12 @@ fn print_field(summary: &rhtp::field::FieldSummary, seconds: f64) {
         "\n{} samples in {seconds:.2} s; totals are per pass of the field (sum of its cycles), intervals 95%",
         summary.samples
     );
+    if summary.rhtp.limited_plans > 0 {
+        println!(
+            "{} RHTP plans stopped at the solver time limit (their best stops, not proven optimal; --time-limit to change it)",
+            summary.rhtp.limited_plans
+        );
+    }
     if let Some(peak) = peak_memory_mib() {
         println!("peak memory (VmHWM): {peak:.1} MiB");
     }
