@@ -66,7 +66,9 @@ impl PluginSet {
         separators.extend(extra_separators);
         let mut heuristics: Vec<Box<dyn PrimalHeuristic>> = vec![
             Box::new(GreedyCoverHeuristic),
-            Box::new(RelaxationRoundingHeuristic),
+            Box::new(RelaxationRoundingHeuristic {
+                frequency: settings.heuristic_frequency,
+            }),
         ];
         heuristics.extend(extra_heuristics);
         let mut separators: Vec<Registered<dyn Separator>> = separators
@@ -81,11 +83,7 @@ impl PluginSet {
             .into_iter()
             .map(|plugin| {
                 let name = plugin.name().to_string();
-                let mut schedule = plugin.default_schedule();
-                if name == "relaxation-rounding" {
-                    schedule.frequency =
-                        Some(settings.heuristic_frequency.try_into().unwrap_or(u32::MAX));
-                }
+                let schedule = plugin.default_schedule();
                 Registered::new(plugin, schedule, &name)
             })
             .collect();

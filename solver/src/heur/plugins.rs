@@ -6,7 +6,9 @@
 //! | `relaxation-rounding` | after a node's cut loop (the root, then every [`crate::Settings::heuristic_frequency`]-th node) | [`round_relaxation`] of the node columns, then [`local_search`] |
 
 use super::{greedy_cover, local_search, round_relaxation};
-use crate::plugin::{HeuristicContext, HeuristicResult, HeuristicTiming, PrimalHeuristic};
+use crate::plugin::{
+    HeuristicContext, HeuristicResult, HeuristicTiming, PrimalHeuristic, Schedule,
+};
 
 /// Greedy cover by coverage ratio with cheapest insertion, improved by local
 /// search; runs once before the search.
@@ -29,9 +31,13 @@ impl PrimalHeuristic for GreedyCoverHeuristic {
     }
 }
 
-/// Rounding of a node's relaxation point, improved by local search.
-#[derive(Debug, Default)]
-pub struct RelaxationRoundingHeuristic;
+/// Rounding of a node's relaxation point, improved by local search; runs
+/// at the root and at every `frequency`-th processed node.
+#[derive(Debug)]
+pub struct RelaxationRoundingHeuristic {
+    /// Processed nodes between two runs ([`crate::Settings::heuristic_frequency`]).
+    pub frequency: u64,
+}
 
 impl PrimalHeuristic for RelaxationRoundingHeuristic {
     fn name(&self) -> &str {
@@ -45,6 +51,13 @@ impl PrimalHeuristic for RelaxationRoundingHeuristic {
         match round_relaxation(context.instance, values) {
             Some(route) => HeuristicResult::Found(vec![local_search(context.instance, route)]),
             None => HeuristicResult::NothingFound,
+        }
+    }
+
+    fn default_schedule(&self) -> Schedule {
+        Schedule {
+            frequency: Some(u32::try_from(self.frequency).unwrap_or(u32::MAX)),
+            ..Schedule::EVERY_NODE
         }
     }
 }
