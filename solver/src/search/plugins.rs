@@ -36,17 +36,17 @@ impl Search<'_> {
                 continue;
             }
             let started = Instant::now();
+            // Disjoint borrows of the incumbent and the plugin: no copy.
             let incumbent = self
                 .incumbent
                 .as_ref()
-                .map(|incumbent| incumbent.route.clone());
-            let upper = self.upper();
+                .map(|incumbent| (incumbent.route.as_slice(), incumbent.objective));
             let entry = &mut self.plugins.heuristics[index];
             let context = HeuristicContext {
                 instance,
                 timing,
                 node_values,
-                incumbent: incumbent.as_deref().map(|route| (route, upper)),
+                incumbent,
                 depth,
             };
             let result = entry.plugin.run(&context);
