@@ -7,7 +7,7 @@
 //! the search's candidate edges with pricing.
 //!
 //! ```sh
-//! cargo run --release --example lp_backends -- ../shared/refdata/rhtp/partition-levels-scene-6.json ../shared/refdata/tsplib/kroA100.tsp
+//! cargo run --release --example lp_backends -- instances/reference/rhtp/partition-levels-scene-6.json instances/reference/tsplib/kroA100.tsp
 //! ```
 
 use std::time::Instant;
