@@ -182,11 +182,20 @@ proptest! {
         let target = Target { demand: Demand::Probability(delta), cover: cover.clone() };
         let full = independent_coverage(&cover, delta, &all);
         let built = instance(count, vec![target]);
+        // The sandwich the definition promises: what the full row meets
+        // exactly is coverable, what it misses by more than the tolerance is
+        // not; in between (within the dropped coefficients of the
+        // threshold) either answer is allowed.
         if full < 1.0 - COVERAGE_TOLERANCE {
             prop_assert!(built.is_err(), "delta {delta}, cover {cover:?}: full coverage {full}");
             return Ok(());
         }
-        let built = built.expect("coverable");
+        if full >= 1.0 {
+            prop_assert!(built.is_ok(), "delta {delta}, cover {cover:?}: full coverage {full}");
+        }
+        let Ok(built) = built else {
+            return Ok(());
+        };
         let kept: f64 = built.coverage_terms(0).iter().map(|entry| entry.1).sum();
         prop_assert!(full - kept <= NEGLIGIBLE_COVERAGE * (1.0 + 1e-6) + 1e-15,
             "dropped {} of {full}", full - kept);

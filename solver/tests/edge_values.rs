@@ -605,9 +605,11 @@ fn subsets(count: usize) -> impl Iterator<Item = Vec<bool>> {
     (0u32..1 << count).map(move |mask| (0..count).map(|node| mask >> node & 1 == 1).collect())
 }
 
-/// Relative margins closer to the threshold than this are round-off ties:
-/// the rules below may then differ in the last bits.
-const TIE: f64 = 1e-12;
+/// Relative margins closer to the threshold than this are ties: the rules
+/// below may then differ by round-off in the last bits, or by the
+/// negligible coefficients the model drops by design (at most
+/// `NEGLIGIBLE_COVERAGE` of the demand, see `covertour::model`).
+const TIE: f64 = covertour::model::NEGLIGIBLE_COVERAGE + 1e-12;
 
 proptest! {
     #![proptest_config(ProptestConfig {
