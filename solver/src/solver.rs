@@ -36,6 +36,20 @@ impl<P: ?Sized> Registered<P> {
     }
 }
 
+/// Plugins with their own names and schedules, as `describe` reads them.
+fn registered<P: ?Sized>(
+    plugins: Vec<Box<P>>,
+    describe: impl Fn(&P) -> (String, Schedule),
+) -> Vec<Registered<P>> {
+    plugins
+        .into_iter()
+        .map(|plugin| {
+            let (name, schedule) = describe(&plugin);
+            Registered::new(plugin, schedule, &name)
+        })
+        .collect()
+}
+
 /// The plugins of a search: built-in ones first, then the caller's, each
 /// with the schedule the settings give it, ordered by decreasing priority
 /// (ties in registration order).
@@ -71,22 +85,12 @@ impl PluginSet {
             }),
         ];
         heuristics.extend(extra_heuristics);
-        let mut separators: Vec<Registered<dyn Separator>> = separators
-            .into_iter()
-            .map(|plugin| {
-                let name = plugin.name().to_string();
-                let schedule = plugin.default_schedule();
-                Registered::new(plugin, schedule, &name)
-            })
-            .collect();
-        let mut heuristics: Vec<Registered<dyn PrimalHeuristic>> = heuristics
-            .into_iter()
-            .map(|plugin| {
-                let name = plugin.name().to_string();
-                let schedule = plugin.default_schedule();
-                Registered::new(plugin, schedule, &name)
-            })
-            .collect();
+        let mut separators = registered(separators, |plugin| {
+            (plugin.name().to_string(), plugin.default_schedule())
+        });
+        let mut heuristics = registered(heuristics, |plugin| {
+            (plugin.name().to_string(), plugin.default_schedule())
+        });
         for (name, schedule) in &settings.schedules {
             let separator = separators
                 .iter_mut()
