@@ -241,10 +241,8 @@ const CORPUS: &[(&str, Expect)] = &[
         "scene-negative-radius.rhtp",
         Rejected(&["targets[0].radius = -0.2", "a finite number > 0"]),
     ),
-    (
-        "scene-no-targets.rhtp",
-        Rejected(&["targets = []", "at least one [[targets]] entry"]),
-    ),
+    // No weeds: a valid scene whose plan is a walk to the goal.
+    ("scene-no-targets.rhtp", Accepted),
     (
         "scene-raster-budget-overflow.rhtp",
         Rejected(&[

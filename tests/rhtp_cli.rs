@@ -364,6 +364,7 @@ fn field_prints_json_and_writes_csv() {
     );
     assert!(output.status.success());
     let out = scratch("field-out");
+    let views = scratch("field-views");
     let output = rhtp()
         .arg("field")
         .arg(&path)
@@ -378,6 +379,8 @@ fn field_prints_json_and_writes_csv() {
             "--out",
         ])
         .arg(&out)
+        .arg("--cycle-scenes")
+        .arg(&views)
         .output()
         .unwrap();
     assert!(
@@ -405,6 +408,35 @@ fn field_prints_json_and_writes_csv() {
     let summary_csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert!(summary_csv.contains("field,rhtp,energy_per_metre,"));
     assert!(summary_csv.contains("cycle-2,naive-capm,energy,"));
+    // The cycles' own scenes hold every weed of the field exactly once, and
+    // each one plans on its own.
+    let mut centres = Vec::new();
+    for cycle in 0..3 {
+        let view = views.join(format!("cycle-{cycle}.rhtp"));
+        let cycle_scene = rhtp::Scene::from_file(&view).unwrap();
+        assert!(cycle_scene.camera.is_none());
+        centres.extend(cycle_scene.targets.iter().map(|t| (t.center.x, t.center.y)));
+        let plan = rhtp()
+            .arg("plan")
+            .arg(&view)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(
+            plan.status.success(),
+            "{}",
+            String::from_utf8_lossy(&plan.stderr)
+        );
+    }
+    let mut field_centres: Vec<_> = scene
+        .targets
+        .iter()
+        .map(|t| (t.center.x, t.center.y))
+        .collect();
+    let order = |a: &(f64, f64), b: &(f64, f64)| a.partial_cmp(b).unwrap();
+    centres.sort_by(order);
+    field_centres.sort_by(order);
+    assert_eq!(centres, field_centres);
 }
 
 #[test]

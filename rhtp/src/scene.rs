@@ -246,7 +246,7 @@ pub const DEFAULT_VIEW_OFFSET: [f64; 2] = [DEFAULT_END_OFFSET + 0.5 * DEFAULT_VI
 /// whose centre lies `offset` from its base; the rows run along `x`.
 ///
 /// A scene with a camera is a *field*: [`crate::field`] runs it cycle by
-/// cycle, one cycle per view, and it may have no targets at all.
+/// cycle, one cycle per view.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Camera {
     /// Length of the view along the row (`x`), metres. Default
@@ -605,18 +605,15 @@ impl Checker<'_> {
         Ok(levels)
     }
 
-    /// The `[[targets]]` entries: at least one (unless the scene is a field,
-    /// which may have none), each centred inside the field, with a positive
-    /// radius and a valid covariance.
+    /// The `[[targets]]` entries, each centred inside the field, with a
+    /// positive radius and a valid covariance. A scene may have none: its
+    /// plan is a walk from the start to the goal (a camera view or a stretch
+    /// of row without weeds).
     fn targets(
         &self,
         target_files: Vec<TargetFile>,
         field: &Field,
-        is_field: bool,
     ) -> Result<Vec<TargetRegion>, SceneError> {
-        if target_files.is_empty() && !is_field {
-            return Err(self.invalid("targets", "[]", "at least one [[targets]] entry"));
-        }
         let mut targets = Vec::with_capacity(target_files.len());
         for (index, target) in target_files.into_iter().enumerate() {
             let center = self.point(&format!("targets[{index}].center"), target.center)?;
@@ -846,7 +843,7 @@ impl Scene {
             Some(camera_file) => Some(check.camera(&camera_file, &field, &robot)?),
             None => None,
         };
-        let targets = check.targets(parsed.targets, &field, camera.is_some())?;
+        let targets = check.targets(parsed.targets, &field)?;
         robot.observe = check.observation(&robot_file, &robot, &targets)?;
         if let Some((base_min, base_max)) = robot.base_area {
             check.reachable_from_base(&robot, &targets, base_min, base_max)?;

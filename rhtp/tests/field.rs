@@ -173,7 +173,8 @@ fn the_camera_table_has_documented_defaults() {
     let camera = scene.camera.unwrap();
     assert_eq!((camera.view_length, camera.view_width), (1.0, 1.0));
     assert_eq!(camera.offset, [1.0, 0.0]);
-    // A field may have no weeds; a scene without a camera may not.
+    // A field may have no weeds, and so may a scene without a camera (one
+    // camera view of a row, say): its plan is a walk to the goal.
     let empty = FIELD.replace("[[targets]]\ncenter = [1.0, 0.5]\nradius = 0.2\n", "");
     assert!(Scene::from_toml(&empty, Path::new("row.rhtp"))
         .unwrap()
@@ -183,7 +184,16 @@ fn the_camera_table_has_documented_defaults() {
         "[camera]\nview_length = 1.0\nview_width = 1.0\noffset = [1.0, 0.0]\n",
         "",
     );
-    assert_names(&error_of(&no_camera), &["targets = []", "at least one"]);
+    let scene = Scene::from_toml(&no_camera, Path::new("row.rhtp")).unwrap();
+    assert!(scene.camera.is_none() && scene.targets.is_empty());
+    let plan = rhtp::plan::plan_scene(&scene, &covertour::Settings::default()).unwrap();
+    assert!(plan.stops.is_empty());
+    let walk = scene.robot.start.distance(scene.robot.goal);
+    assert!(
+        (plan.path_length - walk).abs() < 1e-9,
+        "{} vs {walk}",
+        plan.path_length
+    );
 }
 
 #[test]

@@ -150,6 +150,10 @@ struct FieldOptions {
     /// best stops and is counted as a limited plan in the output.
     #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_FIELD_PLAN_SECONDS)]
     time_limit: f64,
+    /// Also write every cycle's own scene (the view's targets, its start and
+    /// goal) as DIR/cycle-K.rhtp, to plan or export one view alone.
+    #[arg(long, value_name = "DIR")]
+    cycle_scenes: Option<PathBuf>,
 }
 
 /// The default solver time limit of each plan of `rhtp field`, in seconds:
@@ -625,7 +629,17 @@ fn run_field(options: FieldOptions) -> Result<()> {
         ..Default::default()
     };
     let pool = thread_pool(options.threads)?;
-    let cycles = field::cycles(&scene).len();
+    let cycles = field::cycles(&scene);
+    if let Some(folder) = &options.cycle_scenes {
+        std::fs::create_dir_all(folder)
+            .with_context(|| format!("cannot create {}", folder.display()))?;
+        for cycle in &cycles {
+            let path = folder.join(format!("cycle-{}.rhtp", cycle.index));
+            covertour::io::write_atomically(&path, &cycle.scene(&scene).to_toml())
+                .context("cannot write a cycle's scene")?;
+        }
+    }
+    let cycles = cycles.len();
     let total = (cycles * options.samples) as u64;
     let bar = progress_bar(total)?;
     let clock = Instant::now();
