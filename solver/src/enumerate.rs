@@ -6,16 +6,24 @@
 //! optional costs, so when those costs are positive only routes with at most
 //! `K(U)` optional nodes can beat `U`. The enumeration deepens level by
 //! level, `k = 0, 1, 2, ...`, recomputing `K` from the best route found so
-//! far; at each level a depth-first search over node indices visits the
-//! subsets of exactly `k` optional nodes, pruned by
+//! far; at each level a depth-first search visits the subsets of exactly
+//! `k` optional nodes. While some target is unmet it branches like a
+//! set-cover search, on the unmet target with the fewest candidates (by
+//! pigeonhole, a completion of `r` nodes that covers a target short of
+//! `deficit` holds a node whose coefficient is at least `deficit / r`), the
+//! `i`-th branch taking the `i`-th candidate and forbidding the earlier ones,
+//! so that every subset is visited once; once every target is met it takes
+//! the remaining nodes in index order (distances need not be metric, so a
+//! superset of a cover may still travel less). It is pruned by
 //!
 //! - cost: `fixed + chosen costs + remaining cheapest costs + gamma * sum of
 //!   each route node's cheapest incident edge` (each node after the first is
 //!   entered by a distinct edge of any route with two or more nodes);
 //! - coverage: a probability target whose accumulated (normalised, capped,
-//!   log-space) coverage plus the best `r` coefficients it could still receive stays
-//!   below 1 (the normalised demand), with `r` the nodes still to choose; an
-//!   exactly-one target with two chosen members.
+//!   log-space) coverage plus the best `r` coefficients of the nodes neither
+//!   chosen nor forbidden stays below 1 (the normalised demand), with `r`
+//!   the nodes still to choose; an exactly-one target with two chosen
+//!   members.
 //!
 //! A complete subset is closed into its best route by enumerating the
 //! orders (pruned by the partial cost), and confirmed by
@@ -57,6 +65,11 @@ pub const PRUNING_SLACK: f64 = 1e-9;
 /// [`PRUNING_SLACK`]).
 const NEEDED_COVERAGE: f64 = 1.0 - COVERAGE_TOLERANCE - PRUNING_SLACK;
 
+/// The coverage bound of a target skips at most this many chosen or
+/// forbidden nodes of its ranking before it counts the rest whatever they
+/// are (bounding the work of one test; the bound stays valid, only weaker).
+const MAX_SKIPPED_IN_BOUND: usize = 64;
+
 /// What an enumeration found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Enumeration {
@@ -91,6 +104,13 @@ struct Walker<'a> {
     /// Per probability target: prefix sums of its optional coefficients in
     /// decreasing order (`best[t][r]` = the `r` largest).
     best_sums: Vec<Vec<f64>>,
+    /// Per target: its optional nodes, by decreasing coefficient for a
+    /// probability target (with the coefficient), the members of an
+    /// exactly-one target (coefficient 1).
+    ranked: Vec<Vec<(usize, f64)>>,
+    /// Nodes a branch of the cover branching excludes from its subtree
+    /// (see [`Walker::walk`]).
+    forbidden: Vec<bool>,
     coverage: Vec<f64>,
     saved: Vec<f64>,
     members: Vec<u32>,
@@ -158,17 +178,69 @@ impl Walker<'_> {
         }
     }
 
+    /// Whether `remaining` more nodes could still cover every probability
+    /// target: its coverage plus the `remaining` largest coefficients of the
+    /// nodes neither chosen nor forbidden. The scan of a target's ranked
+    /// nodes stops after [`MAX_SKIPPED_IN_BOUND`] unavailable ones, and the
+    /// bound then counts every coefficient of the rest of the prefix (still
+    /// an upper bound on what the target can receive).
     fn coverage_possible(&self, remaining: usize) -> bool {
         for (target, sums) in self.best_sums.iter().enumerate() {
-            if sums.is_empty() {
-                continue; // exactly-one target
+            if sums.is_empty() || self.coverage[target] >= NEEDED_COVERAGE {
+                continue; // exactly-one target, or met
             }
-            let reachable = self.coverage[target] + sums[remaining.min(sums.len() - 1)];
+            let mut reachable = self.coverage[target];
+            let mut taken = 0;
+            let mut skipped = 0;
+            for &(node, coefficient) in &self.ranked[target] {
+                if taken == remaining {
+                    break;
+                }
+                if self.selected[node] || self.forbidden[node] {
+                    skipped += 1;
+                    if skipped <= MAX_SKIPPED_IN_BOUND {
+                        continue;
+                    }
+                }
+                reachable += coefficient;
+                taken += 1;
+            }
             if reachable < NEEDED_COVERAGE {
                 return false;
             }
         }
         true
+    }
+
+    /// The target to branch on, for a subset that still needs `remaining`
+    /// nodes: the unmet target whose candidates are fewest, with the number
+    /// of its ranked nodes that are candidates. A candidate of a probability
+    /// target short of `deficit` has a coefficient of at least
+    /// `deficit / remaining` (less the pruning slack): `remaining` nodes
+    /// that all fall below it cannot make the deficit up, so every feasible
+    /// completion holds a candidate. Every member of an empty exactly-one
+    /// target is a candidate. `None` when every target is met.
+    fn branching_target(&self, remaining: usize) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize)> = None;
+        for target in 0..self.ranked.len() {
+            let count = if self.best_sums[target].is_empty() {
+                if self.members[target] > 0 {
+                    continue;
+                }
+                self.ranked[target].len()
+            } else {
+                let deficit = NEEDED_COVERAGE - self.coverage[target];
+                if deficit <= 0.0 {
+                    continue;
+                }
+                let least = (deficit - PRUNING_SLACK) / remaining as f64;
+                self.ranked[target].partition_point(|&(_, coefficient)| coefficient >= least)
+            };
+            if best.is_none_or(|(_, fewest)| count < fewest) {
+                best = Some((target, count));
+            }
+        }
+        best
     }
 
     fn lower_bound(&self, chosen_cost: f64, chosen_edges: f64, remaining: usize) -> f64 {
@@ -184,8 +256,16 @@ impl Walker<'_> {
             + self.instance.travel_weight() * travel
     }
 
-    /// Visits the subsets of `size` optional nodes extending `chosen` with
-    /// nodes from position `next` on.
+    /// Visits the subsets of `size` optional nodes that extend `chosen`
+    /// with nodes neither chosen nor forbidden.
+    ///
+    /// While a target is unmet, the walk branches on it (a set-cover
+    /// branching): the `i`-th branch adds its `i`-th candidate (see
+    /// [`Walker::branching_target`]) and forbids the candidates before it,
+    /// so every completion that holds a candidate is visited exactly once,
+    /// under its first candidate, and a completion without one cannot be
+    /// feasible. Once every target is met, the remaining nodes are any
+    /// allowed ones, taken in increasing position from `next` on.
     fn walk(&mut self, next: usize, size: usize, chosen_cost: f64, chosen_edges: f64) {
         if self.out_of_work() {
             return;
@@ -206,6 +286,10 @@ impl Walker<'_> {
             self.close_route();
             return;
         }
+        if let Some((target, count)) = self.branching_target(remaining) {
+            self.branch_on(target, count, size, chosen_cost, chosen_edges);
+            return;
+        }
         if remaining == 1 {
             self.last_level(next, chosen_cost, chosen_edges);
             return;
@@ -213,9 +297,11 @@ impl Walker<'_> {
         let last_start = self.optional.len() - remaining;
         for position in next..=last_start {
             let node = self.optional[position];
-            if self.clusters[node]
-                .iter()
-                .any(|&target| self.members[target] >= 1)
+            if self.forbidden[node]
+                || self.selected[node]
+                || self.clusters[node]
+                    .iter()
+                    .any(|&target| self.members[target] >= 1)
             {
                 continue;
             }
@@ -231,6 +317,47 @@ impl Walker<'_> {
             if self.out_of_work() {
                 return;
             }
+        }
+    }
+
+    /// The branches of [`Walker::walk`] on `target`, whose first `count`
+    /// ranked nodes are its candidates.
+    fn branch_on(
+        &mut self,
+        target: usize,
+        count: usize,
+        size: usize,
+        chosen_cost: f64,
+        chosen_edges: f64,
+    ) {
+        let mut excluded = Vec::new();
+        for index in 0..count {
+            let node = self.ranked[target][index].0;
+            if self.selected[node]
+                || self.forbidden[node]
+                || self.clusters[node]
+                    .iter()
+                    .any(|&cluster| self.members[cluster] >= 1)
+            {
+                continue;
+            }
+            self.add(node);
+            let cost = self.instance.nodes()[node].cost;
+            self.walk(
+                0,
+                size,
+                chosen_cost + cost,
+                chosen_edges + self.cheapest_edge[node],
+            );
+            self.remove(node);
+            self.forbidden[node] = true;
+            excluded.push(node);
+            if self.out_of_work() {
+                break;
+            }
+        }
+        for node in excluded {
+            self.forbidden[node] = false;
         }
     }
 
@@ -262,6 +389,9 @@ impl Walker<'_> {
             }
             self.spend();
             let node = self.optional[position];
+            if self.forbidden[node] || self.selected[node] {
+                continue;
+            }
             let cost = self.instance.nodes()[node].cost;
             let travel = if nodes >= 2 {
                 self.required_bound + chosen_edges + self.cheapest_edge[node]
@@ -570,30 +700,35 @@ pub fn enumerate_routes_until(
     let mut terms: Vec<Vec<(usize, f64)>> = vec![Vec::new(); count];
     let mut clusters: Vec<Vec<usize>> = vec![Vec::new(); count];
     let mut best_sums: Vec<Vec<f64>> = Vec::with_capacity(instance.targets().len());
+    let mut ranked: Vec<Vec<(usize, f64)>> = Vec::with_capacity(instance.targets().len());
     for (target, entry) in instance.targets().iter().enumerate() {
+        let mut optional_terms: Vec<(usize, f64)> = Vec::new();
         match entry.demand {
             Demand::ExactlyOne => {
                 for &(node, _) in instance.coverage_terms(target) {
                     clusters[node].push(target);
+                    if !instance.is_required(node) {
+                        optional_terms.push((node, 1.0));
+                    }
                 }
                 best_sums.push(Vec::new());
             }
             Demand::Probability(_) => {
-                let mut coefficients = Vec::new();
                 for &(node, coefficient) in instance.coverage_terms(target) {
                     terms[node].push((target, coefficient));
                     if !instance.is_required(node) {
-                        coefficients.push(coefficient);
+                        optional_terms.push((node, coefficient));
                     }
                 }
-                coefficients.sort_by(|a, b| b.total_cmp(a));
+                optional_terms.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
                 let mut sums = vec![0.0];
-                for coefficient in coefficients {
+                for &(_, coefficient) in &optional_terms {
                     sums.push(sums[sums.len() - 1] + coefficient);
                 }
                 best_sums.push(sums);
             }
         }
+        ranked.push(optional_terms);
     }
     // Visit cheap nodes first, so that good routes are found early.
     optional.sort_by(|&a, &b| {
@@ -616,6 +751,8 @@ pub fn enumerate_routes_until(
         terms,
         clusters,
         best_sums,
+        ranked,
+        forbidden: vec![false; count],
         coverage: vec![0.0; instance.targets().len()],
         saved: Vec::new(),
         members,

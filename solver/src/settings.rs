@@ -169,11 +169,12 @@ pub struct Settings {
     pub heuristic_frequency: u64,
     /// Log to standard error. Default: [`Verbosity::Quiet`].
     pub verbosity: Verbosity,
-    /// Route evaluations allowed for the cardinality-bounded enumeration
-    /// tried after the first heuristics ([`crate::enumerate`]); 0 disables
-    /// it. It runs only when the bound on the number of optional nodes a
-    /// better route can have makes the count fit. Default: 5,000,000
-    /// (about a second at most).
+    /// Work units allowed for the cardinality-bounded enumeration tried
+    /// after the first heuristics ([`crate::enumerate`]): one per step of
+    /// its subset search and per route costed; 0 disables it. It runs only
+    /// when the bound on the number of optional nodes a better route can
+    /// have makes the count fit. Default: 15,000,000 (about a second at
+    /// most).
     #[serde(default = "default_enumeration_budget")]
     pub enumeration_budget: u64,
     /// A flag that stops the search when raised. Default: none.
@@ -228,7 +229,7 @@ fn default_unreliable_fallback() -> u32 {
 }
 
 fn default_enumeration_budget() -> u64 {
-    5_000_000
+    15_000_000
 }
 
 impl Default for Settings {

@@ -203,6 +203,10 @@ struct SolveOptions {
     /// Do not try the cardinality-bounded enumeration before branch-and-cut.
     #[arg(long)]
     no_enumeration: bool,
+    /// Work units allowed for the cardinality-bounded enumeration (one per
+    /// search step or route costed; default: the solver's, about a second).
+    #[arg(long, value_name = "UNITS", conflicts_with = "no_enumeration")]
+    enumeration_budget: Option<u64>,
     /// Switch to the next relaxation backend after this many unreliable
     /// answers in a row (0: never switch).
     #[arg(long, value_name = "ANSWERS", default_value_t = 3)]
@@ -220,9 +224,12 @@ impl SolveOptions {
             heuristics: !self.no_heuristics,
             enumeration: !self.no_enumeration,
         };
-        let settings = strategy
+        let mut settings = strategy
             .settings()
             .with_unreliable_fallback(self.unreliable_fallback);
+        if let Some(budget) = self.enumeration_budget {
+            settings = settings.with_enumeration_budget(budget);
+        }
         self.limits.apply(settings)
     }
 }
