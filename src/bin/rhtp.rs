@@ -308,7 +308,7 @@ fn run(cli: Cli) -> Result<()> {
             let plan = plan_built(&request, &built, &settings, &deadline, ptrm_seconds)
                 .with_context(cannot_plan)?;
             if let Some(svg_path) = svg {
-                let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan));
+                let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan))?;
                 std::fs::write(&svg_path, drawing)
                     .with_context(|| format!("cannot write {}", svg_path.display()))?;
             }

@@ -1,0 +1,238 @@
+//! The plan figures of the shipped scenes (`rhtp plan --svg`): small, well
+//! formed, with their axes, legend and labels, and rendered by a real SVG
+//! renderer (resvg) into a picture that shows the embedded heat map and
+//! region layer. The renderings are left in Cargo's test scratch folder
+//! (`target/tmp/plan-figures/`) to look at.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use resvg::{tiny_skia, usvg};
+
+/// The figure budget of issue 16.
+const MAX_SVG_BYTES: usize = 300 * 1024;
+
+fn shipped_scenes() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("instances");
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| {
+            path.extension()
+                .is_some_and(|extension| extension == "rhtp")
+        })
+        .collect();
+    scenes.extend((1..=6).map(|index| root.join(format!("experiments/density-7-{index:02}.rhtp"))));
+    scenes.sort();
+    scenes
+}
+
+fn output_folder() -> PathBuf {
+    let folder = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plan-figures");
+    std::fs::create_dir_all(&folder).unwrap();
+    folder
+}
+
+/// Plans `scene` with `--svg` and `--json`; returns the SVG and the plan.
+fn plan_figure(scene: &Path) -> (String, serde_json::Value) {
+    let stem = scene.file_stem().unwrap().to_string_lossy().to_string();
+    let svg_path = output_folder().join(format!("{stem}.svg"));
+    let output = Command::new(env!("CARGO_BIN_EXE_rhtp"))
+        .arg("plan")
+        .arg(scene)
+        .arg("--json")
+        .arg("--svg")
+        .arg(&svg_path)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{stem}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let plan = serde_json::from_slice(&output.stdout).unwrap();
+    (std::fs::read_to_string(&svg_path).unwrap(), plan)
+}
+
+/// Every text of the tree, in document order; each must have glyphs.
+fn texts(group: &usvg::Group, into: &mut Vec<String>) {
+    for node in group.children() {
+        match node {
+            usvg::Node::Group(group) => texts(group, into),
+            usvg::Node::Text(text) => {
+                let words: Vec<String> = text
+                    .chunks()
+                    .iter()
+                    .map(|chunk| chunk.text().to_string())
+                    .collect();
+                assert!(
+                    !text.flattened().children().is_empty(),
+                    "text without glyph outlines: {words:?}"
+                );
+                into.extend(words);
+            }
+            _ => {}
+        }
+    }
+}
+
+fn images(group: &usvg::Group) -> usize {
+    group
+        .children()
+        .iter()
+        .map(|node| match node {
+            usvg::Node::Group(group) => images(group),
+            usvg::Node::Image(_) => 1,
+            _ => 0,
+        })
+        .sum()
+}
+
+#[test]
+fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
+    let mut options = usvg::Options::default();
+    options.fontdb_mut().load_system_fonts();
+    // fontdb maps `sans-serif` to Arial; a browser asks fontconfig, here
+    // the first sans-serif face installed stands in.
+    let sans = options
+        .fontdb
+        .faces()
+        .flat_map(|face| face.families.iter().map(|(family, _)| family.clone()))
+        .find(|family| family.contains("Sans"))
+        .expect("no sans-serif system font for resvg to draw the labels with");
+    options.fontdb_mut().set_sans_serif_family(sans);
+    let scenes = shipped_scenes();
+    assert!(scenes.len() >= 10, "{scenes:?}");
+    for scene in &scenes {
+        let name = scene.file_stem().unwrap().to_string_lossy().to_string();
+        let (svg, plan) = plan_figure(scene);
+        assert!(
+            svg.len() <= MAX_SVG_BYTES,
+            "{name}: {} bytes, more than {MAX_SVG_BYTES}",
+            svg.len()
+        );
+        // Well-formed XML and valid SVG (usvg parses with roxmltree).
+        let tree = usvg::Tree::from_str(&svg, &options)
+            .unwrap_or_else(|error| panic!("{name}: not a valid SVG: {error}"));
+        assert_eq!(images(tree.root()), 2, "{name}: the two raster layers");
+        let mut found = Vec::new();
+        texts(tree.root(), &mut found);
+        let targets = plan["success"].as_array().unwrap().len();
+        let stops = plan["stops"].as_array().unwrap().len();
+        let mut expected: Vec<String> = [
+            "x (m)",
+            "y (m)",
+            "start",
+            "goal",
+            "PTRM max_i p_i (colour)",
+            "δ = 0.7",
+            "TROI (radius r_i)",
+            "target T_i (TROI centre)",
+            "stop: base pose, in visiting order",
+            "path through the poses",
+            "chosen region, piece with the stop",
+            "chosen region, piece without a stop",
+            "region not chosen",
+            "field W^g",
+        ]
+        .iter()
+        .map(|text| text.to_string())
+        .collect();
+        expected.extend((0..targets).map(|target| format!("T{target}")));
+        expected.extend((1..=stops).map(|stop| stop.to_string()));
+        for text in &expected {
+            assert!(
+                found.contains(text),
+                "{name}: no text {text:?} among {found:?}"
+            );
+        }
+        assert!(
+            found
+                .iter()
+                .any(|text| text.ends_with(" m") && text.len() < 8),
+            "{name}: no scale bar among {found:?}"
+        );
+        let title = if stops == 1 {
+            "1 stop".to_string()
+        } else {
+            format!("{stops} stops")
+        };
+        assert!(
+            found
+                .iter()
+                .any(|text| text.ends_with(&format!("plan: {title}"))),
+            "{name}: {found:?}"
+        );
+
+        let size = tree.size().to_int_size();
+        let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
+        resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+        pixmap
+            .save_png(output_folder().join(format!("{name}.png")))
+            .unwrap();
+        let pixels = pixmap.pixels();
+        let all = pixels.len();
+        let count = |test: &dyn Fn(usize, u8, u8, u8) -> bool| {
+            pixels
+                .iter()
+                .enumerate()
+                .filter(|(index, pixel)| test(*index, pixel.red(), pixel.green(), pixel.blue()))
+                .count()
+        };
+        let white = count(&|_, red, green, blue| red > 250 && green > 250 && blue > 250);
+        assert!(
+            white < all * 9 / 10,
+            "{name}: {white} of {all} pixels white"
+        );
+        // The heat map's reds are on the page, and the region layer's pale
+        // colours fill much of the right panel: the embedded images were
+        // decoded and drawn.
+        let heat = count(&|_, red, green, blue| red > 150 && green < 80 && blue < 80);
+        assert!(heat > 2_000, "{name}: {heat} heat-map pixels");
+        let width = size.width() as usize;
+        let pale = count(&|index, red, green, blue| {
+            let (high, low) = (red.max(green).max(blue), red.min(green).min(blue));
+            index % width > width / 2 && high - low > 12 && low > 150
+        });
+        assert!(
+            pale > all / 20,
+            "{name}: {pale} of {all} pixels of region colour"
+        );
+    }
+}
+
+#[test]
+fn labels_of_the_shipped_scenes_meet_no_marker_and_no_other_label() {
+    use rhtp::deadline::Deadline;
+    use rhtp::plan::{build_instance, plan_built, Request};
+    for path in shipped_scenes() {
+        let scene = rhtp::Scene::from_file(&path).unwrap();
+        let deadline = Deadline::none();
+        let map = rhtp::ptrm::ReachabilityMap::initial(&scene, &deadline).unwrap();
+        let request = Request::initial(&scene, &map);
+        let built = build_instance(&request, &deadline).unwrap();
+        let settings = covertour::Settings::default();
+        let plan = plan_built(&request, &built, &settings, &deadline, 0.0).unwrap();
+        let labels = rhtp::draw::label_layout(&scene, &built.partition, Some(&plan));
+        assert_eq!(labels.boxes.len(), scene.targets.len() + 2);
+        for (index, (request, placed)) in labels.requests.iter().zip(&labels.boxes).enumerate() {
+            for marker in &labels.markers {
+                assert!(
+                    !placed.overlaps(marker),
+                    "{}: label {:?} at {placed:?} covers the marker {marker:?}",
+                    scene.name,
+                    request.text
+                );
+            }
+            for (other, other_box) in labels.requests.iter().zip(&labels.boxes).take(index) {
+                assert!(
+                    !placed.overlaps(other_box),
+                    "{}: labels {:?} and {:?} collide",
+                    scene.name,
+                    request.text,
+                    other.text
+                );
+            }
+        }
+    }
+}
