@@ -536,55 +536,103 @@ pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<Sum
         .collect()
 }
 
-/// The CSV of every run (header and one line per record).
-pub fn records_csv(records: &[RunRecord]) -> String {
-    let mut text = String::from(
-        "scene,density,radius,partition,sample,planner,status,path_length,stops,energy,replans,unflamed,planning_seconds\n",
-    );
-    for record in records {
-        text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            record.scene,
-            record.density,
-            record.radius,
-            record.partition,
-            record.sample,
-            record.planner,
-            record.status,
-            record.outcome.path_length,
-            record.outcome.stops,
-            record.outcome.energy,
-            record.outcome.replans,
-            record.outcome.unflamed,
-            record.outcome.planning_seconds
-        ));
+/// CSV text of a header and rows, written by the `csv` crate: a field
+/// holding a comma, a quote or a line break is quoted (a quote doubled), so
+/// every line reads back with as many fields as the header.
+pub fn csv_text<Row, Field>(header: &[&str], rows: impl IntoIterator<Item = Row>) -> String
+where
+    Row: IntoIterator<Item = Field>,
+    Field: AsRef<[u8]>,
+{
+    // Into memory: the writer's only failures are those of the sink, and a
+    // Vec does not fail.
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer
+        .write_record(header)
+        .expect("a CSV header is written into memory");
+    for row in rows {
+        writer
+            .write_record(row)
+            .expect("a CSV record is written into memory");
     }
-    text
+    let bytes = writer.into_inner().expect("a CSV buffer in memory flushes");
+    // Every field came in as UTF-8 text and the writer adds only ASCII.
+    String::from_utf8(bytes).expect("CSV of UTF-8 fields is UTF-8")
 }
 
-/// The summary as CSV.
+/// The header of [`records_csv`].
+pub const RECORDS_HEADER: [&str; 13] = [
+    "scene",
+    "density",
+    "radius",
+    "partition",
+    "sample",
+    "planner",
+    "status",
+    "path_length",
+    "stops",
+    "energy",
+    "replans",
+    "unflamed",
+    "planning_seconds",
+];
+
+/// The CSV of every run (header and one line per record).
+pub fn records_csv(records: &[RunRecord]) -> String {
+    csv_text(
+        &RECORDS_HEADER,
+        records.iter().map(|record| {
+            [
+                record.scene.clone(),
+                record.density.to_string(),
+                record.radius.to_string(),
+                record.partition.to_string(),
+                record.sample.to_string(),
+                record.planner.to_string(),
+                record.status.to_string(),
+                record.outcome.path_length.to_string(),
+                record.outcome.stops.to_string(),
+                record.outcome.energy.to_string(),
+                record.outcome.replans.to_string(),
+                record.outcome.unflamed.to_string(),
+                record.outcome.planning_seconds.to_string(),
+            ]
+        }),
+    )
+}
+
+/// The summary as CSV; the first column is named `sweep_name`.
 pub fn summary_csv(rows: &[SummaryRow], sweep_name: &str) -> String {
-    let mut text = format!(
-        "{sweep_name},planner,runs,failed,path_length,path_length_ci,stops,stops_ci,energy,energy_ci,replans,replans_ci\n"
-    );
-    for row in rows {
-        text.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
-            row.x,
-            row.planner,
-            row.runs,
-            row.failed,
-            row.path_length.mean,
-            row.path_length.half_width,
-            row.stops.mean,
-            row.stops.half_width,
-            row.energy.mean,
-            row.energy.half_width,
-            row.replans.mean,
-            row.replans.half_width
-        ));
-    }
-    text
+    let header = [
+        sweep_name,
+        "planner",
+        "runs",
+        "failed",
+        "path_length",
+        "path_length_ci",
+        "stops",
+        "stops_ci",
+        "energy",
+        "energy_ci",
+        "replans",
+        "replans_ci",
+    ];
+    csv_text(
+        &header,
+        rows.iter().map(|row| {
+            let mut fields = vec![
+                row.x.to_string(),
+                row.planner.to_string(),
+                row.runs.to_string(),
+                row.failed.to_string(),
+            ];
+            for estimate in [row.path_length, row.stops, row.energy, row.replans] {
+                fields.push(format!("{:.6}", estimate.mean));
+                fields.push(format!("{:.6}", estimate.half_width));
+            }
+            fields
+        }),
+    )
 }
 
 /// The summary as a markdown table.
@@ -720,4 +768,75 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
         root.present().map_err(|error| error.to_string())?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(scene: &str, planner: Planner, status: RunStatus) -> RunRecord {
+        RunRecord {
+            scene: scene.to_string(),
+            density: 3,
+            radius: 0.2,
+            partition: Refinement::Levels,
+            sample: 7,
+            planner,
+            status,
+            outcome: Outcome::missing(3),
+        }
+    }
+
+    /// Reads CSV text back: the header and the records, each as strings.
+    fn read(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let header = reader
+            .headers()
+            .unwrap()
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let records = reader
+            .records()
+            .map(|record| record.unwrap().iter().map(str::to_string).collect())
+            .collect();
+        (header, records)
+    }
+
+    #[test]
+    fn a_scene_name_with_a_comma_and_a_quote_keeps_the_columns() {
+        let name = "row 3, \"east\" end";
+        let records = [
+            record(name, Planner::Rhtp, RunStatus::Infeasible),
+            record("plain", Planner::NaiveCapm, RunStatus::Ok),
+        ];
+        let text = records_csv(&records);
+        // Quoted, with the quote doubled, as RFC 4180 writes it.
+        assert!(
+            text.contains("\"row 3, \"\"east\"\" end\",3,0.2,levels,7,rhtp,infeasible,NaN,"),
+            "{text}"
+        );
+        let (header, rows) = read(&text);
+        assert_eq!(header, RECORDS_HEADER);
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.len(), header.len(), "{row:?}");
+        }
+        assert_eq!(rows[0][0], name);
+        assert_eq!(rows[1][0], "plain");
+        assert_eq!(rows[1][5], "naive-capm");
+
+        let summary = summarise(&records, |record| record.density as f64);
+        let (header, rows) = read(&summary_csv(&summary, "weeds, per m2"));
+        assert_eq!(header[0], "weeds, per m2");
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.len(), header.len(), "{row:?}");
+        }
+        // The infeasible RHTP run is counted as failed, not as a run.
+        assert_eq!(
+            (rows[0][1].as_str(), &rows[0][2], &rows[0][3]),
+            ("rhtp", &"0".to_string(), &"1".to_string())
+        );
+    }
 }

@@ -60,8 +60,8 @@ use serde::Serialize;
 
 use crate::error::FieldError;
 use crate::experiment::{
-    prepare, round_mm, run_pairs, thomas_process, Estimate, ExperimentScene, Planner, RunStatus,
-    DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
+    csv_text, prepare, round_mm, run_pairs, thomas_process, Estimate, ExperimentScene, Planner,
+    RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
 };
 use crate::geometry::Point;
 use crate::random::{generator, uniform, Stream};
@@ -666,69 +666,87 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
 /// Every run as CSV: one line per (sample, cycle, planner). Timing is the
 /// last column, so that the rest compares across machines and threads.
 pub fn runs_csv(field_run: &FieldRun) -> String {
-    let mut text = String::from(
-        "sample,cycle,planner,status,targets,row_length,energy,stops,path_length,replans,unflamed,capped,limited_plans,plan_seconds\n",
-    );
-    for run in &field_run.runs {
-        let cycle = &field_run.cycles[run.cycle];
-        text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            run.sample,
-            run.cycle,
-            run.planner,
-            run.status,
-            cycle.targets.len(),
-            cycle.row_length,
-            run.outcome.energy,
-            run.outcome.stops,
-            run.outcome.path_length,
-            run.outcome.replans,
-            run.outcome.unflamed,
-            run.outcome.capped,
-            run.outcome.limited_plans,
-            run.plan_seconds
-        ));
-    }
-    text
+    csv_text(
+        &[
+            "sample",
+            "cycle",
+            "planner",
+            "status",
+            "targets",
+            "row_length",
+            "energy",
+            "stops",
+            "path_length",
+            "replans",
+            "unflamed",
+            "capped",
+            "limited_plans",
+            "plan_seconds",
+        ],
+        field_run.runs.iter().map(|run| {
+            let cycle = &field_run.cycles[run.cycle];
+            [
+                run.sample.to_string(),
+                run.cycle.to_string(),
+                run.planner.to_string(),
+                run.status.to_string(),
+                cycle.targets.len().to_string(),
+                cycle.row_length.to_string(),
+                run.outcome.energy.to_string(),
+                run.outcome.stops.to_string(),
+                run.outcome.path_length.to_string(),
+                run.outcome.replans.to_string(),
+                run.outcome.unflamed.to_string(),
+                run.outcome.capped.to_string(),
+                run.outcome.limited_plans.to_string(),
+                run.plan_seconds.to_string(),
+            ]
+        }),
+    )
 }
 
 /// The summary as CSV: one line per (scope, planner, metric) with mean and
 /// 95% half-width; scope `field` is a whole pass or a long-run average,
 /// `cycle-K` one cycle's means.
 pub fn summary_csv(summary: &FieldSummary) -> String {
-    fn line(text: &mut String, scope: &str, planner: Planner, metric: &str, estimate: Estimate) {
-        text.push_str(&format!(
-            "{scope},{planner},{metric},{},{}\n",
-            estimate.mean, estimate.half_width
-        ));
+    let mut lines: Vec<[String; 5]> = Vec::new();
+    let mut line = |scope: &str, planner: Planner, metric: &str, estimate: Estimate| {
+        lines.push([
+            scope.to_string(),
+            planner.to_string(),
+            metric.to_string(),
+            estimate.mean.to_string(),
+            estimate.half_width.to_string(),
+        ]);
+    };
+    fn totals_lines(
+        line: &mut dyn FnMut(&str, Planner, &str, Estimate),
+        scope: &str,
+        planner: Planner,
+        totals: &Totals,
+    ) {
+        line(scope, planner, "energy", totals.energy);
+        line(scope, planner, "stops", totals.stops);
+        line(scope, planner, "path_length", totals.path_length);
+        line(scope, planner, "replans", totals.replans);
+        line(scope, planner, "plan_seconds", totals.plan_seconds);
     }
-    fn totals_lines(text: &mut String, scope: &str, planner: Planner, totals: &Totals) {
-        line(text, scope, planner, "energy", totals.energy);
-        line(text, scope, planner, "stops", totals.stops);
-        line(text, scope, planner, "path_length", totals.path_length);
-        line(text, scope, planner, "replans", totals.replans);
-        line(text, scope, planner, "plan_seconds", totals.plan_seconds);
-    }
-    let mut text = String::from("scope,planner,metric,mean,half_width\n");
     for planner_summary in [&summary.rhtp, &summary.naive] {
         let planner = planner_summary.planner;
-        totals_lines(&mut text, "field", planner, &planner_summary.total);
+        totals_lines(&mut line, "field", planner, &planner_summary.total);
         line(
-            &mut text,
             "field",
             planner,
             "energy_per_cycle",
             planner_summary.energy_per_cycle,
         );
         line(
-            &mut text,
             "field",
             planner,
             "energy_per_target",
             planner_summary.energy_per_target,
         );
         line(
-            &mut text,
             "field",
             planner,
             "energy_per_metre",
@@ -737,8 +755,8 @@ pub fn summary_csv(summary: &FieldSummary) -> String {
     }
     for cycle in &summary.per_cycle {
         let scope = format!("cycle-{}", cycle.cycle);
-        totals_lines(&mut text, &scope, Planner::Rhtp, &cycle.rhtp);
-        totals_lines(&mut text, &scope, Planner::NaiveCapm, &cycle.naive);
+        totals_lines(&mut line, &scope, Planner::Rhtp, &cycle.rhtp);
+        totals_lines(&mut line, &scope, Planner::NaiveCapm, &cycle.naive);
     }
-    text
+    csv_text(&["scope", "planner", "metric", "mean", "half_width"], lines)
 }
