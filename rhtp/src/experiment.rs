@@ -25,6 +25,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::draw::DrawError;
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
 use crate::random::{mix, normal_pair, uniform, Pcg64, Rng};
@@ -664,28 +665,44 @@ pub fn summary_markdown(rows: &[SummaryRow], sweep_name: &str) -> String {
 }
 
 /// Draws the four metrics against the sweep value, one line per planner
-/// with 95% error bars, as an SVG (in the manner of the paper's Fig. 5-6).
-pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<String, String> {
+/// with 95% error bars, as an SVG (in the manner of the paper's Fig. 5-6),
+/// and failures as data: a fifth panel plots the share of failed runs per
+/// point with its count, a point whose mean covers only the finished runs
+/// (some failed) is drawn hollow, and a point where every run failed (no
+/// mean) is a cross on the x axis. The legend, with each planner's total of
+/// failed runs, has the sixth panel to itself, off the data.
+///
+/// # Errors
+/// [`DrawError`] if the drawing backend fails (it writes into memory, so
+/// this is not expected).
+pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<String, DrawError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let error = DrawError::new;
+    const PLANNERS: [(Planner, RGBColor); 2] = [(Planner::Rhtp, BLUE), (Planner::NaiveCapm, RED)];
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(|error| error.to_string())?;
+        let root = SVGBackend::with_string(&mut svg, (1200, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(error)?;
         let (top, body) = root.split_vertically(40);
-        top.titled(title, ("sans-serif", 22))
-            .map_err(|error| error.to_string())?;
-        let panels = body.split_evenly((2, 2));
+        top.titled(title, ("sans-serif", 22)).map_err(error)?;
+        let panels = body.split_evenly((2, 3));
         type Metric = fn(&SummaryRow) -> Estimate;
-        let metrics: [(&str, Metric); 4] = [
+        let failed_share: Metric = |row| Estimate {
+            mean: 100.0 * row.failed as f64 / (row.runs + row.failed).max(1) as f64,
+            half_width: 0.0,
+        };
+        let metrics: [(&str, Metric); 5] = [
             ("path length (m)", |row| row.path_length),
             ("stops", |row| row.stops),
             ("energy, eq. (2)", |row| row.energy),
             ("replans", |row| row.replans),
+            ("failed runs (%)", failed_share),
         ];
-        let xs: Vec<f64> = rows.iter().map(|row| row.x).collect();
-        let (x_low, x_high) = xs
+        let (x_low, x_high) = rows
             .iter()
+            .map(|row| row.x)
             .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &x| {
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), x| {
                 (low.min(x), high.max(x))
             });
         // No rows (an experiment interrupted before its first complete
@@ -696,56 +713,85 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
             (0.0, 1.0)
         };
         let pad = ((x_high - x_low) * 0.08).max(0.01);
-        for (panel, (label, metric)) in panels.iter().zip(metrics) {
+        for (index, (panel, (label, metric))) in panels.iter().zip(metrics).enumerate() {
+            let is_failures = index == 4;
             let low = rows
                 .iter()
                 .map(|row| metric(row).mean - metric(row).half_width)
                 .filter(|value| value.is_finite())
                 .fold(f64::INFINITY, f64::min);
-            let high = rows
-                .iter()
-                .map(|row| metric(row).mean + metric(row).half_width)
-                .filter(|value| value.is_finite())
-                .fold(0.0, f64::max)
-                * 1.1
-                + 1e-9;
+            let high = if is_failures {
+                110.0
+            } else {
+                rows.iter()
+                    .map(|row| metric(row).mean + metric(row).half_width)
+                    .filter(|value| value.is_finite())
+                    .fold(0.0, f64::max)
+                    * 1.1
+                    + 1e-9
+            };
+            // Start at zero unless the values sit in a narrow band far from
+            // it (path lengths), which would flatten them.
+            let low = if !is_failures && low.is_finite() && low > 0.5 * high {
+                0.95 * low
+            } else {
+                0.0
+            };
             let mut chart = ChartBuilder::on(panel)
                 .margin(12)
                 .x_label_area_size(36)
-                .y_label_area_size(48)
-                .build_cartesian_2d((x_low - pad)..(x_high + pad), {
-                    // Start at zero unless the values sit in a narrow band
-                    // far from it (path lengths), which would flatten them.
-                    let low = if low.is_finite() && low > 0.5 * high {
-                        0.95 * low
-                    } else {
-                        0.0
-                    };
-                    low..high
-                })
-                .map_err(|error| error.to_string())?;
+                .y_label_area_size(52)
+                .build_cartesian_2d((x_low - pad)..(x_high + pad), low..high)
+                .map_err(error)?;
             chart
                 .configure_mesh()
                 .x_desc(sweep_label)
                 .y_desc(label)
                 .draw()
-                .map_err(|error| error.to_string())?;
-            for (planner, colour) in [(Planner::Rhtp, BLUE), (Planner::NaiveCapm, RED)] {
-                let series: Vec<(f64, Estimate)> = rows
+                .map_err(error)?;
+            for (planner, colour) in PLANNERS {
+                let mine: Vec<&SummaryRow> =
+                    rows.iter().filter(|row| row.planner == planner).collect();
+                let series: Vec<(f64, Estimate, bool)> = mine
                     .iter()
-                    .filter(|row| row.planner == planner && metric(row).mean.is_finite())
-                    .map(|row| (row.x, metric(row)))
+                    .filter(|row| metric(row).mean.is_finite())
+                    .map(|row| (row.x, metric(row), row.failed == 0 || is_failures))
                     .collect();
                 chart
                     .draw_series(LineSeries::new(
-                        series.iter().map(|&(x, estimate)| (x, estimate.mean)),
+                        series.iter().map(|&(x, estimate, _)| (x, estimate.mean)),
                         colour.stroke_width(2),
                     ))
-                    .map_err(|error| error.to_string())?
-                    .label(planner.legend())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+                    .map_err(error)?;
+                if is_failures {
+                    // The count beside each point that has failures.
+                    for row in mine.iter().filter(|row| row.failed > 0) {
+                        let share = metric(row).mean;
+                        chart
+                            .draw_series(std::iter::once(
+                                EmptyElement::at((row.x, share))
+                                    + Circle::new((0, 0), 4, colour.filled())
+                                    + Text::new(
+                                        format!("{}/{}", row.failed, row.runs + row.failed),
+                                        (0, if planner == Planner::Rhtp { -8 } else { 8 }),
+                                        ("sans-serif", 12).into_font().color(&colour).pos(
+                                            Pos::new(
+                                                HPos::Center,
+                                                if planner == Planner::Rhtp {
+                                                    VPos::Bottom
+                                                } else {
+                                                    VPos::Top
+                                                },
+                                            ),
+                                        ),
+                                    ),
+                            ))
+                            .map_err(error)?;
+                    }
+                    continue;
+                }
                 chart
-                    .draw_series(series.iter().map(|&(x, estimate)| {
+                    .draw_series(series.iter().map(|&(x, estimate, _)| {
                         ErrorBar::new_vertical(
                             x,
                             estimate.mean - estimate.half_width,
@@ -755,19 +801,91 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                             6,
                         )
                     }))
-                    .map_err(|error| error.to_string())?;
+                    .map_err(error)?;
+                // Means of the finished runs only: hollow.
+                chart
+                    .draw_series(
+                        series
+                            .iter()
+                            .filter(|point| !point.2)
+                            .map(|&(x, estimate, _)| {
+                                EmptyElement::at((x, estimate.mean))
+                                    + Circle::new((0, 0), 5, WHITE.filled())
+                                    + Circle::new((0, 0), 5, colour.stroke_width(2))
+                            }),
+                    )
+                    .map_err(error)?;
+                // Every run failed: a cross on the x axis.
+                chart
+                    .draw_series(
+                        mine.iter()
+                            .filter(|row| !metric(row).mean.is_finite() && row.failed > 0)
+                            .map(|row| Cross::new((row.x, low), 6, colour.stroke_width(2))),
+                    )
+                    .map_err(error)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|error| error.to_string())?;
         }
-        root.present().map_err(|error| error.to_string())?;
+        draw_plot_legend(&panels[5], rows, &PLANNERS).map_err(error)?;
+        root.present().map_err(error)?;
     }
     Ok(svg)
+}
+
+/// The legend panel of [`plot_svg`]: planners with their failed runs, and
+/// what the marks mean.
+fn draw_plot_legend<Backend: DrawingBackend>(
+    area: &DrawingArea<Backend, plotters::coord::Shift>,
+    rows: &[SummaryRow],
+    planners: &[(Planner, RGBColor)],
+) -> Result<(), DrawingAreaErrorKind<Backend::ErrorType>> {
+    let font = ("sans-serif", 16).into_font();
+    let (left, mut y) = (28, 40);
+    area.draw(&Text::new("legend", (left, 12), font.clone()))?;
+    for &(planner, colour) in planners {
+        let (failed, all) = rows
+            .iter()
+            .filter(|row| row.planner == planner)
+            .fold((0, 0), |(failed, all), row| {
+                (failed + row.failed, all + row.failed + row.runs)
+            });
+        area.draw(&PathElement::new(
+            vec![(left, y + 8), (left + 30, y + 8)],
+            colour.stroke_width(2),
+        ))?;
+        area.draw(&Text::new(
+            format!("{}: {failed} of {all} runs failed", planner.legend()),
+            (left + 40, y),
+            font.clone(),
+        ))?;
+        y += 28;
+    }
+    y += 8;
+    let marks: [(&str, u8); 3] = [
+        ("mean ± 95% interval, every run finished", 0),
+        ("mean of the finished runs only (some failed)", 1),
+        ("every run failed: no mean (on the x axis)", 2),
+    ];
+    for (text, mark) in marks {
+        let center = (left + 15, y + 8);
+        match mark {
+            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
+            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
+            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
+        y += 28;
+    }
+    area.draw(&Text::new(
+        "failed: the scene could not be planned, a replan found",
+        (left, y + 8),
+        ("sans-serif", 14).into_font(),
+    ))?;
+    area.draw(&Text::new(
+        "no plan, or the run hit the plan cap",
+        (left, y + 26),
+        ("sans-serif", 14).into_font(),
+    ))?;
+    Ok(())
 }
 
 #[cfg(test)]

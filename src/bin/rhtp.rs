@@ -558,7 +558,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
         scenes.len(),
         options.samples
     );
-    let svg = experiment::plot_svg(&summary, sweep_label, &title).map_err(anyhow::Error::msg)?;
+    let svg = experiment::plot_svg(&summary, sweep_label, &title)?;
     write(&format!("{sweep_name}.svg"), &svg)?;
     print!("{markdown}");
     let infeasible: std::collections::BTreeSet<&str> = records

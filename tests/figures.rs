@@ -1,7 +1,8 @@
-//! The plan figures of the shipped scenes (`rhtp plan --svg`): small, well
-//! formed, with their axes, legend and labels, and rendered by a real SVG
-//! renderer (resvg) into a picture that shows the embedded heat map and
-//! region layer. The renderings are left in Cargo's test scratch folder
+//! The figures, read and rendered by a real SVG renderer (resvg): the plan
+//! figures of the shipped scenes (`rhtp plan --svg`) are small, well formed,
+//! with their axes, legend and labels, and show the embedded heat map and
+//! region layer; the experiment figure shows its failed runs. The
+//! renderings are left in Cargo's test scratch folder
 //! (`target/tmp/plan-figures/`) to look at.
 
 use std::path::{Path, PathBuf};
@@ -88,8 +89,8 @@ fn images(group: &usvg::Group) -> usize {
         .sum()
 }
 
-#[test]
-fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
+/// usvg options with the system fonts.
+fn render_options() -> usvg::Options<'static> {
     let mut options = usvg::Options::default();
     options.fontdb_mut().load_system_fonts();
     // fontdb maps `sans-serif` to Arial; a browser asks fontconfig, here
@@ -101,6 +102,23 @@ fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
         .find(|family| family.contains("Sans"))
         .expect("no sans-serif system font for resvg to draw the labels with");
     options.fontdb_mut().set_sans_serif_family(sans);
+    options
+}
+
+/// Renders `tree` and saves it as `name.png` in the output folder.
+fn render(tree: &usvg::Tree, name: &str) -> tiny_skia::Pixmap {
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
+    resvg::render(tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap
+        .save_png(output_folder().join(format!("{name}.png")))
+        .unwrap();
+    pixmap
+}
+
+#[test]
+fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
+    let options = render_options();
     let scenes = shipped_scenes();
     assert!(scenes.len() >= 10, "{scenes:?}");
     for scene in &scenes {
@@ -164,12 +182,8 @@ fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
             "{name}: {found:?}"
         );
 
+        let pixmap = render(&tree, &name);
         let size = tree.size().to_int_size();
-        let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
-        resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
-        pixmap
-            .save_png(output_folder().join(format!("{name}.png")))
-            .unwrap();
         let pixels = pixmap.pixels();
         let all = pixels.len();
         let count = |test: &dyn Fn(usize, u8, u8, u8) -> bool| {
@@ -235,4 +249,56 @@ fn labels_of_the_shipped_scenes_meet_no_marker_and_no_other_label() {
             }
         }
     }
+}
+
+/// Under the `paper` partition RHTP cannot plan 17 of the 50 scenes: the
+/// figure counts those runs and marks the points, instead of leaving them
+/// out.
+#[test]
+fn the_experiment_figure_shows_failed_runs() {
+    let out = output_folder().join("experiment-paper");
+    let output = Command::new(env!("CARGO_BIN_EXE_rhtp"))
+        .args([
+            "experiment",
+            "density",
+            "--samples",
+            "2",
+            "--partition",
+            "paper",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let svg = std::fs::read_to_string(out.join("density.svg")).unwrap();
+    let tree = usvg::Tree::from_str(&svg, &render_options()).unwrap();
+    let mut found = Vec::new();
+    texts(tree.root(), &mut found);
+    for text in [
+        "RHTP: 34 of 100 runs failed",
+        "Naive-CAPM: 0 of 100 runs failed",
+        "failed runs (%)",
+        "mean of the finished runs only (some failed)",
+        "every run failed: no mean (on the x axis)",
+        // Density 1: all 5 scenes fail; density 5: 1 of 15.
+        "10/10",
+        "2/30",
+    ] {
+        assert!(
+            found.iter().any(|found| found == text),
+            "no {text:?} in {found:?}"
+        );
+    }
+    let pixmap = render(&tree, "experiment-paper");
+    let white = pixmap
+        .pixels()
+        .iter()
+        .filter(|pixel| pixel.red() > 250 && pixel.green() > 250 && pixel.blue() > 250)
+        .count();
+    assert!(white < pixmap.pixels().len() * 97 / 100);
 }
