@@ -257,6 +257,7 @@ fn labels_of_the_shipped_scenes_meet_no_marker_and_no_other_label() {
 #[test]
 fn the_experiment_figure_shows_failed_runs() {
     let out = output_folder().join("experiment-paper");
+    let clock = std::time::Instant::now();
     let output = Command::new(env!("CARGO_BIN_EXE_rhtp"))
         .args([
             "experiment",
@@ -274,6 +275,16 @@ fn the_experiment_figure_shows_failed_runs() {
         output.status.success(),
         "{}",
         String::from_utf8_lossy(&output.stderr)
+    );
+    // Progress on a pipe: plain lines at each tenth (or every 5 s), not one
+    // per run.
+    let seconds = clock.elapsed().as_secs();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert!(lines.len() as u64 <= 11 + seconds / 5 + 1, "{stderr}");
+    assert!(
+        lines[lines.len() - 1].starts_with("progress: 100/100 runs (100%), "),
+        "{stderr}"
     );
     let svg = std::fs::read_to_string(out.join("density.svg")).unwrap();
     let tree = usvg::Tree::from_str(&svg, &render_options()).unwrap();

@@ -388,6 +388,23 @@ fn field_prints_json_and_writes_csv() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+    // Stderr is a pipe here: plain progress lines, one at the start and one
+    // per tenth of the 6 cycle runs.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert!(lines.len() <= 7, "{stderr}");
+    assert!(
+        lines.iter().all(|line| line.starts_with("progress: ")),
+        "{stderr}"
+    );
+    assert!(
+        lines[0].starts_with("progress: 0/6 cycle runs (0%), "),
+        "{stderr}"
+    );
+    assert!(
+        lines[lines.len() - 1].starts_with("progress: 6/6 cycle runs (100%), "),
+        "{stderr}"
+    );
     let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let scene = rhtp::Scene::from_file(&path).unwrap();
     assert_eq!(summary["targets"], scene.targets.len());

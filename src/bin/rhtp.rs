@@ -515,14 +515,14 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     };
     let pool = thread_pool(options.threads)?;
     let total = (scenes.len() * options.samples) as u64;
-    let bar = progress_bar(total)?;
+    let progress = Progress::new(total, "runs")?;
     let clock = Instant::now();
     let records = pool.install(|| {
         experiment::run(&scenes, options.samples, options.seed, &simulation, &|| {
-            bar.inc(1)
+            progress.inc()
         })
     });
-    bar.finish_and_clear();
+    progress.finish();
     if interrupt().is_raised() {
         eprintln!(
             "interrupted: {} of {} runs complete; the outputs hold complete runs only",
@@ -604,16 +604,159 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     Ok(pool.build()?)
 }
 
-/// The experiments' progress bar over `total` runs.
-fn progress_bar(total: u64) -> Result<indicatif::ProgressBar> {
-    let bar = indicatif::ProgressBar::new(total);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}",
-        )?
-        .progress_chars("=> "),
-    );
-    Ok(bar)
+/// Progress over `total` items (runs of an experiment, cycle runs of a
+/// field), called from the worker threads.
+///
+/// On a terminal it is a bar drawn at once and redrawn four times a second,
+/// whose estimate of the time left comes from the items finished so far
+/// (their rate since the first one finished, so that the set-up before it
+/// does not count) and is `--` until [`ETA_AFTER`] items have finished.
+/// When stderr is not a terminal it prints plain lines instead: one at the
+/// start, then one at each further tenth of the items or after
+/// [`PLAIN_EVERY`] without one, whichever comes first.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    timing: std::sync::Arc<Timing>,
+    plain: Option<std::sync::Mutex<PlainLines>>,
+}
+
+/// Items finished before the time left is estimated.
+const ETA_AFTER: u64 = 4;
+/// The longest pause between two plain progress lines with items
+/// finishing.
+const PLAIN_EVERY: Duration = Duration::from_secs(5);
+
+struct Timing {
+    unit: &'static str,
+    total: u64,
+    started: Instant,
+    done: std::sync::atomic::AtomicU64,
+    first: std::sync::OnceLock<Instant>,
+}
+
+impl Timing {
+    /// The time left, once [`ETA_AFTER`] items have finished.
+    fn left(&self, done: u64, now: Instant) -> Option<Duration> {
+        let first = *self.first.get()?;
+        estimate_left(done, self.total, now.saturating_duration_since(first))
+    }
+}
+
+struct PlainLines {
+    printed_at: Instant,
+    tenths: u64,
+}
+
+/// The time left when `done` of `total` items have finished, `since_first`
+/// after the first: the rate of the `done - 1` items since then, once at
+/// least [`ETA_AFTER`] are done.
+fn estimate_left(done: u64, total: u64, since_first: Duration) -> Option<Duration> {
+    if done < ETA_AFTER.min(total.max(1)) || done < 2 {
+        return None;
+    }
+    let per_item = since_first.as_secs_f64() / (done - 1) as f64;
+    Some(Duration::from_secs_f64(
+        per_item * total.saturating_sub(done) as f64,
+    ))
+}
+
+/// `4 s`, `2 min 05 s`, `1 h 02 min`.
+fn short_duration(duration: Duration) -> String {
+    let seconds = duration.as_secs_f64().round() as u64;
+    if seconds < 60 {
+        format!("{seconds} s")
+    } else if seconds < 3600 {
+        format!("{} min {:02} s", seconds / 60, seconds % 60)
+    } else {
+        format!("{} h {:02} min", seconds / 3600, seconds % 3600 / 60)
+    }
+}
+
+impl Progress {
+    /// Progress over `total` items named `unit` (plural).
+    fn new(total: u64, unit: &'static str) -> Result<Progress> {
+        use std::io::IsTerminal;
+        let timing = std::sync::Arc::new(Timing {
+            unit,
+            total,
+            started: Instant::now(),
+            done: Default::default(),
+            first: Default::default(),
+        });
+        if !std::io::stderr().is_terminal() {
+            let progress = Progress {
+                bar: indicatif::ProgressBar::hidden(),
+                timing,
+                plain: Some(std::sync::Mutex::new(PlainLines {
+                    printed_at: Instant::now(),
+                    tenths: 0,
+                })),
+            };
+            progress.print_line(0, Instant::now());
+            return Ok(progress);
+        }
+        let bar = indicatif::ProgressBar::new(total);
+        let eta_timing = timing.clone();
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit}, eta {{left}}"
+            ))?
+            .with_key(
+                "left",
+                move |state: &indicatif::ProgressState, out: &mut dyn std::fmt::Write| {
+                    let left = eta_timing.left(state.pos(), Instant::now());
+                    let _ = out.write_str(&left.map_or_else(|| "--".into(), short_duration));
+                },
+            )
+            .progress_chars("=> "),
+        );
+        bar.tick();
+        bar.enable_steady_tick(Duration::from_millis(250));
+        Ok(Progress {
+            bar,
+            timing,
+            plain: None,
+        })
+    }
+
+    /// One more item finished.
+    fn inc(&self) {
+        let now = Instant::now();
+        let _ = self.timing.first.set(now);
+        let done = self
+            .timing
+            .done
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            + 1;
+        self.bar.inc(1);
+        let Some(plain) = &self.plain else { return };
+        let Ok(mut lines) = plain.lock() else { return };
+        let tenths = done * 10 / self.timing.total.max(1);
+        if tenths > lines.tenths || now.duration_since(lines.printed_at) >= PLAIN_EVERY {
+            lines.tenths = tenths;
+            lines.printed_at = now;
+            self.print_line(done, now);
+        }
+    }
+
+    fn print_line(&self, done: u64, now: Instant) {
+        let timing = &self.timing;
+        eprintln!(
+            "progress: {done}/{} {} ({:.0}%), {} elapsed, eta {}",
+            timing.total,
+            timing.unit,
+            100.0 * done as f64 / timing.total.max(1) as f64,
+            short_duration(now.duration_since(timing.started)),
+            timing
+                .left(done, now)
+                .map_or_else(|| "--".into(), short_duration)
+        );
+    }
+
+    /// Removes the bar (plain lines stay).
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 fn run_field(options: FieldOptions) -> Result<()> {
@@ -641,14 +784,14 @@ fn run_field(options: FieldOptions) -> Result<()> {
     }
     let cycles = cycles.len();
     let total = (cycles * options.samples) as u64;
-    let bar = progress_bar(total)?;
+    let progress = Progress::new(total, "cycle runs")?;
     let clock = Instant::now();
     let field_run = pool.install(|| {
         field::run(&scene, options.samples, options.seed, &simulation, &|| {
-            bar.inc(1)
+            progress.inc()
         })
     });
-    bar.finish_and_clear();
+    progress.finish();
     let seconds = clock.elapsed().as_secs_f64();
     if interrupt().is_raised() {
         eprintln!(
@@ -760,5 +903,31 @@ fn main() -> ExitCode {
             eprintln!("rhtp: {}", one_line(&error));
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_left_waits_for_a_few_items_and_ignores_the_set_up() {
+        let second = Duration::from_secs(1);
+        assert_eq!(estimate_left(0, 100, second), None);
+        assert_eq!(estimate_left(ETA_AFTER - 1, 100, second), None);
+        // 4 done, 3 of them in the 3 s since the first: 1 s each, 96 left.
+        assert_eq!(
+            estimate_left(4, 100, 3 * second),
+            Some(Duration::from_secs(96))
+        );
+        assert_eq!(estimate_left(100, 100, 3 * second), Some(Duration::ZERO));
+        assert_eq!(estimate_left(1, 1, second), None);
+    }
+
+    #[test]
+    fn durations_read_short() {
+        assert_eq!(short_duration(Duration::from_millis(4_400)), "4 s");
+        assert_eq!(short_duration(Duration::from_secs(125)), "2 min 05 s");
+        assert_eq!(short_duration(Duration::from_secs(3_720)), "1 h 02 min");
     }
 }
