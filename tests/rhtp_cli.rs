@@ -292,7 +292,7 @@ fn an_unusable_time_limit_is_a_one_line_error() {
         assert_eq!(output.status.code(), Some(1), "--time-limit {value}");
         let message = String::from_utf8(output.stderr).unwrap();
         assert!(
-            message.starts_with("rhtp: --time-limit ")
+            message.starts_with("error: --time-limit ")
                 && message.contains("expected a positive number of seconds")
                 && message.trim_end().lines().count() == 1,
             "{message}"
@@ -549,4 +549,57 @@ fn field_plans_stopped_by_the_limit_are_counted() {
         assert_eq!(summary["unflamed"], 0, "{summary}");
     }
     assert_eq!(summary["naive"]["limited_plans"], 0);
+}
+
+#[test]
+fn generate_scenes_says_what_it_wrote() {
+    let folder = scratch("generated-scenes");
+    let output = rhtp()
+        .args(["generate-scenes", "-o"])
+        .arg(&folder)
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(
+        stdout.trim(),
+        format!(
+            "wrote 50 scenes (1 to 7 weeds per square metre) to {}",
+            folder.display()
+        )
+    );
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 50);
+}
+
+#[test]
+fn one_stop_is_singular() {
+    // The 7 weeds of density-7-01 are served from a single stop.
+    let output = rhtp()
+        .args(["plan", &scene("experiments/density-7-01.rhtp")])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains(" -> 1 stop -> goal"), "{stdout}");
+}
+
+#[test]
+fn both_binaries_prefix_their_errors_alike() {
+    let missing = scratch("no-such-file");
+    for binary in [env!("CARGO_BIN_EXE_rhtp"), env!("CARGO_BIN_EXE_covertour")] {
+        let verb = if binary.ends_with("rhtp") {
+            "plan"
+        } else {
+            "solve"
+        };
+        let output = Command::new(binary)
+            .arg(verb)
+            .arg(&missing)
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(1));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.starts_with("error: "), "{binary}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{binary}: {stderr}");
+    }
 }

@@ -466,6 +466,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
+            // The prefix of clap's own usage errors, and of `rhtp`.
             eprintln!("error: {}", one_line(&error));
             ExitCode::FAILURE
         }
