@@ -34,23 +34,32 @@ fn output_folder() -> PathBuf {
     folder
 }
 
+/// Runs `rhtp` with the arguments `arguments` adds; fails unless it
+/// succeeds.
+fn rhtp(arguments: impl FnOnce(&mut Command)) -> std::process::Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_rhtp"));
+    arguments(&mut command);
+    let output = command.output().unwrap();
+    assert!(
+        output.status.success(),
+        "{command:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 /// Plans `scene` with `--svg` and `--json`; returns the SVG and the plan.
 fn plan_figure(scene: &Path) -> (String, serde_json::Value) {
     let stem = scene.file_stem().unwrap().to_string_lossy().to_string();
     let svg_path = output_folder().join(format!("{stem}.svg"));
-    let output = Command::new(env!("CARGO_BIN_EXE_rhtp"))
-        .arg("plan")
-        .arg(scene)
-        .arg("--json")
-        .arg("--svg")
-        .arg(&svg_path)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{stem}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = rhtp(|command| {
+        command
+            .arg("plan")
+            .arg(scene)
+            .arg("--json")
+            .arg("--svg")
+            .arg(&svg_path);
+    });
     let plan = serde_json::from_slice(&output.stdout).unwrap();
     (std::fs::read_to_string(&svg_path).unwrap(), plan)
 }
@@ -258,24 +267,12 @@ fn labels_of_the_shipped_scenes_meet_no_marker_and_no_other_label() {
 fn the_experiment_figure_shows_failed_runs() {
     let out = output_folder().join("experiment-paper");
     let clock = std::time::Instant::now();
-    let output = Command::new(env!("CARGO_BIN_EXE_rhtp"))
-        .args([
-            "experiment",
-            "density",
-            "--samples",
-            "2",
-            "--partition",
-            "paper",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = rhtp(|command| {
+        command
+            .args(["experiment", "density", "--samples", "2"])
+            .args(["--partition", "paper", "--out"])
+            .arg(&out);
+    });
     // Progress on a pipe: plain lines at each tenth (or every 5 s), not one
     // per run.
     let seconds = clock.elapsed().as_secs();
