@@ -25,6 +25,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::draw::DrawError;
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
 use crate::random::{mix, normal_pair, uniform, Pcg64, Rng};
@@ -536,55 +537,103 @@ pub fn summarise(records: &[RunRecord], sweep: fn(&RunRecord) -> f64) -> Vec<Sum
         .collect()
 }
 
-/// The CSV of every run (header and one line per record).
-pub fn records_csv(records: &[RunRecord]) -> String {
-    let mut text = String::from(
-        "scene,density,radius,partition,sample,planner,status,path_length,stops,energy,replans,unflamed,planning_seconds\n",
-    );
-    for record in records {
-        text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            record.scene,
-            record.density,
-            record.radius,
-            record.partition,
-            record.sample,
-            record.planner,
-            record.status,
-            record.outcome.path_length,
-            record.outcome.stops,
-            record.outcome.energy,
-            record.outcome.replans,
-            record.outcome.unflamed,
-            record.outcome.planning_seconds
-        ));
+/// CSV text of a header and rows, written by the `csv` crate: a field
+/// holding a comma, a quote or a line break is quoted (a quote doubled), so
+/// every line reads back with as many fields as the header.
+pub fn csv_text<Row, Field>(header: &[&str], rows: impl IntoIterator<Item = Row>) -> String
+where
+    Row: IntoIterator<Item = Field>,
+    Field: AsRef<[u8]>,
+{
+    // Into memory: the writer's only failures are those of the sink, and a
+    // Vec does not fail.
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer
+        .write_record(header)
+        .expect("a CSV header is written into memory");
+    for row in rows {
+        writer
+            .write_record(row)
+            .expect("a CSV record is written into memory");
     }
-    text
+    let bytes = writer.into_inner().expect("a CSV buffer in memory flushes");
+    // Every field came in as UTF-8 text and the writer adds only ASCII.
+    String::from_utf8(bytes).expect("CSV of UTF-8 fields is UTF-8")
 }
 
-/// The summary as CSV.
+/// The header of [`records_csv`].
+pub const RECORDS_HEADER: [&str; 13] = [
+    "scene",
+    "density",
+    "radius",
+    "partition",
+    "sample",
+    "planner",
+    "status",
+    "path_length",
+    "stops",
+    "energy",
+    "replans",
+    "unflamed",
+    "planning_seconds",
+];
+
+/// The CSV of every run (header and one line per record).
+pub fn records_csv(records: &[RunRecord]) -> String {
+    csv_text(
+        &RECORDS_HEADER,
+        records.iter().map(|record| {
+            [
+                record.scene.clone(),
+                record.density.to_string(),
+                record.radius.to_string(),
+                record.partition.to_string(),
+                record.sample.to_string(),
+                record.planner.to_string(),
+                record.status.to_string(),
+                record.outcome.path_length.to_string(),
+                record.outcome.stops.to_string(),
+                record.outcome.energy.to_string(),
+                record.outcome.replans.to_string(),
+                record.outcome.unflamed.to_string(),
+                record.outcome.planning_seconds.to_string(),
+            ]
+        }),
+    )
+}
+
+/// The summary as CSV; the first column is named `sweep_name`.
 pub fn summary_csv(rows: &[SummaryRow], sweep_name: &str) -> String {
-    let mut text = format!(
-        "{sweep_name},planner,runs,failed,path_length,path_length_ci,stops,stops_ci,energy,energy_ci,replans,replans_ci\n"
-    );
-    for row in rows {
-        text.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
-            row.x,
-            row.planner,
-            row.runs,
-            row.failed,
-            row.path_length.mean,
-            row.path_length.half_width,
-            row.stops.mean,
-            row.stops.half_width,
-            row.energy.mean,
-            row.energy.half_width,
-            row.replans.mean,
-            row.replans.half_width
-        ));
-    }
-    text
+    let header = [
+        sweep_name,
+        "planner",
+        "runs",
+        "failed",
+        "path_length",
+        "path_length_ci",
+        "stops",
+        "stops_ci",
+        "energy",
+        "energy_ci",
+        "replans",
+        "replans_ci",
+    ];
+    csv_text(
+        &header,
+        rows.iter().map(|row| {
+            let mut fields = vec![
+                row.x.to_string(),
+                row.planner.to_string(),
+                row.runs.to_string(),
+                row.failed.to_string(),
+            ];
+            for estimate in [row.path_length, row.stops, row.energy, row.replans] {
+                fields.push(format!("{:.6}", estimate.mean));
+                fields.push(format!("{:.6}", estimate.half_width));
+            }
+            fields
+        }),
+    )
 }
 
 /// The summary as a markdown table.
@@ -616,28 +665,44 @@ pub fn summary_markdown(rows: &[SummaryRow], sweep_name: &str) -> String {
 }
 
 /// Draws the four metrics against the sweep value, one line per planner
-/// with 95% error bars, as an SVG (in the manner of the paper's Fig. 5-6).
-pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<String, String> {
+/// with 95% error bars, as an SVG (in the manner of the paper's Fig. 5-6),
+/// and failures as data: a fifth panel plots the share of failed runs per
+/// point with its count, a point whose mean covers only the finished runs
+/// (some failed) is drawn hollow, and a point where every run failed (no
+/// mean) is a cross on the x axis. The legend, with each planner's total of
+/// failed runs, has the sixth panel to itself, off the data.
+///
+/// # Errors
+/// [`DrawError`] if the drawing backend fails (it writes into memory, so
+/// this is not expected).
+pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<String, DrawError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let error = DrawError::new;
+    const PLANNERS: [(Planner, RGBColor); 2] = [(Planner::Rhtp, BLUE), (Planner::NaiveCapm, RED)];
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(|error| error.to_string())?;
+        let root = SVGBackend::with_string(&mut svg, (1200, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(error)?;
         let (top, body) = root.split_vertically(40);
-        top.titled(title, ("sans-serif", 22))
-            .map_err(|error| error.to_string())?;
-        let panels = body.split_evenly((2, 2));
+        top.titled(title, ("sans-serif", 22)).map_err(error)?;
+        let panels = body.split_evenly((2, 3));
         type Metric = fn(&SummaryRow) -> Estimate;
-        let metrics: [(&str, Metric); 4] = [
+        let failed_share: Metric = |row| Estimate {
+            mean: 100.0 * row.failed as f64 / (row.runs + row.failed).max(1) as f64,
+            half_width: 0.0,
+        };
+        let metrics: [(&str, Metric); 5] = [
             ("path length (m)", |row| row.path_length),
             ("stops", |row| row.stops),
             ("energy, eq. (2)", |row| row.energy),
             ("replans", |row| row.replans),
+            ("failed runs (%)", failed_share),
         ];
-        let xs: Vec<f64> = rows.iter().map(|row| row.x).collect();
-        let (x_low, x_high) = xs
+        let (x_low, x_high) = rows
             .iter()
+            .map(|row| row.x)
             .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &x| {
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), x| {
                 (low.min(x), high.max(x))
             });
         // No rows (an experiment interrupted before its first complete
@@ -648,56 +713,85 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
             (0.0, 1.0)
         };
         let pad = ((x_high - x_low) * 0.08).max(0.01);
-        for (panel, (label, metric)) in panels.iter().zip(metrics) {
+        for (index, (panel, (label, metric))) in panels.iter().zip(metrics).enumerate() {
+            let is_failures = index == 4;
             let low = rows
                 .iter()
                 .map(|row| metric(row).mean - metric(row).half_width)
                 .filter(|value| value.is_finite())
                 .fold(f64::INFINITY, f64::min);
-            let high = rows
-                .iter()
-                .map(|row| metric(row).mean + metric(row).half_width)
-                .filter(|value| value.is_finite())
-                .fold(0.0, f64::max)
-                * 1.1
-                + 1e-9;
+            let high = if is_failures {
+                110.0
+            } else {
+                rows.iter()
+                    .map(|row| metric(row).mean + metric(row).half_width)
+                    .filter(|value| value.is_finite())
+                    .fold(0.0, f64::max)
+                    * 1.1
+                    + 1e-9
+            };
+            // Start at zero unless the values sit in a narrow band far from
+            // it (path lengths), which would flatten them.
+            let low = if !is_failures && low.is_finite() && low > 0.5 * high {
+                0.95 * low
+            } else {
+                0.0
+            };
             let mut chart = ChartBuilder::on(panel)
                 .margin(12)
                 .x_label_area_size(36)
-                .y_label_area_size(48)
-                .build_cartesian_2d((x_low - pad)..(x_high + pad), {
-                    // Start at zero unless the values sit in a narrow band
-                    // far from it (path lengths), which would flatten them.
-                    let low = if low.is_finite() && low > 0.5 * high {
-                        0.95 * low
-                    } else {
-                        0.0
-                    };
-                    low..high
-                })
-                .map_err(|error| error.to_string())?;
+                .y_label_area_size(52)
+                .build_cartesian_2d((x_low - pad)..(x_high + pad), low..high)
+                .map_err(error)?;
             chart
                 .configure_mesh()
                 .x_desc(sweep_label)
                 .y_desc(label)
                 .draw()
-                .map_err(|error| error.to_string())?;
-            for (planner, colour) in [(Planner::Rhtp, BLUE), (Planner::NaiveCapm, RED)] {
-                let series: Vec<(f64, Estimate)> = rows
+                .map_err(error)?;
+            for (planner, colour) in PLANNERS {
+                let mine: Vec<&SummaryRow> =
+                    rows.iter().filter(|row| row.planner == planner).collect();
+                let series: Vec<(f64, Estimate, bool)> = mine
                     .iter()
-                    .filter(|row| row.planner == planner && metric(row).mean.is_finite())
-                    .map(|row| (row.x, metric(row)))
+                    .filter(|row| metric(row).mean.is_finite())
+                    .map(|row| (row.x, metric(row), row.failed == 0 || is_failures))
                     .collect();
                 chart
                     .draw_series(LineSeries::new(
-                        series.iter().map(|&(x, estimate)| (x, estimate.mean)),
+                        series.iter().map(|&(x, estimate, _)| (x, estimate.mean)),
                         colour.stroke_width(2),
                     ))
-                    .map_err(|error| error.to_string())?
-                    .label(planner.legend())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+                    .map_err(error)?;
+                if is_failures {
+                    // The count beside each point that has failures.
+                    for row in mine.iter().filter(|row| row.failed > 0) {
+                        let share = metric(row).mean;
+                        chart
+                            .draw_series(std::iter::once(
+                                EmptyElement::at((row.x, share))
+                                    + Circle::new((0, 0), 4, colour.filled())
+                                    + Text::new(
+                                        format!("{}/{}", row.failed, row.runs + row.failed),
+                                        (0, if planner == Planner::Rhtp { -8 } else { 8 }),
+                                        ("sans-serif", 12).into_font().color(&colour).pos(
+                                            Pos::new(
+                                                HPos::Center,
+                                                if planner == Planner::Rhtp {
+                                                    VPos::Bottom
+                                                } else {
+                                                    VPos::Top
+                                                },
+                                            ),
+                                        ),
+                                    ),
+                            ))
+                            .map_err(error)?;
+                    }
+                    continue;
+                }
                 chart
-                    .draw_series(series.iter().map(|&(x, estimate)| {
+                    .draw_series(series.iter().map(|&(x, estimate, _)| {
                         ErrorBar::new_vertical(
                             x,
                             estimate.mean - estimate.half_width,
@@ -707,17 +801,160 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                             6,
                         )
                     }))
-                    .map_err(|error| error.to_string())?;
+                    .map_err(error)?;
+                // Means of the finished runs only: hollow.
+                chart
+                    .draw_series(
+                        series
+                            .iter()
+                            .filter(|point| !point.2)
+                            .map(|&(x, estimate, _)| {
+                                EmptyElement::at((x, estimate.mean))
+                                    + Circle::new((0, 0), 5, WHITE.filled())
+                                    + Circle::new((0, 0), 5, colour.stroke_width(2))
+                            }),
+                    )
+                    .map_err(error)?;
+                // Every run failed: a cross on the x axis.
+                chart
+                    .draw_series(
+                        mine.iter()
+                            .filter(|row| !metric(row).mean.is_finite() && row.failed > 0)
+                            .map(|row| Cross::new((row.x, low), 6, colour.stroke_width(2))),
+                    )
+                    .map_err(error)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|error| error.to_string())?;
         }
-        root.present().map_err(|error| error.to_string())?;
+        draw_plot_legend(&panels[5], rows, &PLANNERS).map_err(error)?;
+        root.present().map_err(error)?;
     }
     Ok(svg)
+}
+
+/// The legend panel of [`plot_svg`]: planners with their failed runs, and
+/// what the marks mean.
+fn draw_plot_legend<Backend: DrawingBackend>(
+    area: &DrawingArea<Backend, plotters::coord::Shift>,
+    rows: &[SummaryRow],
+    planners: &[(Planner, RGBColor)],
+) -> Result<(), DrawingAreaErrorKind<Backend::ErrorType>> {
+    let font = ("sans-serif", 16).into_font();
+    let (left, mut y) = (28, 40);
+    area.draw(&Text::new("legend", (left, 12), font.clone()))?;
+    for &(planner, colour) in planners {
+        let (failed, all) = rows
+            .iter()
+            .filter(|row| row.planner == planner)
+            .fold((0, 0), |(failed, all), row| {
+                (failed + row.failed, all + row.failed + row.runs)
+            });
+        area.draw(&PathElement::new(
+            vec![(left, y + 8), (left + 30, y + 8)],
+            colour.stroke_width(2),
+        ))?;
+        area.draw(&Text::new(
+            format!("{}: {failed} of {all} runs failed", planner.legend()),
+            (left + 40, y),
+            font.clone(),
+        ))?;
+        y += 28;
+    }
+    y += 8;
+    let marks: [(&str, u8); 3] = [
+        ("mean ± 95% interval, every run finished", 0),
+        ("mean of the finished runs only (some failed)", 1),
+        ("every run failed: no mean (on the x axis)", 2),
+    ];
+    for (text, mark) in marks {
+        let center = (left + 15, y + 8);
+        match mark {
+            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
+            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
+            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
+        y += 28;
+    }
+    area.draw(&Text::new(
+        "failed: the scene could not be planned, a replan found",
+        (left, y + 8),
+        ("sans-serif", 14).into_font(),
+    ))?;
+    area.draw(&Text::new(
+        "no plan, or the run hit the plan cap",
+        (left, y + 26),
+        ("sans-serif", 14).into_font(),
+    ))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(scene: &str, planner: Planner, status: RunStatus) -> RunRecord {
+        RunRecord {
+            scene: scene.to_string(),
+            density: 3,
+            radius: 0.2,
+            partition: Refinement::Levels,
+            sample: 7,
+            planner,
+            status,
+            outcome: Outcome::missing(3),
+        }
+    }
+
+    /// Reads CSV text back: the header and the records, each as strings.
+    fn read(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let header = reader
+            .headers()
+            .unwrap()
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let records = reader
+            .records()
+            .map(|record| record.unwrap().iter().map(str::to_string).collect())
+            .collect();
+        (header, records)
+    }
+
+    #[test]
+    fn a_scene_name_with_a_comma_and_a_quote_keeps_the_columns() {
+        let name = "row 3, \"east\" end";
+        let records = [
+            record(name, Planner::Rhtp, RunStatus::Infeasible),
+            record("plain", Planner::NaiveCapm, RunStatus::Ok),
+        ];
+        let text = records_csv(&records);
+        // Quoted, with the quote doubled, as RFC 4180 writes it.
+        assert!(
+            text.contains("\"row 3, \"\"east\"\" end\",3,0.2,levels,7,rhtp,infeasible,NaN,"),
+            "{text}"
+        );
+        let (header, rows) = read(&text);
+        assert_eq!(header, RECORDS_HEADER);
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.len(), header.len(), "{row:?}");
+        }
+        assert_eq!(rows[0][0], name);
+        assert_eq!(rows[1][0], "plain");
+        assert_eq!(rows[1][5], "naive-capm");
+
+        let summary = summarise(&records, |record| record.density as f64);
+        let (header, rows) = read(&summary_csv(&summary, "weeds, per m2"));
+        assert_eq!(header[0], "weeds, per m2");
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.len(), header.len(), "{row:?}");
+        }
+        // The infeasible RHTP run is counted as failed, not as a run.
+        assert_eq!(
+            (rows[0][1].as_str(), &rows[0][2], &rows[0][3]),
+            ("rhtp", &"0".to_string(), &"1".to_string())
+        );
+    }
 }
