@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use covertour::error::display_number;
 
+use crate::coverage::CoverageModel;
 use crate::deadline::Stage;
 use crate::refinement::Refinement;
 
@@ -112,22 +113,51 @@ pub enum PlanError {
     /// below delta: no plan exists under this partition.
     #[error(
         "infeasible scene: target {target} reaches at best probability {best:.4} with every region \
-         selected, below delta = {delta} (partition: {refinement}); {hint}",
+         selected under planning.coverage_model = \"{model}\" ({counted}), below delta = {delta} \
+         (partition: {refinement}); {hint}{model_hint}",
+        counted = match model {
+            CoverageModel::Pose => "each region counting its least cell probability",
+            CoverageModel::RegionAverage => "each region counting its average",
+        },
         hint = if *refinement == Refinement::Paper {
             "try the `levels` partition or a lower delta"
         } else {
             "try a lower delta (or finer planning.levels)"
+        },
+        model_hint = match model {
+            CoverageModel::Pose => ", or planning.coverage_model = \"region-average\"",
+            CoverageModel::RegionAverage => "",
         }
     )]
     Infeasible {
         /// The target.
         target: usize,
-        /// `1 - prod_j (1 - P_ij)` over all regions.
+        /// `1 - prod_j (1 - c_ij)` over all regions, with the coefficients
+        /// `c_ij` of the coverage model.
         best: f64,
         /// The threshold asked for.
         delta: f64,
         /// The partition refinement that was used.
         refinement: Refinement,
+        /// The coverage model that was used.
+        model: CoverageModel,
+    },
+    /// Under [`CoverageModel::Pose`] the joint success probability of a
+    /// target at the chosen poses came out below delta: the plan broke the
+    /// promise it was built to keep (a bug of this crate if it ever
+    /// happens; reported, never a panic).
+    #[error(
+        "the plan does not keep its promise: target {target} has success probability \
+         {at_poses:.6} at the chosen poses, below delta = {delta} (planning.coverage_model = \
+         \"pose\")"
+    )]
+    PromiseBroken {
+        /// The target.
+        target: usize,
+        /// `1 - prod (1 - p_i(pose))` over the stops.
+        at_poses: f64,
+        /// The threshold asked for.
+        delta: f64,
     },
     /// A target has no base task space cell at all (every cell was outside
     /// the base area or dropped as a sliver).

@@ -189,6 +189,7 @@ pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene
             delta,
             resolution: EXPERIMENT_RESOLUTION,
             refinement: Refinement::Levels,
+            coverage_model: crate::coverage::CoverageModel::default(),
             levels: vec![delta],
             min_region_area: crate::scene::DEFAULT_MIN_REGION_AREA,
             max_raster_cells: crate::scene::DEFAULT_MAX_RASTER_CELLS,

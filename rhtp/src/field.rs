@@ -219,6 +219,7 @@ pub fn generate_field(spec: &FieldSpec) -> Result<Scene, FieldError> {
             delta: DEFAULT_DELTA,
             resolution: EXPERIMENT_RESOLUTION,
             refinement: Refinement::Levels,
+            coverage_model: crate::coverage::CoverageModel::default(),
             levels: vec![DEFAULT_DELTA],
             min_region_area: DEFAULT_MIN_REGION_AREA,
             max_raster_cells: DEFAULT_MAX_RASTER_CELLS,

@@ -52,6 +52,7 @@
 //! heterogeneous tasks" (the model, Def. 1-3 and eq. (1)-(15)).
 #![deny(missing_docs)]
 
+pub mod coverage;
 pub mod deadline;
 pub mod draw;
 pub mod error;

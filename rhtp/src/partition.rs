@@ -16,7 +16,7 @@
 //! them. Dropping only removes candidate stops, so every plan found stays
 //! valid; but it could make a scene infeasible. It does not: a target that
 //! the regions kept cannot bring to delta keeps the slivers it needs, in
-//! decreasing order of its `P_ij`, until it can ([`Partition::kept_slivers`]
+//! decreasing order of its coefficient (the coverage model's), until it can ([`Partition::kept_slivers`]
 //! counts them). A target that all its slivers together cannot bring to
 //! delta keeps none; it is infeasible either way and is reported so.
 //!
@@ -28,9 +28,14 @@
 //! the distances looks at the [`Deadline`].
 //!
 //! `P_ij` is the mean of `p_i` over the cells of `Q_j` (all cells have the
-//! same area). `e_d(Q_j, Q_k)` is the least distance between a cell centre of
-//! `Q_j` and one of `Q_k` (exact to the raster: it is attained between
-//! boundary cells, which is what is searched).
+//! same area); [`Partition::minima`] holds the least `p_i` over its cell
+//! centres, the coefficient of [`CoverageModel::Pose`] (every pose the pose
+//! search may pick in `Q_j` is a cell centre of `Q_j`, so it achieves at
+//! least that). [`Partition::coefficients`] is the matrix of the scene's
+//! coverage model; slivers are kept by it. `e_d(Q_j, Q_k)` is the least
+//! distance between a cell centre of `Q_j` and one of `Q_k` (exact to the
+//! raster: it is attained between boundary cells, which is what is
+//! searched).
 
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -38,6 +43,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use bitvec::prelude::*;
 use rayon::prelude::*;
 
+use crate::coverage::CoverageModel;
 use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
@@ -52,7 +58,8 @@ pub const NO_REGION: u32 = u32::MAX;
 
 /// Memory the partition may spend on candidate regions (distinct
 /// signatures, before slivers are dropped: each holds its signature, one
-/// probability sum per target and its headers, see [`signature_bytes`]),
+/// probability sum and one least probability per target and its headers,
+/// see [`signature_bytes`]),
 /// counted over the rows' scans and the merged regions together: 1 GiB.
 pub const MAX_SIGNATURE_BYTES: u64 = 1 << 30;
 
@@ -74,7 +81,7 @@ const PAIRS_PER_CHECK: usize = 16;
 /// Bytes one candidate region of the scan costs with `targets` targets and
 /// `bits` signature bits.
 pub fn signature_bytes(targets: usize, bits: usize) -> usize {
-    targets * std::mem::size_of::<f64>() + bits.div_ceil(64) * 8 + SIGNATURE_OVERHEAD_BYTES
+    2 * targets * std::mem::size_of::<f64>() + bits.div_ceil(64) * 8 + SIGNATURE_OVERHEAD_BYTES
 }
 
 /// One region `Q_j` of the partition.
@@ -107,10 +114,16 @@ pub struct Partition {
     pub labels: Vec<u32>,
     /// The regions, in order of their first cell (row-major).
     pub regions: Vec<Region>,
-    /// `probabilities[i][j] = P_ij`.
+    /// `probabilities[i][j] = P_ij`, the region average.
     pub probabilities: Vec<Vec<f64>>,
+    /// `minima[i][j]`: the least `p_i` over the cell centres of `Q_j` (0 for
+    /// a target outside the parent set).
+    pub minima: Vec<Vec<f64>>,
     /// The refinement used.
     pub refinement: Refinement,
+    /// The coverage model whose coefficients [`Partition::coefficients`]
+    /// gives (the scene's).
+    pub coverage_model: CoverageModel,
     /// Regions dropped as slivers, and their total area.
     pub dropped: (usize, f64),
     /// Regions below `planning.min_region_area` kept because a target needs
@@ -122,6 +135,7 @@ struct RowScan {
     labels: Vec<u32>,
     signatures: Vec<BitVec>,
     sums: Vec<Vec<f64>>,
+    minima: Vec<Vec<f64>>,
 }
 
 impl Partition {
@@ -191,12 +205,15 @@ impl Partition {
         let mut index_of: HashMap<BitVec, u32> = HashMap::new();
         let mut signatures: Vec<BitVec> = Vec::new();
         let mut sums: Vec<Vec<f64>> = Vec::new();
+        let mut minima: Vec<Vec<f64>> = Vec::new();
         let mut cells: Vec<Vec<u32>> = Vec::new();
         let mut labels = vec![NO_REGION; raster.rows * raster.columns];
         for (row, scan) in scans.into_iter().enumerate() {
             deadline.check(Stage::Partition)?;
             let mut global: Vec<u32> = Vec::with_capacity(scan.signatures.len());
-            for (signature, row_sums) in scan.signatures.into_iter().zip(scan.sums) {
+            for ((signature, row_sums), row_minima) in
+                scan.signatures.into_iter().zip(scan.sums).zip(scan.minima)
+            {
                 let next = signatures.len() as u32;
                 let index = *index_of.entry(signature.clone()).or_insert(next);
                 if index == next {
@@ -205,10 +222,14 @@ impl Partition {
                     }
                     signatures.push(signature);
                     sums.push(vec![0.0; target_count]);
+                    minima.push(vec![f64::INFINITY; target_count]);
                     cells.push(Vec::new());
                 }
                 for (total, value) in sums[index as usize].iter_mut().zip(row_sums) {
                     *total += value;
+                }
+                for (least, value) in minima[index as usize].iter_mut().zip(row_minima) {
+                    *least = least.min(value);
                 }
                 global.push(index);
             }
@@ -237,8 +258,13 @@ impl Partition {
                 region_cells.len() as f64 * cell_area >= scene.planning.min_region_area
             })
             .collect();
+        let coverage_model = scene.planning.coverage_model;
+        let coefficients = match coverage_model {
+            CoverageModel::Pose => &minima,
+            CoverageModel::RegionAverage => &sums,
+        };
         let kept_slivers =
-            keep_needed_slivers(&mut keep, &sums, target_count, scene.planning.delta);
+            keep_needed_slivers(&mut keep, coefficients, target_count, scene.planning.delta);
         let regions_kept = keep.iter().filter(|&&kept| kept).count();
         if regions_kept > MAX_REGIONS {
             return Err(PlanError::TooManyRegions {
@@ -253,11 +279,13 @@ impl Partition {
         let mut renumber = vec![NO_REGION; signatures.len()];
         let mut regions = Vec::with_capacity(regions_kept);
         let mut kept_means = Vec::with_capacity(regions_kept);
+        let mut kept_minima = Vec::with_capacity(regions_kept);
         let mut dropped = (0, 0.0);
-        for (index, (((signature, region_cells), means), kept)) in signatures
+        for (index, ((((signature, region_cells), means), least), kept)) in signatures
             .into_iter()
             .zip(cells)
             .zip(sums)
+            .zip(minima)
             .zip(keep)
             .enumerate()
         {
@@ -269,6 +297,7 @@ impl Partition {
             renumber[index] = regions.len() as u32;
             let parents = (0..target_count).filter(|&i| signature[i]).collect();
             kept_means.push(means);
+            kept_minima.push(least);
             regions.push(Region {
                 signature,
                 parents,
@@ -284,15 +313,19 @@ impl Partition {
         for region in regions.iter_mut() {
             region.boundary = boundary_cells(&raster, &labels, &region.cells);
         }
-        let probabilities = (0..target_count)
-            .map(|target| kept_means.iter().map(|row| row[target]).collect())
-            .collect();
+        let by_target = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+            (0..target_count)
+                .map(|target| rows.iter().map(|row| row[target]).collect())
+                .collect()
+        };
         Ok(Partition {
             raster,
             labels,
             regions,
-            probabilities,
+            probabilities: by_target(&kept_means),
+            minima: by_target(&kept_minima),
             refinement: scene.planning.refinement,
+            coverage_model,
             dropped,
             kept_slivers,
         })
@@ -301,6 +334,16 @@ impl Partition {
     /// Number of regions.
     pub fn region_count(&self) -> usize {
         self.regions.len()
+    }
+
+    /// The region coefficients the plan counts on, `[target][region]`:
+    /// [`Partition::minima`] under [`CoverageModel::Pose`],
+    /// [`Partition::probabilities`] under [`CoverageModel::RegionAverage`].
+    pub fn coefficients(&self) -> &[Vec<f64>] {
+        match self.coverage_model {
+            CoverageModel::Pose => &self.minima,
+            CoverageModel::RegionAverage => &self.probabilities,
+        }
     }
 
     /// `e_d(Q_j, Q_k)` for every pair, a symmetric matrix with a zero
@@ -458,6 +501,7 @@ fn scan_row(
         labels: vec![NO_REGION; raster.columns],
         signatures: Vec::new(),
         sums: Vec::new(),
+        minima: Vec::new(),
     };
     let mut local: HashMap<BitVec, u32> = HashMap::new();
     let mut signature: BitVec = bitvec![0; bits];
@@ -496,11 +540,15 @@ fn scan_row(
                 local.insert(signature.clone(), index);
                 scan.signatures.push(signature.clone());
                 scan.sums.push(vec![0.0; target_count]);
+                scan.minima.push(vec![f64::INFINITY; target_count]);
                 index
             }
         };
         for (total, value) in scan.sums[index as usize].iter_mut().zip(&values) {
             *total += value;
+        }
+        for (least, &value) in scan.minima[index as usize].iter_mut().zip(&values) {
+            *least = least.min(value);
         }
         scan.labels[column] = index;
     }
@@ -509,17 +557,22 @@ fn scan_row(
 
 /// Marks as kept, for every target that the kept regions cannot bring to
 /// `delta`, the dropped regions (slivers) it needs: in decreasing order of
-/// its `P_ij` (ties to the lower index) until `-sum ln(1 - P_ij) >=
-/// -ln(1 - delta)`, the demand in covertour's log form without its
+/// its coefficient `c_ij` (the coverage model's; ties to the lower index)
+/// until `-sum ln(1 - c_ij) >= -ln(1 - delta)`, the demand in covertour's log form without its
 /// tolerance (so that covertour accepts the target). A target that all its
 /// slivers cannot bring to delta gets none: it is infeasible either way.
-/// `means[j][i]` is `P_ij`. Returns how many slivers were kept so.
-fn keep_needed_slivers(keep: &mut [bool], means: &[Vec<f64>], targets: usize, delta: f64) -> usize {
+/// `coefficients[j][i]` is `c_ij`. Returns how many slivers were kept so.
+fn keep_needed_slivers(
+    keep: &mut [bool],
+    coefficients: &[Vec<f64>],
+    targets: usize,
+    delta: f64,
+) -> usize {
     let requirement = -(-delta).ln_1p();
     let log_of = |probability: f64| (-(-probability).ln_1p()).min(requirement);
     let mut restored = 0;
     for target in 0..targets {
-        let mut total: f64 = means
+        let mut total: f64 = coefficients
             .iter()
             .zip(keep.iter())
             .filter(|&(_, &kept)| kept)
@@ -528,7 +581,7 @@ fn keep_needed_slivers(keep: &mut [bool], means: &[Vec<f64>], targets: usize, de
         if total >= requirement {
             continue;
         }
-        let mut slivers: Vec<(f64, usize)> = means
+        let mut slivers: Vec<(f64, usize)> = coefficients
             .iter()
             .enumerate()
             .filter(|&(region, row)| !keep[region] && row[target] > 0.0)

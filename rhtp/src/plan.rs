@@ -10,10 +10,21 @@
 //! goal (the constant 1 does not change the optimum; the plan reports the
 //! energy of eq. (2) itself).
 //!
+//! The coverage coefficients are those of the scene's coverage model
+//! ([`crate::coverage`], [`Partition::coefficients`]): under the default
+//! [`CoverageModel::Pose`] each region counts the least `p_i` over its
+//! cells, so whatever cell the pose search below picks, the plan's
+//! guarantee `1 - prod (1 - p_i(pose)) >= delta` holds at the poses; the
+//! plan checks it ([`PlanError::PromiseBroken`] otherwise). Under
+//! [`CoverageModel::RegionAverage`] (the paper's) each region counts its
+//! average `P_ij` and the plan reports, per target, whether the poses meet
+//! delta as well.
+//!
 //! Poses: the shortest start -> poses -> goal path with one pose in each
 //! chosen region, in the solver's order, over the raster's cell centres
 //! (exact to the raster: a layered shortest path over all cells of each
-//! region).
+//! region). Any cell of a region may be picked, which is why the pose
+//! model counts the region's least cell probability.
 //!
 //! Time: `Settings::time_limit` bounds the whole request from the
 //! [`Deadline`]'s start. Every stage before the solve looks at the deadline
@@ -31,6 +42,7 @@ use serde::Serialize;
 use covertour::model::{Demand, Distances, Node, RouteKind, Target};
 use covertour::{Instance, ModelError, Settings, Status};
 
+use crate::coverage::{joint_success, meets_delta, CoverageModel};
 use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
@@ -93,7 +105,7 @@ const MIN_SOLVER_TIME: Duration = Duration::from_millis(1);
 ///
 /// # Errors
 /// [`PlanError::Infeasible`] when a target cannot reach delta even with every
-/// region selected, [`PlanError::NoRegion`] when a target has no region, the
+/// region selected (with the coverage model's coefficients), [`PlanError::NoRegion`] when a target has no region, the
 /// memory errors of [`Partition::build`] (before the memory is allocated),
 /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the deadline
 /// passes.
@@ -159,7 +171,7 @@ pub fn build_instance(
         ..Node::with_cost(0.0)
     });
     let targets: Vec<Target> = partition
-        .probabilities
+        .coefficients()
         .iter()
         .map(|row| Target {
             demand: Demand::Probability(request.scene.planning.delta),
@@ -189,6 +201,7 @@ pub fn build_instance(
             best,
             delta,
             refinement,
+            model: partition.coverage_model,
         },
         other => PlanError::Model(other),
     })?;
@@ -210,8 +223,24 @@ pub struct Stop {
     /// Targets the region may serve, with `P_ij` of the region (scene
     /// indices), i.e. the task assignment `I_k` with its probabilities.
     pub targets: Vec<(usize, f64)>,
+    /// The least `p_i` over the region's cells, for the same targets: the
+    /// coefficient of [`CoverageModel::Pose`].
+    pub region_minima: Vec<(usize, f64)>,
     /// `p_i` at the pose itself, for the same targets.
     pub pose_probabilities: Vec<(usize, f64)>,
+}
+
+impl Stop {
+    /// What the plan counts on this stop for, per target (scene indices):
+    /// `p_i` at the pose under [`CoverageModel::Pose`] (at least the region
+    /// minimum the solver counted), `P_ij` under
+    /// [`CoverageModel::RegionAverage`].
+    pub fn counted(&self, model: CoverageModel) -> &[(usize, f64)] {
+        match model {
+            CoverageModel::Pose => &self.pose_probabilities,
+            CoverageModel::RegionAverage => &self.targets,
+        }
+    }
 }
 
 /// Seconds spent in each stage of planning.
@@ -255,6 +284,9 @@ pub struct Plan {
     pub scene: String,
     /// Partition refinement used (written `paper` or `levels`).
     pub refinement: Refinement,
+    /// The coverage model the plan was made under (written `pose` or
+    /// `region-average`).
+    pub coverage_model: CoverageModel,
     /// Number of regions, and slivers dropped (count, area).
     pub regions: usize,
     /// Slivers dropped: count and total area (square metres).
@@ -268,12 +300,19 @@ pub struct Plan {
     pub goal: Point,
     /// The stops, in order.
     pub stops: Vec<Stop>,
-    /// Success probability per target (scene index) under the regions' `P`:
-    /// `1 - prod over stops (1 - P_ij)`; each is at least delta.
+    /// Success probability per target (scene index) under the regions'
+    /// averages `P`: `1 - prod over stops (1 - P_ij)`; each is at least
+    /// delta under [`CoverageModel::RegionAverage`].
     pub success: Vec<(usize, f64)>,
     /// Success probability per target at the poses themselves
-    /// (`1 - prod (1 - p_i(pose))`).
+    /// (`1 - prod (1 - p_i(pose))`); each is at least delta under
+    /// [`CoverageModel::Pose`].
     pub pose_success: Vec<(usize, f64)>,
+    /// Per target, whether its success at the poses meets delta
+    /// ([`meets_delta`]): the promise kept at the poses. Always `true`
+    /// under [`CoverageModel::Pose`] (checked); under
+    /// [`CoverageModel::RegionAverage`] it may be `false`.
+    pub pose_meets_delta: Vec<(usize, bool)>,
     /// Length of the pose path start -> poses -> goal, metres.
     pub path_length: f64,
     /// Energy of eq. (2) of the pose path: one per move (stops + 1) plus
@@ -332,7 +371,9 @@ fn solver_settings(settings: &Settings, deadline: &Deadline) -> Settings {
 ///
 /// # Errors
 /// [`PlanError::NoSolution`] when the solver stops at a limit without any
-/// route; invalid settings.
+/// route; invalid settings; [`PlanError::PromiseBroken`] if, under
+/// [`CoverageModel::Pose`], a target's success at the poses is below delta
+/// (which the coefficients rule out).
 pub fn plan_built(
     request: &Request<'_>,
     built: &PlanningInstance,
@@ -383,18 +424,21 @@ pub fn plan_built(
         .zip(&poses)
         .map(|(&region, &pose)| {
             let mut targets = Vec::new();
+            let mut region_minima = Vec::new();
             let mut pose_probabilities = Vec::new();
             for (local, row) in partition.probabilities.iter().enumerate() {
                 if row[region] > 0.0 {
-                    targets.push((request.targets[local], row[region]));
-                    pose_probabilities
-                        .push((request.targets[local], request.map.probability(local, pose)));
+                    let target = request.targets[local];
+                    targets.push((target, row[region]));
+                    region_minima.push((target, partition.minima[local][region]));
+                    pose_probabilities.push((target, request.map.probability(local, pose)));
                 }
             }
             Stop {
                 region,
                 pose,
                 targets,
+                region_minima,
                 pose_probabilities,
             }
         })
@@ -404,23 +448,36 @@ pub fn plan_built(
         .iter()
         .enumerate()
         .map(|(local, row)| {
-            let failure: f64 = chosen.iter().map(|&region| 1.0 - row[region]).product();
-            (request.targets[local], 1.0 - failure)
+            let probabilities = chosen.iter().map(|&region| row[region]);
+            (request.targets[local], joint_success(probabilities))
         })
         .collect();
-    let pose_success = (0..request.targets.len())
-        .map(|local| {
-            let failure: f64 = poses
+    let delta = request.scene.planning.delta;
+    let mut pose_success = Vec::with_capacity(request.targets.len());
+    let mut pose_meets_delta = Vec::with_capacity(request.targets.len());
+    for (local, &target) in request.targets.iter().enumerate() {
+        let probabilities = || {
+            poses
                 .iter()
-                .map(|&pose| 1.0 - request.map.probability(local, pose))
-                .product();
-            (request.targets[local], 1.0 - failure)
-        })
-        .collect();
+                .map(move |&pose| request.map.probability(local, pose))
+        };
+        let at_poses = joint_success(probabilities());
+        let meets = meets_delta(probabilities(), delta);
+        if partition.coverage_model == CoverageModel::Pose && !meets {
+            return Err(PlanError::PromiseBroken {
+                target,
+                at_poses,
+                delta,
+            });
+        }
+        pose_success.push((target, at_poses));
+        pose_meets_delta.push((target, meets));
+    }
     let gamma = request.scene.planning.gamma;
     Ok(Plan {
         scene: request.scene.name.clone(),
         refinement: partition.refinement,
+        coverage_model: partition.coverage_model,
         regions,
         dropped_slivers: partition.dropped,
         kept_slivers: partition.kept_slivers,
@@ -430,6 +487,7 @@ pub fn plan_built(
         stops,
         success,
         pose_success,
+        pose_meets_delta,
         path_length,
         objective,
         status: solution.status,

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use covertour::error::{display_number, TextReadError};
 
+use crate::coverage::CoverageModel;
 use crate::error::SceneError;
 use crate::geometry::Point;
 use crate::raster::Raster;
@@ -151,6 +152,7 @@ struct PlanningFile {
     delta: Option<f64>,
     resolution: Option<f64>,
     partition: Option<Refinement>,
+    coverage_model: Option<CoverageModel>,
     levels: Option<Vec<f64>>,
     min_region_area: Option<f64>,
     max_raster_cells: Option<u64>,
@@ -194,6 +196,10 @@ pub struct Planning {
     pub resolution: f64,
     /// The partition rule. Default [`Refinement::Levels`].
     pub refinement: Refinement,
+    /// Which probability of a region the plan counts on
+    /// (`planning.coverage_model`). Default [`CoverageModel::Pose`]: every
+    /// stop's pose meets delta for the targets the plan counts on it for.
+    pub coverage_model: CoverageModel,
     /// Level-set thresholds of [`Refinement::Levels`], increasing, each in
     /// `(0, 1]`. Default: `[delta]`.
     pub levels: Vec<f64>,
@@ -575,6 +581,7 @@ impl Checker<'_> {
             delta,
             resolution,
             refinement: planning_file.partition.unwrap_or_default(),
+            coverage_model: planning_file.coverage_model.unwrap_or_default(),
             levels,
             min_region_area,
             max_raster_cells,
@@ -880,6 +887,12 @@ impl Scene {
         self
     }
 
+    /// The same scene with another coverage model.
+    pub fn with_coverage_model(mut self, coverage_model: CoverageModel) -> Scene {
+        self.planning.coverage_model = coverage_model;
+        self
+    }
+
     /// Writes the scene as TOML in the file schema (every default spelled
     /// out), so that generated scenes can be shipped and re-read.
     pub fn to_toml(&self) -> String {
@@ -918,6 +931,12 @@ impl Scene {
             planning.resolution,
             planning.refinement.name()
         ));
+        if planning.coverage_model != CoverageModel::default() {
+            text.push_str(&format!(
+                "coverage_model = {:?}\n",
+                planning.coverage_model.name()
+            ));
+        }
         if planning.levels != [planning.delta] {
             text.push_str(&format!("levels = {:?}\n", planning.levels));
         }

@@ -15,8 +15,10 @@
 //! each stop the rest of the plan is kept while its remaining stops still
 //! reach every unfinished target with probability at least delta: an
 //! observed target counts 1 for a remaining pose inside `R_m(X_i)` and 0
-//! otherwise, an unobserved one counts the region probability `P_ij` the plan
-//! was made with. Otherwise, and when the plan runs out with targets left,
+//! otherwise, an unobserved one counts what the plan counted on it
+//! ([`crate::plan::Stop::counted`]): `p_i` at the pose under the default
+//! pose coverage model, the region probability `P_ij` under the paper's
+//! region-average model. Otherwise, and when the plan runs out with targets left,
 //! the robot replans from where it stands with the updated beliefs of the
 //! unfinished targets. The last leg goes to the goal.
 //!
@@ -243,7 +245,7 @@ fn rest_still_reaches(execution: &Execution<'_>, plan: &Plan, index: usize) -> b
                         0.0
                     }
                 } else {
-                    stop.targets
+                    stop.counted(plan.coverage_model)
                         .iter()
                         .find(|&&(scene_target, _)| scene_target == target)
                         .map_or(0.0, |&(_, probability)| probability)

@@ -12,6 +12,7 @@ mod errors;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use covertour::Settings;
 use errors::{interrupt, one_line};
+use rhtp::coverage::CoverageModel;
 use rhtp::deadline::{Deadline, DEFAULT_TIME_LIMIT_SECONDS};
 use rhtp::plan::{build_instance, plan, plan_built, Plan, PoseSearch, Request};
 use rhtp::ptrm::ReachabilityMap;
@@ -42,6 +43,11 @@ enum Command {
         /// Partition rule (default: the scene's, itself `levels` by default).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
+        /// Coverage model (default: the scene's, itself `pose` by default:
+        /// every stop's pose meets delta for its targets; `region-average`
+        /// is the paper's).
+        #[arg(long, value_enum)]
+        coverage_model: Option<CoverageModelArg>,
         /// Time limit of the whole plan (map, partition, distances, solve,
         /// poses) in seconds. At the limit the best plan found is printed
         /// with its status, bound and gap.
@@ -58,6 +64,11 @@ enum Command {
         /// Partition rule (default: the scene's).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
+        /// Coverage model (default: the scene's, itself `pose` by default:
+        /// every stop's pose meets delta for its targets; `region-average`
+        /// is the paper's).
+        #[arg(long, value_enum)]
+        coverage_model: Option<CoverageModelArg>,
     },
     /// Reproduce the paper's Fig. 5 (density) or Fig. 6 (radius): RHTP
     /// against Naive-CAPM on common random MPOI draws; writes runs.csv,
@@ -90,6 +101,11 @@ enum Command {
         /// Partition rule (default: each scene's).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
+        /// Coverage model (default: the scene's, itself `pose` by default:
+        /// every stop's pose meets delta for its targets; `region-average`
+        /// is the paper's).
+        #[arg(long, value_enum)]
+        coverage_model: Option<CoverageModelArg>,
         /// Time limit per plan in seconds (default: none).
         #[arg(long, value_name = "SECONDS")]
         time_limit: Option<f64>,
@@ -154,6 +170,11 @@ struct FieldOptions {
     /// goal) as DIR/cycle-K.rhtp, to plan or export one view alone.
     #[arg(long, value_name = "DIR")]
     cycle_scenes: Option<PathBuf>,
+    /// Coverage model (default: the scene's, itself `pose` by default:
+    /// every stop's pose meets delta for its targets; `region-average`
+    /// is the paper's).
+    #[arg(long, value_enum)]
+    coverage_model: Option<CoverageModelArg>,
 }
 
 /// The default solver time limit of each plan of `rhtp field`, in seconds:
@@ -175,12 +196,34 @@ enum PartitionArg {
     Levels,
 }
 
-fn load(path: &Path, partition: Option<PartitionArg>) -> Result<Scene> {
+#[derive(Clone, Copy, ValueEnum)]
+enum CoverageModelArg {
+    /// Each region counts its least cell probability: the plan's guarantee
+    /// holds at the poses.
+    Pose,
+    /// Each region counts its average `P_ij` (the paper's eq. (10)).
+    RegionAverage,
+}
+
+/// Reads a scene, with the partition rule and the coverage model of the
+/// command line where they are given.
+fn load(
+    path: &Path,
+    partition: Option<PartitionArg>,
+    coverage_model: Option<CoverageModelArg>,
+) -> Result<Scene> {
     let scene = Scene::from_file(path)?;
-    Ok(match partition {
+    let scene = match partition {
         None => scene,
         Some(PartitionArg::Paper) => scene.with_refinement(Refinement::Paper),
         Some(PartitionArg::Levels) => scene.with_refinement(Refinement::Levels),
+    };
+    Ok(match coverage_model {
+        None => scene,
+        Some(CoverageModelArg::Pose) => scene.with_coverage_model(CoverageModel::Pose),
+        Some(CoverageModelArg::RegionAverage) => {
+            scene.with_coverage_model(CoverageModel::RegionAverage)
+        }
     })
 }
 
@@ -207,9 +250,10 @@ fn print_plan(plan: &Plan, scene: &Scene) {
         let targets: Vec<String> = stop
             .targets
             .iter()
+            .zip(&stop.region_minima)
             .zip(&stop.pose_probabilities)
-            .map(|(&(target, region), &(_, pose))| {
-                format!("T{target} (region {region:.3}, pose {pose:.3})")
+            .map(|((&(target, region), &(_, least)), &(_, pose))| {
+                format!("T{target} (region {region:.3}, least {least:.3}, pose {pose:.3})")
             })
             .collect();
         println!(
@@ -225,11 +269,39 @@ fn print_plan(plan: &Plan, scene: &Scene) {
         .success
         .iter()
         .zip(&plan.pose_success)
-        .map(|(&(target, region), &(_, pose))| format!("T{target} {region:.3} ({pose:.3})"))
+        .zip(&plan.pose_meets_delta)
+        .map(|((&(target, region), &(_, pose)), &(_, meets))| {
+            let mark = if meets { "" } else { " < delta" };
+            format!("T{target} {region:.3} ({pose:.3}{mark})")
+        })
         .collect();
     println!(
         "success probability per target, by region P (at the poses): {}",
         success.join(", ")
+    );
+    let broken: Vec<String> = plan
+        .pose_meets_delta
+        .iter()
+        .filter(|&&(_, meets)| !meets)
+        .map(|&(target, _)| format!("T{target}"))
+        .collect();
+    println!(
+        "coverage model {}: {}",
+        plan.coverage_model,
+        if broken.is_empty() {
+            format!(
+                "every target meets delta = {} at the poses (the promise holds)",
+                scene.planning.delta
+            )
+        } else {
+            format!(
+                "{} of {} targets below delta = {} at the poses (the promise holds for the region averages only): {}",
+                broken.len(),
+                plan.pose_meets_delta.len(),
+                scene.planning.delta,
+                broken.join(", ")
+            )
+        }
     );
     println!(
         "path length {:.4} m, energy by eq. (2) {:.4}{}",
@@ -292,12 +364,13 @@ fn run(cli: Cli) -> Result<()> {
             json,
             svg,
             partition,
+            coverage_model,
             time_limit,
         } => {
             let started = Instant::now();
             let path = scene;
             let settings = settings(Some(time_limit))?;
-            let scene = load(&path, partition)?;
+            let scene = load(&path, partition, coverage_model)?;
             let deadline = Deadline::new(started, &settings);
             let cannot_plan = || format!("{}: cannot plan", path.display());
             let clock = Instant::now();
@@ -322,6 +395,7 @@ fn run(cli: Cli) -> Result<()> {
             scenes,
             repeat,
             partition,
+            coverage_model,
             time_limit,
         } => {
             anyhow::ensure!(repeat >= 1, "--repeat {repeat}: expected at least 1");
@@ -329,7 +403,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("| scene | targets | regions | stops | objective | status | ptrm ms | partition ms | distances ms | solve ms | poses ms | total ms |");
             println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|");
             for path in scenes {
-                let scene = load(&path, partition)?;
+                let scene = load(&path, partition, coverage_model)?;
                 let mut runs = Vec::with_capacity(repeat);
                 for _ in 0..repeat {
                     let clock = Instant::now();
@@ -418,9 +492,10 @@ fn run(cli: Cli) -> Result<()> {
             scene,
             output,
             partition,
+            coverage_model,
         } => {
             let path = scene;
-            let scene = load(&path, partition)?;
+            let scene = load(&path, partition, coverage_model)?;
             let deadline = Deadline::none();
             let cannot_build = || format!("{}: cannot build the instance", path.display());
             let map = ReachabilityMap::initial(&scene, &deadline).with_context(cannot_build)?;
@@ -456,6 +531,11 @@ struct ExperimentOptions {
     /// RHTP's partition rule (default: each scene's, `levels`).
     #[arg(long, value_enum)]
     partition: Option<PartitionArg>,
+    /// Coverage model (default: each scene's, `pose`:
+    /// every stop's pose meets delta for its targets; `region-average`
+    /// is the paper's).
+    #[arg(long, value_enum)]
+    coverage_model: Option<CoverageModelArg>,
     /// Solver time limit per plan in seconds (default: none).
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
@@ -479,7 +559,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     anyhow::ensure!(!files.is_empty(), "{}: no .rhtp scenes", folder.display());
     let mut scenes = Vec::new();
     for path in &files {
-        let scene = load(path, options.partition)?;
+        let scene = load(path, options.partition, options.coverage_model)?;
         let area =
             (scene.field.max.x - scene.field.min.x) * (scene.field.max.y - scene.field.min.y);
         let density = (scene.targets.len() as f64 / area).round() as usize;
@@ -542,6 +622,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     std::fs::create_dir_all(&options.out)
         .with_context(|| format!("cannot create {}", options.out.display()))?;
     let partition_name = scenes[0].scene.planning.refinement;
+    let model_name = scenes[0].scene.planning.coverage_model;
     let write = |name: &str, text: &str| -> Result<()> {
         let path = options.out.join(name);
         covertour::io::write_atomically(&path, text).context("cannot write the experiment's output")
@@ -554,7 +635,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     let markdown = experiment::summary_markdown(&summary, sweep_name);
     write("summary.md", &markdown)?;
     let title = format!(
-        "RHTP vs Naive-CAPM against {sweep_name} ({} scenes x {} draws, partition {partition_name})",
+        "RHTP vs Naive-CAPM against {sweep_name} ({} scenes x {} draws, partition {partition_name}, coverage model {model_name})",
         scenes.len(),
         options.samples
     );
@@ -623,7 +704,7 @@ fn run_field(options: FieldOptions) -> Result<()> {
         "--samples {}: expected at least 1",
         options.samples
     );
-    let scene = load(&options.scene, None)?;
+    let scene = load(&options.scene, None, options.coverage_model)?;
     let simulation = rhtp::simulate::SimulationSettings {
         solver: settings(Some(options.time_limit))?,
         ..Default::default()
