@@ -37,12 +37,22 @@ pub enum CoverageModel {
 }
 
 impl CoverageModel {
+    /// Every model, the default first.
+    pub const ALL: [CoverageModel; 2] = [CoverageModel::Pose, CoverageModel::RegionAverage];
+
     /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             CoverageModel::Pose => "pose",
             CoverageModel::RegionAverage => "region-average",
         }
+    }
+
+    /// The model of a name ([`CoverageModel::name`]), if it is one.
+    pub fn from_name(name: &str) -> Option<CoverageModel> {
+        CoverageModel::ALL
+            .into_iter()
+            .find(|model| model.name() == name)
     }
 }
 
@@ -93,8 +103,9 @@ mod tests {
 
     #[test]
     fn written_as_its_scene_file_name() {
-        for model in [CoverageModel::Pose, CoverageModel::RegionAverage] {
+        for model in CoverageModel::ALL {
             assert_eq!(model.to_string(), model.name());
+            assert_eq!(CoverageModel::from_name(model.name()), Some(model));
             let text = toml::to_string(&Planning {
                 coverage_model: model,
             })
@@ -103,6 +114,7 @@ mod tests {
             let read: Planning = toml::from_str(&text).unwrap();
             assert_eq!(read.coverage_model, model);
         }
+        assert_eq!(CoverageModel::from_name("average"), None);
     }
 
     #[test]

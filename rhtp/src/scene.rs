@@ -152,7 +152,7 @@ struct PlanningFile {
     delta: Option<f64>,
     resolution: Option<f64>,
     partition: Option<Refinement>,
-    coverage_model: Option<CoverageModel>,
+    coverage_model: Option<String>,
     levels: Option<Vec<f64>>,
     min_region_area: Option<f64>,
     max_raster_cells: Option<u64>,
@@ -555,6 +555,16 @@ impl Checker<'_> {
                 ),
             ));
         }
+        let coverage_model = match planning_file.coverage_model {
+            None => CoverageModel::default(),
+            Some(name) => CoverageModel::from_name(&name).ok_or_else(|| {
+                self.invalid(
+                    "planning.coverage_model",
+                    format!("{name:?}"),
+                    "\"pose\" (every stop's pose meets delta) or \"region-average\" (the paper's)",
+                )
+            })?,
+        };
         let levels = self.levels(planning_file.levels.unwrap_or_else(|| vec![delta]))?;
         let min_region_area = planning_file
             .min_region_area
@@ -581,7 +591,7 @@ impl Checker<'_> {
             delta,
             resolution,
             refinement: planning_file.partition.unwrap_or_default(),
-            coverage_model: planning_file.coverage_model.unwrap_or_default(),
+            coverage_model,
             levels,
             min_region_area,
             max_raster_cells,

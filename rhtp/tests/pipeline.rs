@@ -222,6 +222,9 @@ proptest! {
             for (index, region) in partition.regions.iter().enumerate() {
                 let mean = region.cells.iter().map(|&cell| map.probability(target, raster.center_of(cell as usize))).sum::<f64>() / region.cells.len() as f64;
                 prop_assert!((row[index] - mean).abs() < 1e-9);
+                // The pose model's coefficient is the least cell value, exactly.
+                let least = region.cells.iter().map(|&cell| map.probability(target, raster.center_of(cell as usize))).fold(f64::INFINITY, f64::min);
+                prop_assert_eq!(partition.minima[target][index], least);
             }
         }
     }
