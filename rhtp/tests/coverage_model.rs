@@ -5,7 +5,9 @@
 //! `region-average` model still gives the plans it gave before; bad options
 //! and scenes the pose model cannot plan are one-line errors.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::time::Duration;
 
 use covertour::model::Demand;
@@ -20,6 +22,8 @@ use rhtp::refinement::Refinement;
 use rhtp::scene::Scene;
 use rhtp::PlanError;
 
+use common::scenes_in;
+
 /// How far below delta a recomputed joint success may lie: covertour covers
 /// a target when `-sum ln(1 - p)` reaches `-ln(1 - delta)` within the
 /// relative `COVERAGE_TOLERANCE` of 1e-9, which moves the success
@@ -32,17 +36,6 @@ const PLAN_TIME_LIMIT: Duration = Duration::from_secs(5);
 
 fn settings() -> Settings {
     Settings::default().with_time_limit(PLAN_TIME_LIMIT)
-}
-
-fn scenes_in(folder: &str) -> Vec<PathBuf> {
-    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|ext| ext == "rhtp"))
-        .collect();
-    scenes.sort();
-    scenes
 }
 
 /// Every target's success probability at the plan's poses, recomputed from
@@ -172,7 +165,7 @@ fn the_region_average_model_builds_the_papers_instance() {
 /// where a pose lies below delta (the paper partition) or the two models
 /// plan differently (the last two): scene, partition, stops, energy, and
 /// each target's success at the poses. The region-average model must give
-/// them again. (All 55 shipped scenes under both partitions were compared
+/// them again. (All 54 shipped scenes under both partitions were compared
 /// with the old binary field by field when the model was introduced: equal.)
 const OLD_PLANS: &[(&str, Refinement, usize, f64, &[f64])] = &[
     (

@@ -2,6 +2,8 @@
 //! (Def. 3), convergence under raster refinement, exact poses, and the
 //! shipped scenes.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use covertour::generate::Rng;
@@ -359,14 +361,7 @@ fn paper_partition_of_a_single_target_is_reported_infeasible() {
 }
 
 fn shipped_scenes() -> Vec<PathBuf> {
-    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../instances");
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|ext| ext == "rhtp"))
-        .collect();
-    scenes.sort();
-    scenes
+    common::scenes_in("../instances")
 }
 
 /// Solver time limit per shipped scene in the test: a plan stopped by it is
