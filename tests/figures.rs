@@ -270,7 +270,13 @@ fn the_experiment_figure_shows_failed_runs() {
     let output = rhtp(|command| {
         command
             .args(["experiment", "density", "--samples", "2"])
-            .args(["--partition", "paper", "--out"])
+            .args([
+                "--partition",
+                "paper",
+                "--coverage-model",
+                "region-average",
+                "--out",
+            ])
             .arg(&out);
     });
     // Progress on a pipe: plain lines at each tenth (or every 5 s), not one

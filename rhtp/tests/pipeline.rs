@@ -2,6 +2,8 @@
 //! (Def. 3), convergence under raster refinement, exact poses, and the
 //! shipped scenes.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use covertour::generate::Rng;
@@ -222,6 +224,9 @@ proptest! {
             for (index, region) in partition.regions.iter().enumerate() {
                 let mean = region.cells.iter().map(|&cell| map.probability(target, raster.center_of(cell as usize))).sum::<f64>() / region.cells.len() as f64;
                 prop_assert!((row[index] - mean).abs() < 1e-9);
+                // The pose model's coefficient is the least cell value, exactly.
+                let least = region.cells.iter().map(|&cell| map.probability(target, raster.center_of(cell as usize))).fold(f64::INFINITY, f64::min);
+                prop_assert_eq!(partition.minima[target][index], least);
             }
         }
     }
@@ -356,14 +361,7 @@ fn paper_partition_of_a_single_target_is_reported_infeasible() {
 }
 
 fn shipped_scenes() -> Vec<PathBuf> {
-    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../instances");
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|ext| ext == "rhtp"))
-        .collect();
-    scenes.sort();
-    scenes
+    common::scenes_in("../instances")
 }
 
 /// Solver time limit per shipped scene in the test: a plan stopped by it is
