@@ -148,7 +148,7 @@ pub struct LabelRequest {
     pub clearance: f64,
 }
 
-/// The box a label's text takes at [`LABEL_FONT`]: an estimate from the
+/// The box a label's text takes at `LABEL_FONT`: an estimate from the
 /// character count (DejaVu Sans and Helvetica advance about 0.62 em for
 /// letters and digits), with a pixel of padding.
 pub fn label_size(text: &str) -> (f64, f64) {

@@ -173,8 +173,9 @@ pub struct Settings {
     /// after the first heuristics ([`crate::enumerate`]): one per step of
     /// its subset search and per route costed; 0 disables it. It runs only
     /// when the bound on the number of optional nodes a better route can
-    /// have makes the count fit. Default: 15,000,000 (about a second at
-    /// most).
+    /// have makes the count fit. When it spends the budget it is retried
+    /// during branch-and-cut with four times the budget each time (see
+    /// `docs/design.md`). Default: 15,000,000 (about a second).
     #[serde(default = "default_enumeration_budget")]
     pub enumeration_budget: u64,
     /// A flag that stops the search when raised. Default: none.

@@ -2,7 +2,8 @@
 //! (many candidate stops, a few targets each needing two or three of them,
 //! set-like distances that break the triangle inequality): whatever it
 //! proves agrees with branch-and-cut without it, and on the smallest ones
-//! with the reference solver. The test also checks that the enumeration
+//! with the reference solver, also when its first budget is far too small
+//! and the search retries it. The test also checks that the enumeration
 //! actually proves these instances (it is not vacuous).
 
 use covertour::enumerate::enumerate_routes;
@@ -91,6 +92,7 @@ fn enumeration_proofs_agree_with_branch_and_cut_and_the_reference() {
     let mut enumeration_proofs = 0;
     let mut reference_checks = 0;
     let mut restarted_proofs = 0;
+    let mut retries = 0;
     for seed in 0..60u64 {
         let count = if seed % 3 == 0 {
             8
@@ -100,6 +102,19 @@ fn enumeration_proofs_agree_with_branch_and_cut_and_the_reference() {
         let instance = rhtp_like(count, 3 + (seed % 6) as usize, seed);
         let with = solve(&instance, &Settings::default()).unwrap();
         let without = solve(&instance, &Settings::default().with_enumeration_budget(0)).unwrap();
+        // A budget far too small: the enumeration is retried during the
+        // tree search with growing budgets, and the search ends optimal.
+        let retried = solve(&instance, &Settings::default().with_enumeration_budget(40)).unwrap();
+        assert_eq!(retried.status, Status::Optimal, "seed {seed}");
+        let objective = retried.objective.unwrap();
+        assert!(
+            (objective - without.objective.unwrap()).abs() <= AGREEMENT * objective.abs().max(1.0)
+        );
+        if retried.stats.enumerated_subsets > with.stats.enumerated_subsets
+            && retried.stats.nodes > 0
+        {
+            retries += 1;
+        }
         assert_eq!(with.status, Status::Optimal, "seed {seed}");
         assert_eq!(without.status, Status::Optimal, "seed {seed}");
         let (a, b) = (with.objective.unwrap(), without.objective.unwrap());
@@ -143,5 +158,5 @@ fn enumeration_proofs_agree_with_branch_and_cut_and_the_reference() {
         restarted_proofs >= 20,
         "only {restarted_proofs} restarted proofs"
     );
-    eprintln!("{enumeration_proofs} proofs by enumeration, {restarted_proofs} restarted, {reference_checks} reference checks");
+    eprintln!("{enumeration_proofs} proofs by enumeration, {restarted_proofs} restarted, {retries} retried, {reference_checks} reference checks");
 }

@@ -12,8 +12,30 @@ pub(super) enum EnumerationEnd {
     Proven,
     /// A limit stopped it, with this valid lower bound; the search stops.
     Stopped(Status, f64),
-    /// It did not apply or spent its budget: branch-and-cut follows.
-    Inconclusive,
+    /// It spent its budget: branch-and-cut follows, and the enumeration is
+    /// tried again with a larger one (see [`EnumerationRetry`]).
+    BudgetSpent,
+    /// It does not apply (no incumbent, or no bound on the number of
+    /// optional nodes): branch-and-cut follows.
+    NotApplicable,
+}
+
+/// Each retry of an enumeration that spent its budget gets this many times
+/// the previous budget.
+pub const RETRY_BUDGET_FACTOR: u64 = 4;
+
+/// When the enumeration is tried again during branch-and-cut: it spent its
+/// budget, so the tree search runs for as long as the search has taken so
+/// far, then the enumeration restarts from the current incumbent with
+/// [`RETRY_BUDGET_FACTOR`] times the budget. The time between the two
+/// methods stays balanced whichever of them proves the instance: neither
+/// takes more than a few times the time of the one that would finish alone.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct EnumerationRetry {
+    /// Seconds since the start of the search at which to retry.
+    pub(super) at_seconds: f64,
+    /// The budget of the retry.
+    pub(super) budget: u64,
 }
 
 impl Search<'_> {
@@ -40,28 +62,46 @@ impl Search<'_> {
         }
     }
 
-    /// Tries the cardinality-bounded enumeration.
-    pub(super) fn enumerate(&mut self) -> EnumerationEnd {
+    /// Runs the enumeration again if its retry is due
+    /// ([`EnumerationRetry`]), with how it ended; a proof is also recorded
+    /// in [`Search::enumeration_proved`], for the tree to end on.
+    pub(super) fn enumeration_due(&mut self) -> Option<EnumerationEnd> {
+        let retry = self.enumeration_retry?;
+        if self.elapsed() < retry.at_seconds {
+            return None;
+        }
+        let end = self.enumerate(retry.budget);
+        if matches!(end, EnumerationEnd::Proven) {
+            self.enumeration_proved = true;
+        }
+        Some(end)
+    }
+
+    /// Tries the cardinality-bounded enumeration within `budget` units of
+    /// work; when it spends them, schedules its retry
+    /// ([`Search::enumeration_retry`]).
+    pub(super) fn enumerate(&mut self, budget: u64) -> EnumerationEnd {
+        self.enumeration_retry = None;
         let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
-            return EnumerationEnd::Inconclusive;
+            return EnumerationEnd::NotApplicable;
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs();
         let Some(found) = crate::enumerate::enumerate_routes_until(
             self.instance,
             upper,
             tolerance,
-            self.settings.enumeration_budget,
+            budget,
             self.stop.clone(),
         ) else {
-            return EnumerationEnd::Inconclusive;
+            return EnumerationEnd::NotApplicable;
         };
-        self.stats.enumerated_subsets = found.subsets;
+        self.stats.enumerated_subsets += found.subsets;
         if let Some((route, _)) = found.improved {
             self.offer(route, "enumeration");
         }
         self.log_info(|| {
             format!(
-                "enumeration: {} subsets, {} routes: {}",
+                "enumeration (budget {budget}): {} subsets, {} routes: {}",
                 found.subsets,
                 found.routes,
                 match (found.proven, found.stopped) {
@@ -80,7 +120,13 @@ impl Search<'_> {
                 self.limit_hit = Some(status);
                 EnumerationEnd::Stopped(status, found.bound.min(self.upper()))
             }
-            None => EnumerationEnd::Inconclusive,
+            None => {
+                self.enumeration_retry = Some(EnumerationRetry {
+                    at_seconds: 2.0 * self.elapsed(),
+                    budget: budget.saturating_mul(RETRY_BUDGET_FACTOR),
+                });
+                EnumerationEnd::BudgetSpent
+            }
         }
     }
 }

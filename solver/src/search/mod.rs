@@ -39,7 +39,7 @@ use crate::relax::Relaxation;
 use crate::settings::{Backend, Settings, SettingsError};
 use crate::solution::{relative_gap, Solution, Stats, Status};
 use crate::solver::PluginSet;
-use enumeration::EnumerationEnd;
+use enumeration::{EnumerationEnd, EnumerationRetry};
 
 /// Seconds between two [`Event::Progress`] reports of the tree search.
 pub const PROGRESS_INTERVAL_SECONDS: f64 = 1.0;
@@ -178,6 +178,12 @@ pub(crate) struct Search<'a> {
     /// The time, interrupt and memory limits, as every long loop checks
     /// them (copies go to the enumeration, the probes and the backend).
     stop: StopCheck,
+    /// When and with what budget the enumeration runs again, if it spent
+    /// its budget.
+    enumeration_retry: Option<EnumerationRetry>,
+    /// Whether a retried enumeration proved the incumbent optimal (the
+    /// tree search then ends).
+    enumeration_proved: bool,
 }
 
 impl<'a> Search<'a> {
@@ -212,6 +218,8 @@ impl<'a> Search<'a> {
             next_id: 0,
             limit_hit: None,
             stop,
+            enumeration_retry: None,
+            enumeration_proved: false,
         }
     }
 
@@ -310,10 +318,12 @@ impl<'a> Search<'a> {
         let (status, bound) = if is_tour && instance.node_count() < 3 {
             (self.exhausted_status(), self.upper())
         } else {
-            match self.enumerate() {
+            match self.enumerate(self.settings.enumeration_budget) {
                 EnumerationEnd::Proven => (Status::Optimal, self.upper()),
                 EnumerationEnd::Stopped(status, bound) => (status, bound),
-                EnumerationEnd::Inconclusive => self.branch_and_cut(),
+                EnumerationEnd::BudgetSpent | EnumerationEnd::NotApplicable => {
+                    self.branch_and_cut()
+                }
             }
         };
         self.finish(status, bound)

@@ -3,6 +3,7 @@
 //! integer points, stop on tailing off), then the heuristics, reduced-cost
 //! fixing and branching.
 
+use super::enumeration::EnumerationEnd;
 use super::tree::TreeNode;
 use super::{Search, TAILING_OFF_IMPROVEMENT, TAILING_OFF_ROUNDS};
 use crate::branch::{BranchingRule, Pseudocosts, INTEGRALITY_TOLERANCE};
@@ -115,6 +116,13 @@ impl Search<'_> {
         let mut stall_rounds = 0u32;
         let mut reached = node.open.bound;
         loop {
+            // A retried enumeration may settle the whole search between two
+            // rounds (a long root cut loop must not hold it up).
+            match self.enumeration_due() {
+                Some(EnumerationEnd::Proven) => return Err(NodeOutcome::Done),
+                Some(EnumerationEnd::Stopped(..)) => return Err(NodeOutcome::Stopped(reached)),
+                _ => {}
+            }
             let point = self.solve_node_lp(tools, node, reached)?;
             let bound = point.lp_bound.max(node.open.bound);
             reached = reached.max(bound);

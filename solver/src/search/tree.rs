@@ -4,6 +4,7 @@
 //! files its children.
 
 use super::children::BranchOrigin;
+use super::enumeration::EnumerationEnd;
 use super::node::{NodeOutcome, NodeTools};
 use super::units::InstanceUnits;
 use super::{formulation_bytes, Search};
@@ -107,6 +108,15 @@ impl Search<'_> {
             );
         }
         if self.formulation_too_big() {
+            // The enumeration needs next to no memory: when it applies, it
+            // goes on alone with growing budgets.
+            while let Some(retry) = self.enumeration_retry {
+                match self.enumerate(retry.budget) {
+                    EnumerationEnd::Proven => return (Status::Optimal, self.upper()),
+                    EnumerationEnd::Stopped(status, bound) => return (status, bound),
+                    EnumerationEnd::BudgetSpent | EnumerationEnd::NotApplicable => {}
+                }
+            }
             self.limit_hit = Some(Status::MemoryLimit);
             return (Status::MemoryLimit, f64::NEG_INFINITY);
         }
@@ -181,9 +191,15 @@ impl Search<'_> {
         });
         let mut last_children: Vec<u64> = Vec::new();
         loop {
+            if self.enumeration_proved {
+                return (Status::Optimal, self.upper());
+            }
             open.retain(|node| !self.prunes(node.bound, formulation.integral_objective));
             let global_bound = open.lowest_bound();
             if let Some(end) = self.tree_end(&open, global_bound, model.rows.len()) {
+                return end;
+            }
+            if let Some(end) = self.retry_enumeration(global_bound) {
                 return end;
             }
             let context = SelectionContext {
@@ -220,6 +236,20 @@ impl Search<'_> {
                     return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
                 }
             }
+        }
+    }
+
+    /// Runs the enumeration again when its retry is due
+    /// ([`super::enumeration::EnumerationRetry`]); the tree search ends when
+    /// it proves the incumbent optimal or a limit stops it (with the better
+    /// of its bound and the tree's, `global_bound`).
+    fn retry_enumeration(&mut self, global_bound: f64) -> Option<(Status, f64)> {
+        match self.enumeration_due()? {
+            EnumerationEnd::Proven => Some((Status::Optimal, self.upper())),
+            EnumerationEnd::Stopped(status, bound) => {
+                Some((status, bound.max(global_bound).min(self.upper())))
+            }
+            EnumerationEnd::BudgetSpent | EnumerationEnd::NotApplicable => None,
         }
     }
 
