@@ -94,6 +94,44 @@ pub struct Enumeration {
     pub bound: f64,
 }
 
+/// The cheapest entering edges of a route's nodes before its last node is
+/// added (see [`Walker::entering_edges`]).
+struct EnteringEdges {
+    /// The nodes an edge may leave: the first node and the inner ones.
+    sources: Vec<usize>,
+    /// Every node an edge enters (the inner nodes and the last one), with
+    /// its cheapest edge from the other sources.
+    entered: Vec<(usize, f64)>,
+}
+
+impl EnteringEdges {
+    /// The travel bound of `close_route` once `node` joins the inner nodes:
+    /// each entered node's edge may now come from `node`, and `node` is
+    /// entered from one of the sources.
+    fn with(&self, node: usize, distance: impl Fn(usize, usize) -> f64) -> f64 {
+        let others: f64 = self
+            .entered
+            .iter()
+            .map(|&(entered, cheapest)| cheapest.min(distance(node, entered)))
+            .sum();
+        let into = self
+            .sources
+            .iter()
+            .map(|&source| distance(source, node))
+            .fold(f64::INFINITY, f64::min);
+        others + into
+    }
+}
+
+/// Where [`Walker::last_level`] takes the last node of a subset from.
+#[derive(Debug, Clone, Copy)]
+enum LastNodes {
+    /// Any allowed node at a position of the visiting order from `next` on.
+    Positions { next: usize },
+    /// The first `count` ranked nodes of `target` (its candidates).
+    Ranked { target: usize, count: usize },
+}
+
 struct Walker<'a> {
     instance: &'a Instance,
     optional: Vec<usize>,
@@ -286,12 +324,19 @@ impl Walker<'_> {
             self.close_route();
             return;
         }
-        if let Some((target, count)) = self.branching_target(remaining) {
-            self.branch_on(target, count, size, chosen_cost, chosen_edges);
+        let branching = self.branching_target(remaining);
+        if remaining == 1 {
+            // The last node: one of the branching target's candidates if a
+            // target is unmet, else any allowed node from `next` on.
+            let source = match branching {
+                Some((target, count)) => LastNodes::Ranked { target, count },
+                None => LastNodes::Positions { next },
+            };
+            self.last_level(source, chosen_cost, chosen_edges);
             return;
         }
-        if remaining == 1 {
-            self.last_level(next, chosen_cost, chosen_edges);
+        if let Some((target, count)) = branching {
+            self.branch_on(target, count, size, chosen_cost, chosen_edges);
             return;
         }
         let last_start = self.optional.len() - remaining;
@@ -361,10 +406,12 @@ impl Walker<'_> {
         }
     }
 
-    /// The last node of a subset: the same tests as [`Walker::walk`] with
-    /// `remaining = 0`, made per candidate without recursing. A candidate
-    /// must on its own complete every target the chosen nodes leave short.
-    fn last_level(&mut self, next: usize, chosen_cost: f64, chosen_edges: f64) {
+    /// The last node of a subset, among the nodes of `source`: the same
+    /// tests as [`Walker::walk`] with `remaining = 0`, made per candidate
+    /// without recursing (the cost test first, before any coverage is
+    /// added). A candidate must on its own complete every target the chosen
+    /// nodes leave short.
+    fn last_level(&mut self, source: LastNodes, chosen_cost: f64, chosen_edges: f64) {
         let target_count = self.best_sums.len();
         let mut short = std::mem::take(&mut self.short);
         short.clear();
@@ -383,12 +430,20 @@ impl Walker<'_> {
             }
         }
         let nodes = self.required_count + self.chosen.len() + 1;
-        for position in next..self.optional.len() {
+        let count = match source {
+            LastNodes::Positions { next } => self.optional.len().saturating_sub(next),
+            LastNodes::Ranked { count, .. } => count,
+        };
+        let entering = self.entering_edges();
+        for index in 0..count {
             if self.out_of_work() {
                 break;
             }
             self.spend();
-            let node = self.optional[position];
+            let node = match source {
+                LastNodes::Positions { next } => self.optional[next + index],
+                LastNodes::Ranked { target, .. } => self.ranked[target][index].0,
+            };
             if self.forbidden[node] || self.selected[node] {
                 continue;
             }
@@ -424,6 +479,17 @@ impl Walker<'_> {
             if conflict || joined < empty_clusters {
                 continue;
             }
+            if let Some(entering) = &entering {
+                // The bound `close_route` would test first, made without
+                // adding the node.
+                let travel = entering.with(node, |from, to| self.instance.distance(from, to));
+                if self.fixed_cost + chosen_cost + cost + self.instance.travel_weight() * travel
+                    >= self.threshold
+                {
+                    self.subsets += 1;
+                    continue;
+                }
+            }
             self.add(node);
             self.subsets += 1;
             self.leaf_feasible = None;
@@ -431,6 +497,36 @@ impl Walker<'_> {
             self.remove(node);
         }
         self.short = short;
+    }
+
+    /// For a route with a fixed first node (a path's start, a tour's
+    /// depot): the cheapest edge entering each node of the route so far from
+    /// another of its nodes, as [`Walker::close_route`] bounds the travel of
+    /// every order; `None` for a free tour.
+    fn entering_edges(&self) -> Option<EnteringEdges> {
+        let (first, last) = match self.instance.route() {
+            RouteKind::Path { start, end } => (start, end),
+            RouteKind::DepotTour { depot } => (depot, depot),
+            RouteKind::FreeTour => return None,
+        };
+        let mut sources = Vec::with_capacity(1 + self.required_inner.len() + self.chosen.len());
+        sources.push(first);
+        sources.extend_from_slice(&self.required_inner);
+        sources.extend_from_slice(&self.chosen);
+        let mut entered: Vec<(usize, f64)> = sources[1..]
+            .iter()
+            .chain(std::iter::once(&last))
+            .map(|&node| {
+                let cheapest = sources
+                    .iter()
+                    .filter(|&&other| other != node)
+                    .map(|&other| self.instance.distance(other, node))
+                    .fold(f64::INFINITY, f64::min);
+                (node, cheapest)
+            })
+            .collect();
+        entered.shrink_to_fit();
+        Some(EnteringEdges { sources, entered })
     }
 
     fn add(&mut self, node: usize) {
