@@ -175,12 +175,6 @@ struct FieldOptions {
     /// is the paper's).
     #[arg(long, value_enum)]
     coverage_model: Option<CoverageModelArg>,
-    /// Resident memory of the whole run, in MiB, that the solver keeps to:
-    /// a view whose LP would not fit is proven by the enumeration alone,
-    /// and a plan stopped by the limit keeps its best stops (counted as a
-    /// limited plan).
-    #[arg(long, value_name = "MIB", default_value_t = DEFAULT_FIELD_MEMORY_MIB)]
-    memory_limit: u64,
 }
 
 /// The default solver time limit of each plan of `rhtp field`, in seconds:
@@ -188,9 +182,12 @@ struct FieldOptions {
 /// keeps its best stops and is counted in the output).
 const DEFAULT_FIELD_PLAN_SECONDS: f64 = 10.0;
 
-/// The default memory limit of `rhtp field`, in MiB: the field issue's
-/// bound for rows of any length.
-const DEFAULT_FIELD_MEMORY_MIB: u64 = 256;
+/// The enumeration budget of the plans of `rhtp field`: unlimited. A camera
+/// view needs two to four stops, which the cardinality-bounded enumeration
+/// proves (or bounds at the time limit) in little memory, while the
+/// branch-and-cut of a view of 1,000 to 2,700 regions needs hundreds of MB
+/// for its formulation and does not close the gap.
+const FIELD_ENUMERATION_BUDGET: u64 = u64::MAX;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum SweepArg {
@@ -870,14 +867,9 @@ fn run_field(options: FieldOptions) -> Result<()> {
         options.samples
     );
     let scene = load(&options.scene, None, options.coverage_model)?;
-    anyhow::ensure!(
-        options.memory_limit >= 1,
-        "--memory-limit {}: expected at least 1 MiB",
-        options.memory_limit
-    );
     let simulation = rhtp::simulate::SimulationSettings {
         solver: settings(Some(options.time_limit))?
-            .with_memory_limit(options.memory_limit.saturating_mul(1 << 20)),
+            .with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
         ..Default::default()
     };
     let pool = thread_pool(options.threads)?;
