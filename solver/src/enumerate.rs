@@ -149,6 +149,13 @@ struct Walker<'a> {
     /// Nodes a branch of the cover branching excludes from its subtree
     /// (see [`Walker::walk`]).
     forbidden: Vec<bool>,
+    /// The route's fixed ends (a path's start and end, a tour's depot) when
+    /// no required node lies between them; `ranked` holds, after the
+    /// targets, each end's optional nodes by increasing distance. A better
+    /// route leaves the start (or the depot) and enters the end along one
+    /// of its edges, so it holds a node within the travel allowance of each
+    /// end: a pseudo-target the walk branches on like the others.
+    ends: Vec<usize>,
     coverage: Vec<f64>,
     saved: Vec<f64>,
     members: Vec<u32>,
@@ -258,10 +265,18 @@ impl Walker<'_> {
     /// that all fall below it cannot make the deficit up, so every feasible
     /// completion holds a candidate. Every member of an empty exactly-one
     /// target is a candidate. `None` when every target is met.
-    fn branching_target(&self, remaining: usize) -> Option<(usize, usize)> {
+    fn branching_target(&self, remaining: usize, chosen_cost: f64) -> Option<(usize, usize)> {
         let mut best: Option<(usize, usize)> = None;
+        let allowance = self.travel_allowance(chosen_cost, remaining);
         for target in 0..self.ranked.len() {
-            let count = if self.best_sums[target].is_empty() {
+            let count = if target >= self.best_sums.len() {
+                // An end's pseudo-target: met by a chosen node near it.
+                let end = self.ends[target - self.best_sums.len()];
+                if self.near_chosen(end, allowance) {
+                    continue;
+                }
+                self.ranked[target].partition_point(|&(_, distance)| distance <= allowance)
+            } else if self.best_sums[target].is_empty() {
                 if self.members[target] > 0 {
                     continue;
                 }
@@ -279,6 +294,26 @@ impl Walker<'_> {
             }
         }
         best
+    }
+
+    /// The most a better route can travel with the chosen nodes and
+    /// `remaining` more: what the threshold leaves after the fixed, chosen
+    /// and cheapest remaining costs, over the travel weight (raised by the
+    /// pruning slack; infinite for a weight of 0).
+    fn travel_allowance(&self, chosen_cost: f64, remaining: usize) -> f64 {
+        let weight = self.instance.travel_weight();
+        if weight <= 0.0 {
+            return f64::INFINITY;
+        }
+        let left = self.threshold - self.fixed_cost - chosen_cost - self.cheapest_costs[remaining];
+        (left / weight).max(0.0) * (1.0 + PRUNING_SLACK)
+    }
+
+    /// Whether a chosen node lies within `allowance` of the end `end`.
+    fn near_chosen(&self, end: usize, allowance: f64) -> bool {
+        self.chosen
+            .iter()
+            .any(|&node| self.instance.distance(end, node) <= allowance)
     }
 
     fn lower_bound(&self, chosen_cost: f64, chosen_edges: f64, remaining: usize) -> f64 {
@@ -324,7 +359,7 @@ impl Walker<'_> {
             self.close_route();
             return;
         }
-        let branching = self.branching_target(remaining);
+        let branching = self.branching_target(remaining, chosen_cost);
         if remaining == 1 {
             // The last node: one of the branching target's candidates if a
             // target is unmet, else any allowed node from `next` on.
@@ -435,6 +470,14 @@ impl Walker<'_> {
             LastNodes::Ranked { count, .. } => count,
         };
         let entering = self.entering_edges();
+        // The ends no chosen node is near: the last node must be.
+        let allowance = self.travel_allowance(chosen_cost, 1);
+        let far_ends: Vec<usize> = self
+            .ends
+            .iter()
+            .copied()
+            .filter(|&end| !self.near_chosen(end, allowance))
+            .collect();
         for index in 0..count {
             if self.out_of_work() {
                 break;
@@ -477,6 +520,12 @@ impl Walker<'_> {
                 }
             }
             if conflict || joined < empty_clusters {
+                continue;
+            }
+            if far_ends
+                .iter()
+                .any(|&end| self.instance.distance(end, node) > allowance)
+            {
                 continue;
             }
             if let Some(entering) = &entering {
@@ -826,6 +875,23 @@ pub fn enumerate_routes_until(
         }
         ranked.push(optional_terms);
     }
+    let ends: Vec<usize> = if required_inner.is_empty() {
+        match instance.route() {
+            RouteKind::Path { start, end } => vec![start, end],
+            RouteKind::DepotTour { depot } => vec![depot],
+            RouteKind::FreeTour => Vec::new(),
+        }
+    } else {
+        Vec::new()
+    };
+    for &end in &ends {
+        let mut by_distance: Vec<(usize, f64)> = optional
+            .iter()
+            .map(|&node| (node, instance.distance(end, node)))
+            .collect();
+        by_distance.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        ranked.push(by_distance);
+    }
     // Visit cheap nodes first, so that good routes are found early.
     optional.sort_by(|&a, &b| {
         instance.nodes()[a]
@@ -849,6 +915,7 @@ pub fn enumerate_routes_until(
         best_sums,
         ranked,
         forbidden: vec![false; count],
+        ends,
         coverage: vec![0.0; instance.targets().len()],
         saved: Vec::new(),
         members,

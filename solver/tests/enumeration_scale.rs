@@ -18,7 +18,8 @@ const AGREEMENT: f64 = 1e-7;
 /// An RHTP-shaped instance: `count` stops of cost 1 scattered over a 2 x 1
 /// strip, a path from the left end to the right end, `targets` targets in
 /// the strip, each covered by the stops within 0.8 with a probability
-/// falling with distance. Stops stand for regions of radius up to 0.15, and
+/// falling with distance (every fifth instance is a tour from the left
+/// end instead). Stops stand for regions of radius up to 0.15, and
 /// their distances are those of the regions (`max(0, |p - q| - r_p - r_q)`),
 /// which break the triangle inequality.
 fn rhtp_like(count: usize, targets: usize, seed: u64) -> Instance {
@@ -75,9 +76,14 @@ fn rhtp_like(count: usize, targets: usize, seed: u64) -> Instance {
     }
     Instance::new(
         "rhtp-like",
-        RouteKind::Path {
-            start: 0,
-            end: total - 1,
+        // Every fifth instance is a tour through the depot (node 0).
+        if seed % 5 == 4 {
+            RouteKind::DepotTour { depot: 0 }
+        } else {
+            RouteKind::Path {
+                start: 0,
+                end: total - 1,
+            }
         },
         nodes,
         Distances::Matrix(rows),
