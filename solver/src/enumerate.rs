@@ -12,7 +12,12 @@
 //! pigeonhole, a completion of `r` nodes that covers a target short of
 //! `deficit` holds a node whose coefficient is at least `deficit / r`), the
 //! `i`-th branch taking the `i`-th candidate and forbidding the earlier ones,
-//! so that every subset is visited once; once every target is met it takes
+//! so that every subset is visited once. The route's fixed ends are
+//! pseudo-targets of the same branching: a route below the threshold
+//! travels at most what the threshold leaves after the costs (over the
+//! travel weight), so it holds a node within that distance of a path's
+//! start and one of its end (of a tour's depot), when no required node
+//! lies between them. Once every target and end is met it takes
 //! the remaining nodes in index order (distances need not be metric, so a
 //! superset of a cover may still travel less). It is pruned by
 //!
