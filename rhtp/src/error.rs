@@ -306,3 +306,108 @@ pub enum FieldError {
         limit: usize,
     },
 }
+
+/// A `--shard K/N` that cannot be used, or shard files that cannot be
+/// merged ([`crate::shard`]).
+///
+/// Every variant names the option or the file and, where there is one, the
+/// field and the offending value, in one line.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// `--shard` is not `K/N` with whole numbers `1 <= K <= N`.
+    #[error(
+        "--shard {value}: expected K/N with whole numbers 1 <= K <= N (K counts from 1, as \
+         Slurm's --array=1-N and GNU parallel's {{#}} do)"
+    )]
+    Spec {
+        /// The value given.
+        value: String,
+    },
+    /// No shard file to merge.
+    #[error("no shard files to merge")]
+    NoShards,
+    /// A shard file of another format (or version).
+    #[error("{file}: format = \"{found}\": expected \"{expected}\"")]
+    Format {
+        /// The shard file.
+        file: PathBuf,
+        /// The format it names.
+        found: String,
+        /// [`crate::shard::SHARD_FORMAT`].
+        expected: &'static str,
+    },
+    /// A shard file whose `shard` is not `1 <= K <= N`.
+    #[error("{file}: shard = {index}/{count}: expected 1 <= K <= N")]
+    BadShard {
+        /// The shard file.
+        file: PathBuf,
+        /// Its `K`.
+        index: usize,
+        /// Its `N`.
+        count: usize,
+    },
+    /// A shard file that disagrees with the first one on a parameter of
+    /// the run (the kind of run, the shard count, the scene, the seed...).
+    #[error(
+        "{file}: {field} = {value}, but {first} has {field} = {expected}: the shards are not of \
+         one run"
+    )]
+    Mismatch {
+        /// The shard file.
+        file: PathBuf,
+        /// The field.
+        field: &'static str,
+        /// Its value in this file.
+        value: String,
+        /// The first shard file.
+        first: PathBuf,
+        /// Its value in the first file.
+        expected: String,
+    },
+    /// Two shard files hold the same shard.
+    #[error("{file}: shard = {index}/{count} again (also {other}): give every shard once")]
+    Duplicate {
+        /// The second file with the shard.
+        file: PathBuf,
+        /// The shard's `K`.
+        index: usize,
+        /// `N`.
+        count: usize,
+        /// The first file with the shard.
+        other: PathBuf,
+    },
+    /// Shards of `1..=N` are missing.
+    #[error(
+        "{first}: shard {missing} of {count} missing: merge needs every shard K of 1..={count} \
+         exactly once"
+    )]
+    Missing {
+        /// The first shard file.
+        first: PathBuf,
+        /// The missing `K`s, comma-separated.
+        missing: String,
+        /// `N`.
+        count: usize,
+    },
+    /// A run record outside the shard's pairs, or a second record of one
+    /// pair and planner.
+    #[error("{file}: {list}[{record}].{field} = {value}: expected {expected}")]
+    Record {
+        /// The shard file.
+        file: PathBuf,
+        /// The list of records (`runs`, `records`).
+        list: &'static str,
+        /// The record's index in it.
+        record: usize,
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        expected: String,
+    },
+    /// The scene embedded in a field shard cannot be read.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}

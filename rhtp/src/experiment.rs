@@ -23,7 +23,7 @@
 
 use plotters::prelude::*;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::draw::DrawError;
 use crate::geometry::Point;
@@ -31,6 +31,7 @@ use crate::plan::{plan_scene, Plan};
 use crate::random::{mix, normal_pair, uniform, Pcg64, Rng};
 use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
+use crate::shard::Shard;
 use crate::simulate::{
     sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, Outcome, SimulationSettings,
 };
@@ -224,7 +225,7 @@ pub fn density_scenes() -> Vec<(String, usize, Scene)> {
 ///
 /// Written (serde, [`std::fmt::Display`], the CSV files) as `rhtp` and
 /// `naive-capm`; ordered RHTP first, the order of the summaries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Planner {
     /// RHTP: the planner of this crate ([`crate::plan`]), replanning as
@@ -262,7 +263,7 @@ impl std::fmt::Display for Planner {
 ///
 /// Written (serde, [`std::fmt::Display`], the CSV files) in kebab case:
 /// `ok`, `capped`, `infeasible`, `replan-infeasible`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RunStatus {
     /// Every target was flamed.
@@ -336,28 +337,49 @@ pub struct Prepared {
     pub naive: NaiveCapm,
 }
 
-/// Prepares every scene (in parallel on the current rayon pool).
-pub fn prepare(scenes: &[ExperimentScene], settings: &SimulationSettings) -> Vec<Prepared> {
+/// Prepares the scenes that `pairs` (`(scene index, sample index)`) use,
+/// in parallel on the current rayon pool; the others are `None` (a shard
+/// plans only the scenes of its own pairs).
+pub fn prepare(
+    scenes: &[ExperimentScene],
+    pairs: &[(usize, usize)],
+    settings: &SimulationSettings,
+) -> Vec<Option<Prepared>> {
+    let mut used = vec![false; scenes.len()];
+    for &(scene, _) in pairs {
+        if let Some(slot) = used.get_mut(scene) {
+            *slot = true;
+        }
+    }
     scenes
         .par_iter()
-        .map(|entry| Prepared {
-            initial: if entry.scene.targets.is_empty() {
-                Ok(None)
-            } else {
-                plan_scene(&entry.scene, &settings.solver)
-                    .map(Some)
-                    .map_err(|error| error.to_string())
-            },
-            naive: NaiveCapm::new(&entry.scene),
+        .zip(used)
+        .map(|(entry, used)| {
+            used.then(|| Prepared {
+                initial: if entry.scene.targets.is_empty() {
+                    Ok(None)
+                } else {
+                    plan_scene(&entry.scene, &settings.solver)
+                        .map(Some)
+                        .map_err(|error| error.to_string())
+                },
+                naive: NaiveCapm::new(&entry.scene),
+            })
         })
         .collect()
 }
 
-/// Runs both planners on `samples` draws of every scene. `progress` is
-/// called once per finished (scene, sample) pair. When the solver settings
-/// carry an [`covertour::settings::Interrupt`] and it is raised, no new pair
-/// starts and pairs finishing after it are dropped: the records returned are
-/// complete runs only.
+/// The `(scene index, sample index)` pairs of an experiment on `scenes`
+/// scenes with `samples` draws each, scene by scene: the order of the
+/// records of [`run`], and the order a [`Shard`] cuts into chunks.
+pub fn experiment_pairs(scenes: usize, samples: usize) -> Vec<(usize, usize)> {
+    (0..scenes)
+        .flat_map(|scene| (0..samples).map(move |sample| (scene, sample)))
+        .collect()
+}
+
+/// Runs both planners on `samples` draws of every scene: [`run_shard`] of
+/// [`Shard::WHOLE`].
 pub fn run(
     scenes: &[ExperimentScene],
     samples: usize,
@@ -365,21 +387,40 @@ pub fn run(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
-    let prepared = prepare(scenes, settings);
-    let pairs: Vec<(usize, usize)> = (0..scenes.len())
-        .flat_map(|scene| (0..samples).map(move |sample| (scene, sample)))
-        .collect();
-    run_pairs(scenes, &prepared, &pairs, seed, settings, progress)
+    run_shard(scenes, samples, seed, Shard::WHOLE, settings, progress)
+}
+
+/// Runs both planners on the `shard`'s contiguous chunk of the
+/// [`experiment_pairs`] of `scenes` and `samples` ([`Shard::WHOLE`] for
+/// all of them); only the scenes of those pairs are planned. `progress`
+/// is called once per finished (scene, sample) pair. When the solver
+/// settings carry an [`covertour::settings::Interrupt`] and it is raised, no
+/// new pair starts and pairs finishing after it are dropped: the records
+/// returned are complete runs only. The records of the shards `1..=N`, one
+/// after another, are the records of the whole run.
+pub fn run_shard(
+    scenes: &[ExperimentScene],
+    samples: usize,
+    seed: u64,
+    shard: Shard,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunRecord> {
+    let pairs = experiment_pairs(scenes.len(), samples);
+    let pairs = &pairs[shard.chunk(pairs.len())];
+    let prepared = prepare(scenes, pairs, settings);
+    run_pairs(scenes, &prepared, pairs, seed, settings, progress)
 }
 
 /// Runs both planners on the given `(scene index, sample index)` pairs, in
-/// parallel on the current rayon pool, as [`run`] does; `prepared` is
-/// [`prepare`]'s answer for `scenes`. The records come in the order of the
+/// parallel on the current rayon pool, as [`run_shard`] does; `prepared` is
+/// [`prepare`]'s answer for `scenes` and these pairs (a pair whose scene
+/// was not prepared is skipped). The records come in the order of the
 /// pairs (RHTP, then Naive-CAPM, for each), so that the caller's order
 /// decides which pairs an interrupt leaves complete.
 pub fn run_pairs(
     scenes: &[ExperimentScene],
-    prepared: &[Prepared],
+    prepared: &[Option<Prepared>],
     pairs: &[(usize, usize)],
     seed: u64,
     settings: &SimulationSettings,
@@ -398,7 +439,7 @@ pub fn run_pairs(
             if interrupted() {
                 return None;
             }
-            let entry = &scenes[index];
+            let (entry, prepared) = (scenes.get(index)?, prepared.get(index)?.as_ref()?);
             let scene = &entry.scene;
             let truth = sample_mpois(scene, run_seed(seed, index, sample));
             let record =
@@ -417,7 +458,7 @@ pub fn run_pairs(
                         .cloned()
                         .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
                 };
-            let rhtp = match &prepared[index].initial {
+            let rhtp = match &prepared.initial {
                 Ok(initial) => match simulate_rhtp(scene, &truth, initial.as_ref(), settings) {
                     Ok(outcome) => {
                         let status = if outcome.capped {
@@ -431,7 +472,7 @@ pub fn run_pairs(
                 },
                 Err(_) => record(Planner::Rhtp, RunStatus::Infeasible, None),
             };
-            let naive = simulate_naive(scene, &truth, &prepared[index].naive);
+            let naive = simulate_naive(scene, &truth, &prepared.naive);
             progress();
             // A pair that finished after an interrupt may hold a plan the
             // solver stopped early: it is left out, so every record kept is
@@ -501,6 +542,51 @@ pub struct SummaryRow {
     pub energy: Estimate,
     /// Replans.
     pub replans: Estimate,
+}
+
+/// The sweep of an experiment: Fig. 5 (density) or Fig. 6 (radius).
+///
+/// Written (serde, [`std::fmt::Display`], the output files) as `density`
+/// or `radius`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sweep {
+    /// Metrics against weed density.
+    Density,
+    /// Metrics against TROI radius.
+    Radius,
+}
+
+impl Sweep {
+    /// The name: the first column of `summary.csv`, the figure's file stem.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sweep::Density => "density",
+            Sweep::Radius => "radius",
+        }
+    }
+
+    /// The figure's x axis label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Sweep::Density => "weeds per square metre",
+            Sweep::Radius => "TROI radius (m)",
+        }
+    }
+
+    /// A record's sweep value, for [`summarise`].
+    pub fn value(self) -> fn(&RunRecord) -> f64 {
+        match self {
+            Sweep::Density => |record| record.density as f64,
+            Sweep::Radius => |record| record.radius,
+        }
+    }
+}
+
+impl std::fmt::Display for Sweep {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(self.name())
+    }
 }
 
 /// Groups the records by sweep value and planner.

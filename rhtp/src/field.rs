@@ -42,7 +42,9 @@
 //! [`crate::experiment::run_pairs`] on the cycle's scene, RHTP and
 //! Naive-CAPM on the same draw, on the experiment runner's threads, with
 //! its progress and interrupt handling; pairs run sample by sample, and a
-//! sample counts only when all its cycles are complete.
+//! sample counts only when all its cycles are complete. A shard
+//! ([`run_shard`], [`crate::shard`]) runs a contiguous chunk of the pairs
+//! in cycle-major order.
 //!
 //! **Long-run averages** ([`summarise`]): by the renewal-reward theorem the
 //! long-run energy per metre of row is `E[R] / E[L]` for a cycle's energy
@@ -61,7 +63,7 @@ use serde::Serialize;
 use crate::error::FieldError;
 use crate::experiment::{
     csv_text, prepare, round_mm, run_pairs, thomas_process, Estimate, ExperimentScene, Planner,
-    RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
+    Prepared, RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
 };
 use crate::geometry::Point;
 use crate::random::{generator, uniform, Stream};
@@ -71,6 +73,7 @@ use crate::scene::{
     DEFAULT_GAMMA, DEFAULT_MAX_RASTER_CELLS, DEFAULT_MIN_REGION_AREA, DEFAULT_REACH_MAX,
     DEFAULT_REACH_MIN,
 };
+use crate::shard::Shard;
 use crate::simulate::{Outcome, SimulationSettings};
 
 /// Most weeds a generated field may hold on average (a scene file holds
@@ -375,14 +378,43 @@ pub struct FieldRun {
     pub runs: Vec<CycleRun>,
 }
 
-/// Runs a field (see the module documentation) on `samples` draws, on the
-/// current rayon pool; `progress` is called once per finished (cycle,
-/// sample) pair. After an interrupt (raised in the solver settings'
-/// [`covertour::settings::Interrupt`]) only complete samples are kept.
+/// Runs a whole field (see the module documentation) on `samples` draws,
+/// on the current rayon pool: [`run_shard`] of [`Shard::WHOLE`].
 pub fn run(
     scene: &Scene,
     samples: usize,
     seed: u64,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> FieldRun {
+    run_shard(scene, samples, seed, Shard::WHOLE, settings, progress)
+}
+
+/// The `(cycle index, sample index)` pairs of a field of `cycles` cycles
+/// run on `samples` draws, cycle by cycle: the order a [`Shard`] cuts into
+/// chunks, so that a shard plans the initial plans of few cycles.
+pub fn field_pairs(cycles: usize, samples: usize) -> Vec<(usize, usize)> {
+    (0..cycles)
+        .flat_map(|cycle| (0..samples).map(move |sample| (cycle, sample)))
+        .collect()
+}
+
+/// Runs the `shard`'s contiguous chunk of a field's [`field_pairs`] on
+/// `samples` draws ([`Shard::WHOLE`] for all of them), on the current rayon
+/// pool; only the cycles of those pairs are planned, and the pairs run
+/// sample by sample. `progress` is called
+/// once per finished (cycle, sample) pair. After an interrupt (raised in
+/// the solver settings' [`covertour::settings::Interrupt`]) only the
+/// samples whose every pair of the shard is complete are kept.
+///
+/// Of a shard, [`FieldRun::samples`] lists the samples it has pairs of,
+/// all of them complete; [`FieldRun::from_runs`] puts the runs of every
+/// shard together into the run of the whole field, which is [`run`]'s.
+pub fn run_shard(
+    scene: &Scene,
+    samples: usize,
+    seed: u64,
+    shard: Shard,
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> FieldRun {
@@ -394,28 +426,31 @@ pub fn run(
             density: 0,
         })
         .collect();
-    let prepared = prepare(&scenes, settings);
-    let pairs: Vec<(usize, usize)> = (0..samples)
-        .flat_map(|sample| (0..cycles.len()).map(move |cycle| (cycle, sample)))
-        .collect();
+    let all = field_pairs(cycles.len(), samples);
+    let mut pairs = all[shard.chunk(all.len())].to_vec();
+    pairs.sort_by_key(|&(cycle, sample)| (sample, cycle));
+    let prepared = prepare(&scenes, &pairs, settings);
     let records = run_pairs(&scenes, &prepared, &pairs, seed, settings, progress);
     let by_name: std::collections::HashMap<&str, usize> = scenes
         .iter()
         .enumerate()
         .map(|(index, entry)| (entry.scene.name.as_str(), index))
         .collect();
-    let index_of = |name: &str| by_name.get(name).copied();
-    let mut per_sample = vec![0usize; samples];
     let mut runs: Vec<CycleRun> = Vec::with_capacity(records.len());
     for record in records {
-        let Some(cycle) = index_of(&record.scene) else {
+        let Some(&cycle) = by_name.get(record.scene.as_str()) else {
             continue;
         };
-        let initial_seconds = match (&prepared[cycle].initial, record.planner) {
-            (Ok(Some(plan)), Planner::Rhtp) => plan.times.total(),
+        let initial_seconds = match (&prepared[cycle], record.planner) {
+            (
+                Some(Prepared {
+                    initial: Ok(Some(plan)),
+                    ..
+                }),
+                Planner::Rhtp,
+            ) => plan.times.total(),
             _ => 0.0,
         };
-        per_sample[record.sample] += 1;
         runs.push(CycleRun {
             sample: record.sample,
             cycle,
@@ -425,16 +460,56 @@ pub fn run(
             outcome: record.outcome,
         });
     }
-    let complete: Vec<usize> = (0..samples)
-        .filter(|&sample| per_sample[sample] == 2 * cycles.len())
-        .collect();
-    runs.retain(|run| per_sample[run.sample] == 2 * cycles.len());
-    runs.sort_by_key(|run| (run.sample, run.cycle, run.planner));
-    FieldRun {
-        cycles,
-        samples_requested: samples,
-        samples: complete,
-        runs,
+    let mut expected = vec![0usize; samples];
+    for &(_, sample) in &pairs {
+        expected[sample] += 2;
+    }
+    FieldRun::assemble(cycles, samples, runs, &expected)
+}
+
+impl FieldRun {
+    /// The run of a whole field from its runs in any order (those of every
+    /// shard, say): the samples whose every cycle has both planners' runs
+    /// are kept, the others dropped, and the runs sorted by sample, cycle
+    /// and planner, as [`run`] answers.
+    pub fn from_runs(
+        cycles: Vec<Cycle>,
+        samples_requested: usize,
+        runs: Vec<CycleRun>,
+    ) -> FieldRun {
+        let expected = vec![2 * cycles.len(); samples_requested];
+        FieldRun::assemble(cycles, samples_requested, runs, &expected)
+    }
+
+    /// Keeps the samples with `expected[sample] > 0` runs that have all of
+    /// them (a run of a sample beyond `expected` is dropped) and sorts.
+    fn assemble(
+        cycles: Vec<Cycle>,
+        samples_requested: usize,
+        mut runs: Vec<CycleRun>,
+        expected: &[usize],
+    ) -> FieldRun {
+        let mut per_sample = vec![0usize; expected.len()];
+        for run in &runs {
+            if let Some(count) = per_sample.get_mut(run.sample) {
+                *count += 1;
+            }
+        }
+        let complete = |sample: usize| {
+            expected
+                .get(sample)
+                .is_some_and(|&wanted| wanted > 0 && per_sample[sample] == wanted)
+        };
+        runs.retain(|run| complete(run.sample));
+        runs.sort_by_key(|run| (run.sample, run.cycle, run.planner));
+        FieldRun {
+            cycles,
+            samples_requested,
+            samples: (0..expected.len())
+                .filter(|&sample| complete(sample))
+                .collect(),
+            runs,
+        }
     }
 }
 

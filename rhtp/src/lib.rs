@@ -67,8 +67,9 @@ pub mod random;
 pub mod raster;
 pub mod refinement;
 pub mod scene;
+pub mod shard;
 pub mod simulate;
 
-pub use error::{FieldError, PlanError, SceneError};
+pub use error::{FieldError, PlanError, SceneError, ShardError};
 pub use geometry::Point;
 pub use scene::Scene;

@@ -18,6 +18,7 @@ use rhtp::plan::{build_instance, plan, plan_built, Plan, PoseSearch, Request};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::refinement::Refinement;
 use rhtp::scene::Scene;
+use rhtp::shard::{Shard, ShardFile};
 
 /// Energy-efficient planning for repetitive heterogeneous tasks (weed
 /// flaming with a mobile manipulator), solved exactly by covertour.
@@ -72,7 +73,9 @@ enum Command {
     },
     /// Reproduce the paper's Fig. 5 (density) or Fig. 6 (radius): RHTP
     /// against Naive-CAPM on common random MPOI draws; writes runs.csv,
-    /// summary.csv, summary.md and an SVG plot into --out.
+    /// summary.csv, summary.md and an SVG plot into --out. With --shard K/N
+    /// it runs one part of the study across machines; `rhtp merge` then
+    /// writes the same outputs.
     Experiment(ExperimentOptions),
     /// Write the 50 generated scenes of the experiments (Thomas process
     /// along a crop row, seeded) as .rhtp files.
@@ -88,8 +91,13 @@ enum Command {
     /// Run a field cycle by cycle (one camera view per cycle), RHTP against
     /// Naive-CAPM on the same draws: per-cycle and total energy, stops,
     /// path length, replans and plan time, and long-run averages per
-    /// cycle, per target and per metre of row.
+    /// cycle, per target and per metre of row. With --shard K/N it runs one
+    /// part of the study across machines; `rhtp merge` then writes the same
+    /// outputs.
     Field(FieldOptions),
+    /// Merge the shard files of a sharded `field` or `experiment` run
+    /// (`--shard K/N`) and write exactly what the unsharded run writes.
+    Merge(MergeOptions),
     /// Plan scenes repeatedly and print the median time of each pipeline
     /// stage and the process's peak memory, as a markdown table.
     Bench {
@@ -181,6 +189,12 @@ struct FieldOptions {
     /// limited plan).
     #[arg(long, value_name = "MIB", default_value_t = DEFAULT_FIELD_MEMORY_MIB)]
     memory_limit: u64,
+    /// Run shard K of N only (K from 1, as Slurm's --array=1-N and GNU
+    /// parallel's {#}): a contiguous chunk of the (cycle, sample) pairs in
+    /// cycle order, written as DIR/shard-K-of-N.json into --out; `rhtp
+    /// merge` writes the outputs.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
 }
 
 /// The default solver time limit of each plan of `rhtp field`, in seconds:
@@ -486,6 +500,7 @@ fn run(cli: Cli) -> Result<()> {
                 .context("cannot write the field")?;
         }
         Command::Field(options) => run_field(options)?,
+        Command::Merge(options) => run_merge(options)?,
         Command::GenerateScenes { output } => {
             std::fs::create_dir_all(&output)
                 .with_context(|| format!("cannot create {}", output.display()))?;
@@ -540,8 +555,8 @@ struct ExperimentOptions {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Output folder.
-    #[arg(long, default_value = "experiment-out")]
+    /// Output folder (a shard writes shard-K-of-N.json into it).
+    #[arg(long, default_value = DEFAULT_EXPERIMENT_OUT)]
     out: PathBuf,
     /// The scene folder (default: the shipped instances/experiments).
     #[arg(long)]
@@ -557,10 +572,36 @@ struct ExperimentOptions {
     /// Solver time limit per plan in seconds (default: none).
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
+    /// Run shard K of N only (K from 1, as Slurm's --array=1-N and GNU
+    /// parallel's {#}): a contiguous chunk of the (scene, sample) pairs,
+    /// written as OUT/shard-K-of-N.json; `rhtp merge` writes the outputs.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+}
+
+/// The default output folder of `rhtp experiment` (and of `rhtp merge` of
+/// experiment shards).
+const DEFAULT_EXPERIMENT_OUT: &str = "experiment-out";
+
+#[derive(Args)]
+struct MergeOptions {
+    /// The shard files (shard-K-of-N.json), every K of 1..=N once, in any
+    /// order.
+    #[arg(required = true, value_name = "SHARD_FILES")]
+    shards: Vec<PathBuf>,
+    /// Output folder: runs.csv and summary.csv of a field (none without
+    /// it); of an experiment also summary.md and the figure (default
+    /// experiment-out).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print a field's summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 fn run_experiment(options: ExperimentOptions) -> Result<()> {
-    use rhtp::experiment::{self, ExperimentScene, Planner, RunStatus};
+    use rhtp::experiment::{self, ExperimentScene};
+    let shard = parse_shard(options.shard.as_deref())?;
     let folder = options
         .scenes
         .clone()
@@ -611,41 +652,105 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
         solver,
         ..Default::default()
     };
+    let parameters = rhtp::shard::ExperimentParameters {
+        sweep: match options.sweep {
+            SweepArg::Density => experiment::Sweep::Density,
+            SweepArg::Radius => experiment::Sweep::Radius,
+        },
+        samples: options.samples,
+        seed: options.seed,
+        time_limit: options.time_limit,
+        partition: scenes[0].scene.planning.refinement,
+        coverage_model: scenes[0].scene.planning.coverage_model,
+        scenes: scenes.len(),
+        scenes_fingerprint: rhtp::shard::fingerprint(
+            &scenes
+                .iter()
+                .map(|entry| entry.scene.to_toml())
+                .collect::<String>(),
+        ),
+    };
     let pool = thread_pool(options.threads)?;
-    let total = (scenes.len() * options.samples) as u64;
+    let whole = shard.unwrap_or(Shard::WHOLE);
+    let total = whole.chunk(scenes.len() * options.samples).len() as u64;
     let progress = Progress::new(total, "runs")?;
     let clock = Instant::now();
     let records = pool.install(|| {
-        experiment::run(&scenes, options.samples, options.seed, &simulation, &|| {
-            progress.inc()
-        })
+        experiment::run_shard(
+            &scenes,
+            options.samples,
+            options.seed,
+            whole,
+            &simulation,
+            &|| progress.inc(),
+        )
     });
     progress.finish();
-    if interrupt().is_raised() {
+    let seconds = clock.elapsed().as_secs_f64();
+    let interrupted = interrupt().is_raised();
+    if let Some(shard) = shard {
+        if interrupted {
+            eprintln!(
+                "interrupted: {} of the shard's {total} runs complete; the shard file holds complete runs only",
+                records.len() / 2
+            );
+        }
+        let file = ShardFile::experiment(shard, parameters, &records, interrupted, seconds);
+        return write_shard(&options.out, &file, records.len() / 2, total);
+    }
+    report_experiment(&parameters, &records, &options.out, seconds, interrupted)
+}
+
+/// `--shard K/N`, if given.
+fn parse_shard(text: Option<&str>) -> Result<Option<Shard>> {
+    Ok(text.map(str::parse).transpose()?)
+}
+
+/// Writes a shard's file into `folder` and says so on stdout.
+fn write_shard(folder: &Path, file: &ShardFile, done: usize, pairs: u64) -> Result<()> {
+    std::fs::create_dir_all(folder)
+        .with_context(|| format!("cannot create {}", folder.display()))?;
+    let path = folder.join(file.shard.file_name());
+    covertour::io::write_atomically(&path, &(serde_json::to_string(file)? + "\n"))
+        .context("cannot write the shard file")?;
+    println!(
+        "shard {} of the {}: {done} of its {pairs} pairs in {:.1} s; wrote {} (rhtp merge puts the shards together)",
+        file.shard,
+        file.study.kind(),
+        file.seconds,
+        path.display()
+    );
+    Ok(())
+}
+
+/// The outputs of an experiment run, unsharded or merged: runs.csv,
+/// summary.csv, summary.md and the figure into `out`, the table and a
+/// line of counts and timing on stdout.
+fn report_experiment(
+    parameters: &rhtp::shard::ExperimentParameters,
+    records: &[rhtp::experiment::RunRecord],
+    out: &Path,
+    seconds: f64,
+    interrupted: bool,
+) -> Result<()> {
+    use rhtp::experiment::{self, Planner, RunStatus};
+    let total = parameters.scenes * parameters.samples;
+    if interrupted {
         eprintln!(
             "interrupted: {} of {} runs complete; the outputs hold complete runs only",
             records.len() / 2,
             total
         );
     }
-    let seconds = clock.elapsed().as_secs_f64();
-    let (sweep_name, sweep_label, sweep): (&str, &str, fn(&experiment::RunRecord) -> f64) =
-        match options.sweep {
-            SweepArg::Density => ("density", "weeds per square metre", |record| {
-                record.density as f64
-            }),
-            SweepArg::Radius => ("radius", "TROI radius (m)", |record| record.radius),
-        };
-    let summary = experiment::summarise(&records, sweep);
-    std::fs::create_dir_all(&options.out)
-        .with_context(|| format!("cannot create {}", options.out.display()))?;
-    let partition_name = scenes[0].scene.planning.refinement;
-    let model_name = scenes[0].scene.planning.coverage_model;
+    let sweep = parameters.sweep;
+    let (sweep_name, sweep_label) = (sweep.name(), sweep.label());
+    let summary = experiment::summarise(records, sweep.value());
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |name: &str, text: &str| -> Result<()> {
-        let path = options.out.join(name);
+        let path = out.join(name);
         covertour::io::write_atomically(&path, text).context("cannot write the experiment's output")
     };
-    write("runs.csv", &experiment::records_csv(&records))?;
+    write("runs.csv", &experiment::records_csv(records))?;
     write(
         "summary.csv",
         &experiment::summary_csv(&summary, sweep_name),
@@ -653,9 +758,8 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     let markdown = experiment::summary_markdown(&summary, sweep_name);
     write("summary.md", &markdown)?;
     let title = format!(
-        "RHTP vs Naive-CAPM against {sweep_name} ({} scenes x {} draws, partition {partition_name}, coverage model {model_name})",
-        scenes.len(),
-        options.samples
+        "RHTP vs Naive-CAPM against {sweep_name} ({} scenes x {} draws, partition {}, coverage model {})",
+        parameters.scenes, parameters.samples, parameters.partition, parameters.coverage_model
     );
     let svg = experiment::plot_svg(&summary, sweep_label, &title)?;
     write(&format!("{sweep_name}.svg"), &svg)?;
@@ -864,6 +968,17 @@ impl Progress {
 
 fn run_field(options: FieldOptions) -> Result<()> {
     use rhtp::field;
+    let shard = parse_shard(options.shard.as_deref())?;
+    if let Some(shard) = shard {
+        anyhow::ensure!(
+            options.out.is_some(),
+            "--shard {shard}: needs --out DIR, the folder of its shard file"
+        );
+        anyhow::ensure!(
+            !options.json,
+            "--shard {shard}: --json is the merged summary's (rhtp merge SHARD_FILES... --json)"
+        );
+    }
     anyhow::ensure!(
         options.samples >= 1,
         "--samples {}: expected at least 1",
@@ -891,41 +1006,131 @@ fn run_field(options: FieldOptions) -> Result<()> {
                 .context("cannot write a cycle's scene")?;
         }
     }
-    let cycles = cycles.len();
-    let total = (cycles * options.samples) as u64;
+    let whole = shard.unwrap_or(Shard::WHOLE);
+    let total = whole.chunk(cycles.len() * options.samples).len() as u64;
     let progress = Progress::new(total, "cycle runs")?;
     let clock = Instant::now();
     let field_run = pool.install(|| {
-        field::run(&scene, options.samples, options.seed, &simulation, &|| {
-            progress.inc()
-        })
+        field::run_shard(
+            &scene,
+            options.samples,
+            options.seed,
+            whole,
+            &simulation,
+            &|| progress.inc(),
+        )
     });
     progress.finish();
     let seconds = clock.elapsed().as_secs_f64();
-    if interrupt().is_raised() {
+    let interrupted = interrupt().is_raised();
+    match (shard, &options.out) {
+        (Some(shard), Some(folder)) => {
+            if interrupted {
+                eprintln!(
+                    "interrupted: the shard file holds the {} samples whose every pair of the shard is complete",
+                    field_run.samples.len()
+                );
+            }
+            let parameters = rhtp::shard::FieldParameters {
+                scene: scene.to_toml(),
+                samples: options.samples,
+                seed: options.seed,
+                time_limit: options.time_limit,
+                memory_limit: options.memory_limit,
+            };
+            let file = ShardFile::field(shard, parameters, &field_run, interrupted, seconds);
+            write_shard(folder, &file, field_run.runs.len() / 2, total)
+        }
+        _ => report_field(
+            &scene,
+            &field_run,
+            options.out.as_deref(),
+            options.json,
+            seconds,
+            interrupted,
+        ),
+    }
+}
+
+/// The outputs of a field run, unsharded or merged: runs.csv and
+/// summary.csv into `out`, the summary on stdout (as JSON with `json`).
+fn report_field(
+    scene: &Scene,
+    field_run: &rhtp::field::FieldRun,
+    out: Option<&Path>,
+    json: bool,
+    seconds: f64,
+    interrupted: bool,
+) -> Result<()> {
+    use rhtp::field;
+    if interrupted {
         eprintln!(
             "interrupted: {} of {} samples complete; the outputs hold complete samples only",
             field_run.samples.len(),
-            options.samples
+            field_run.samples_requested
         );
     }
-    let summary = field::summarise(&scene, &field_run);
-    if let Some(folder) = &options.out {
+    let summary = field::summarise(scene, field_run);
+    if let Some(folder) = out {
         std::fs::create_dir_all(folder)
             .with_context(|| format!("cannot create {}", folder.display()))?;
         let write = |name: &str, text: &str| -> Result<()> {
             covertour::io::write_atomically(&folder.join(name), text)
                 .context("cannot write the field's output")
         };
-        write("runs.csv", &field::runs_csv(&field_run))?;
+        write("runs.csv", &field::runs_csv(field_run))?;
         write("summary.csv", &field::summary_csv(&summary))?;
     }
-    if options.json {
+    if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_field(&summary, seconds);
     }
     Ok(())
+}
+
+/// `rhtp merge`: reads the shard files, merges them and writes what the
+/// unsharded command writes.
+fn run_merge(options: MergeOptions) -> Result<()> {
+    let mut files = Vec::with_capacity(options.shards.len());
+    for path in &options.shards {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read the shard file", path.display()))?;
+        let file: ShardFile = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{}: not a shard file of {}",
+                path.display(),
+                rhtp::shard::SHARD_FORMAT
+            )
+        })?;
+        files.push((path.clone(), file));
+    }
+    match rhtp::shard::merge(files)? {
+        rhtp::shard::Merged::Field(merged) => report_field(
+            &merged.scene,
+            &merged.run,
+            options.out.as_deref(),
+            options.json,
+            merged.seconds,
+            merged.interrupted,
+        ),
+        rhtp::shard::Merged::Experiment(merged) => {
+            anyhow::ensure!(
+                !options.json,
+                "--json: experiment shards have no JSON summary (their outputs go to --out)"
+            );
+            let out = options
+                .out
+                .unwrap_or_else(|| PathBuf::from(DEFAULT_EXPERIMENT_OUT));
+            report_experiment(
+                &merged.parameters,
+                &merged.records,
+                &out,
+                merged.seconds,
+                merged.interrupted,
+            )
+        }
+    }
 }
 
 fn print_field(summary: &rhtp::field::FieldSummary, seconds: f64) {
