@@ -1,0 +1,417 @@
+//! `--shard K/N` and `rhtp merge`: the merged outputs of a sharded `field`
+//! or `experiment` run are the unsharded run's, timing aside; bad shard
+//! specs and shard files of different runs get one-line errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rhtp() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rhtp"))
+}
+
+/// A fresh folder of this test process.
+fn scratch(name: &str) -> PathBuf {
+    let folder = std::env::temp_dir()
+        .join(format!("rhtp-shard-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&folder);
+    std::fs::create_dir_all(&folder).unwrap();
+    folder
+}
+
+/// Runs `rhtp` with `args`; it must succeed.
+fn ok(args: &[&str]) -> Output {
+    let output = rhtp().args(args).output().unwrap();
+    assert!(
+        output.status.success(),
+        "rhtp {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+/// Runs `rhtp` with `args`; it must fail with one line on stderr that
+/// holds every one of `needles`, and not panic.
+fn fails(args: &[&str], needles: &[&str]) {
+    let output = rhtp().args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success(),
+        "rhtp {} succeeded",
+        args.join(" ")
+    );
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "not one line: {stderr}"
+    );
+    for needle in needles {
+        assert!(stderr.contains(needle), "{needle:?} not in: {stderr}");
+    }
+}
+
+fn text(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|error| panic!("{}: {error}", path.display()))
+}
+
+fn path(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// CSV text without its last column, which must be `timing`.
+fn without_last_column(csv: &str, timing: &str) -> String {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.ends_with(&format!(",{timing}")), "{header}");
+    // The timing column is numeric: no quoted comma can follow it.
+    std::iter::once(header)
+        .chain(lines)
+        .map(|line| &line[..line.rfind(',').unwrap()])
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A JSON value without its `plan_seconds` members, anywhere.
+fn without_timing(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(members) => {
+            members.remove("plan_seconds");
+            members.values_mut().for_each(without_timing);
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(without_timing),
+        _ => {}
+    }
+}
+
+/// A small generated field: 3 m of row, 3 cycles.
+fn small_field(folder: &Path) -> PathBuf {
+    let scene = folder.join("field.rhtp");
+    ok(&[
+        "generate-field",
+        "--length",
+        "3",
+        "--density",
+        "2",
+        "--seed",
+        "2",
+        "-o",
+        path(&scene),
+    ]);
+    scene
+}
+
+/// Runs the `count` shards of `args` (in reverse order, one thread each)
+/// into `folder` and answers their files, shuffled.
+fn run_shards(args: &[&str], count: usize, folder: &Path) -> Vec<PathBuf> {
+    for index in (1..=count).rev() {
+        let shard = format!("{index}/{count}");
+        let mut all = args.to_vec();
+        all.extend(["--threads", "1", "--shard", &shard, "--out", path(folder)]);
+        let output = ok(&all);
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            stdout.contains(&format!("shard-{index}-of-{count}.json")),
+            "{stdout}"
+        );
+    }
+    let mut files: Vec<PathBuf> = (1..=count)
+        .map(|index| folder.join(format!("shard-{index}-of-{count}.json")))
+        .collect();
+    files.rotate_left(count / 2);
+    files
+}
+
+fn merge(files: &[PathBuf], extra: &[&str]) -> Output {
+    let mut args = vec!["merge"];
+    args.extend(files.iter().map(|file| path(file)));
+    args.extend(extra);
+    ok(&args)
+}
+
+#[test]
+fn merged_field_shards_are_the_unsharded_run() {
+    let folder = scratch("field");
+    let scene = small_field(&folder);
+    let run = ["field", path(&scene), "--samples", "2", "--seed", "5"];
+    let whole = folder.join("whole");
+    let mut args = run.to_vec();
+    args.extend(["--threads", "2", "--json", "--out", path(&whole)]);
+    let whole_json: serde_json::Value = serde_json::from_slice(&ok(&args).stdout).unwrap();
+    let whole_runs = text(&whole.join("runs.csv"));
+    // 3 cycles, 2 samples, 2 planners: 12 runs, and the field has weeds.
+    assert_eq!(whole_runs.lines().count(), 1 + 12, "{whole_runs}");
+    assert_eq!(whole_json["cycles"], 3);
+    assert!(whole_json["targets"].as_u64().unwrap() > 0);
+    // 3 shards of the 6 pairs; 8 shards, two of them empty.
+    for count in [3, 8] {
+        let shards = folder.join(format!("shards-{count}"));
+        let files = run_shards(&run, count, &shards);
+        let merged = shards.join("merged");
+        let output = merge(&files, &["--json", "--out", path(&merged)]);
+        let mut merged_json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+        let mut expected_json = whole_json.clone();
+        without_timing(&mut merged_json);
+        without_timing(&mut expected_json);
+        assert_eq!(merged_json, expected_json, "{count} shards");
+        assert_eq!(
+            without_last_column(&text(&merged.join("runs.csv")), "plan_seconds"),
+            without_last_column(&whole_runs, "plan_seconds"),
+            "{count} shards"
+        );
+        let no_timing = |csv: String| -> String {
+            csv.lines()
+                .filter(|line| !line.contains(",plan_seconds,"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(
+            no_timing(text(&merged.join("summary.csv"))),
+            no_timing(text(&whole.join("summary.csv"))),
+            "{count} shards"
+        );
+        // The text output of a merge is the field's.
+        let output = merge(&files, &[]);
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            stdout.starts_with("field field-thomas-3x1-d2-seed2: 3.000 m of row,"),
+            "{stdout}"
+        );
+        assert!(stdout.contains("2 of 2 samples complete"), "{stdout}");
+    }
+}
+
+/// Copies the named shipped experiment scenes into `folder`/scenes.
+fn some_scenes(folder: &Path, names: &[&str]) -> PathBuf {
+    let scenes = folder.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("instances/experiments");
+    for name in names {
+        let file = format!("{name}.rhtp");
+        std::fs::copy(shipped.join(&file), scenes.join(&file)).unwrap();
+    }
+    scenes
+}
+
+/// The unsharded experiment `run` against its `count` shards, merged:
+/// every output file identical but the timing column of runs.csv, and the
+/// same table on stdout.
+fn experiment_matches(folder: &Path, run: &[&str], sweep: &str, count: usize, runs: usize) {
+    let whole = folder.join("whole");
+    let mut args = run.to_vec();
+    args.extend(["--threads", "2", "--out", path(&whole)]);
+    let whole_stdout = String::from_utf8(ok(&args).stdout).unwrap();
+    let whole_runs = text(&whole.join("runs.csv"));
+    assert_eq!(whole_runs.lines().count(), 1 + runs, "{whole_runs}");
+    let shards = folder.join("shards");
+    let files = run_shards(run, count, &shards);
+    let merged = shards.join("merged");
+    let merged_stdout = String::from_utf8(merge(&files, &["--out", path(&merged)]).stdout).unwrap();
+    for name in ["summary.csv", "summary.md", &format!("{sweep}.svg")] {
+        assert_eq!(
+            text(&merged.join(name)),
+            text(&whole.join(name)),
+            "{name} differs"
+        );
+    }
+    assert_eq!(
+        without_last_column(&text(&merged.join("runs.csv")), "planning_seconds"),
+        without_last_column(&whole_runs, "planning_seconds")
+    );
+    // The table, then a line of counts and timing.
+    let table = |stdout: &str| stdout.split("\n\n").next().unwrap().to_string();
+    assert!(whole_stdout.contains(" runs in "), "{whole_stdout}");
+    assert_eq!(table(&merged_stdout), table(&whole_stdout));
+    assert!(
+        merged_stdout.contains(&format!("\n{runs} runs in ")),
+        "{merged_stdout}"
+    );
+}
+
+#[test]
+fn merged_density_shards_are_the_unsharded_run() {
+    let folder = scratch("density");
+    let scenes = some_scenes(&folder, &["density-2-01", "density-3-01", "density-3-02"]);
+    let run = [
+        "experiment",
+        "density",
+        "--samples",
+        "2",
+        "--seed",
+        "3",
+        "--scenes",
+        path(&scenes),
+    ];
+    // 3 scenes x 2 samples = 6 pairs in 4 shards, 12 runs.
+    experiment_matches(&folder, &run, "density", 4, 12);
+}
+
+#[test]
+fn merged_radius_shards_are_the_unsharded_run() {
+    let folder = scratch("radius");
+    let scenes = some_scenes(&folder, &["density-5-01"]);
+    let run = [
+        "experiment",
+        "radius",
+        "--samples",
+        "1",
+        "--scenes",
+        path(&scenes),
+        "--coverage-model",
+        "region-average",
+    ];
+    // 4 radii x 1 scene x 1 sample = 4 pairs in 3 shards, 8 runs.
+    experiment_matches(&folder, &run, "radius", 3, 8);
+}
+
+#[test]
+fn bad_shard_specs_are_one_line_errors() {
+    let folder = scratch("specs");
+    let scene = small_field(&folder);
+    let out = folder.join("out");
+    for spec in ["0/4", "3/2", "a/b", "1/0", "2", "+1/2", "1/2/3"] {
+        let expected = format!("--shard {spec}: expected K/N");
+        fails(
+            &["field", path(&scene), "--shard", spec, "--out", path(&out)],
+            &[&expected, "1 <= K <= N"],
+        );
+        fails(
+            &[
+                "experiment",
+                "density",
+                "--samples",
+                "1",
+                "--shard",
+                spec,
+                "--out",
+                path(&out),
+            ],
+            &[&expected],
+        );
+    }
+    // A field shard needs a folder for its file, and prints no summary.
+    fails(
+        &["field", path(&scene), "--shard", "1/2"],
+        &["--shard 1/2: needs --out DIR"],
+    );
+    fails(
+        &[
+            "field",
+            path(&scene),
+            "--shard",
+            "1/2",
+            "--json",
+            "--out",
+            path(&out),
+        ],
+        &["--shard 1/2: --json", "rhtp merge"],
+    );
+    assert!(!out.exists(), "a refused shard wrote {}", out.display());
+}
+
+#[test]
+fn shard_files_of_different_runs_do_not_merge() {
+    let folder = scratch("mismatch");
+    let scene = small_field(&folder);
+    let field_shard = |name: &str, spec: &str, extra: &[&str]| -> PathBuf {
+        let out = folder.join(name);
+        let mut args = vec![
+            "field",
+            path(&scene),
+            "--samples",
+            "1",
+            "--threads",
+            "1",
+            "--shard",
+            spec,
+            "--out",
+            path(&out),
+        ];
+        args.extend(extra);
+        ok(&args);
+        let (index, count) = spec.split_once('/').unwrap();
+        out.join(format!("shard-{index}-of-{count}.json"))
+    };
+    let first = field_shard("a", "1/2", &[]);
+    let second = field_shard("a", "2/2", &[]);
+    let other_seed = field_shard("seed", "2/2", &["--seed", "9"]);
+    let other_limit = field_shard("limit", "2/2", &["--time-limit", "3"]);
+    let other_model = field_shard("model", "2/2", &["--coverage-model", "region-average"]);
+    let of_three = field_shard("three", "2/3", &[]);
+    // The two halves merge.
+    merge(&[first.clone(), second.clone()], &[]);
+    let merge_args = |files: &[&PathBuf]| -> Vec<String> {
+        std::iter::once("merge".to_string())
+            .chain(files.iter().map(|file| path(file).to_string()))
+            .collect()
+    };
+    let check = |files: &[&PathBuf], needles: &[&str]| {
+        let args = merge_args(files);
+        fails(
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            needles,
+        );
+    };
+    check(
+        &[&first, &other_seed],
+        &[path(&other_seed), "seed = 9", "seed = 1", path(&first)],
+    );
+    check(
+        &[&first, &other_limit],
+        &[path(&other_limit), "time_limit = 3"],
+    );
+    // The coverage model is part of the scene as run.
+    check(
+        &[&first, &other_model],
+        &[path(&other_model), "scene = fingerprint"],
+    );
+    check(
+        &[&first, &of_three],
+        &[path(&of_three), "shard count N = 3"],
+    );
+    check(&[&first], &[path(&first), "shard 2 of 2 missing"]);
+    check(
+        &[&first, &second, &first],
+        &[path(&first), "shard = 1/2 again"],
+    );
+
+    // An experiment shard is not a field shard.
+    let scenes = some_scenes(&folder, &["density-1-01"]);
+    let experiment = folder.join("experiment");
+    ok(&[
+        "experiment",
+        "density",
+        "--samples",
+        "1",
+        "--scenes",
+        path(&scenes),
+        "--shard",
+        "2/2",
+        "--out",
+        path(&experiment),
+    ]);
+    let experiment_shard = experiment.join("shard-2-of-2.json");
+    check(
+        &[&first, &experiment_shard],
+        &[path(&experiment_shard), "kind = experiment", "kind = field"],
+    );
+
+    // Files that are not shard files, or hold a run outside their shard.
+    let garbage = folder.join("garbage.json");
+    std::fs::write(&garbage, "{\"format\": \"rhtp-shard/1\"").unwrap();
+    check(&[&garbage], &[path(&garbage), "not a shard file"]);
+    let missing = folder.join("absent.json");
+    check(&[&missing], &[path(&missing), "cannot read"]);
+    let mut value: serde_json::Value = serde_json::from_str(&text(&first)).unwrap();
+    value["format"] = "rhtp-shard/0".into();
+    let old = folder.join("old.json");
+    std::fs::write(&old, value.to_string()).unwrap();
+    check(&[&old], &[path(&old), "format = \"rhtp-shard/0\""]);
+    let mut value: serde_json::Value = serde_json::from_str(&text(&second)).unwrap();
+    value["runs"][0]["cycle"] = 0.into();
+    let moved = folder.join("moved.json");
+    std::fs::write(&moved, value.to_string()).unwrap();
+    check(&[&first, &moved], &[path(&moved), "runs[0].cycle = 0"]);
+}
