@@ -150,155 +150,61 @@ mod exact_option {
     }
 }
 
-/// An [`Outcome`] in a shard file, floats exact.
+/// [`Outcome`] in a shard file, floats [`exact`] (serde's remote derive:
+/// the fields of the original, in its order).
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Outcome")]
+struct OutcomeDef {
+    #[serde(with = "exact")]
+    path_length: f64,
+    stops: usize,
+    #[serde(with = "exact")]
+    energy: f64,
+    replans: usize,
+    unflamed: usize,
+    #[serde(with = "exact")]
+    planning_seconds: f64,
+    capped: bool,
+    limited_plans: usize,
+}
+
+/// [`CycleRun`] in a shard file.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "CycleRun")]
+struct CycleRunDef {
+    sample: usize,
+    cycle: usize,
+    planner: Planner,
+    status: RunStatus,
+    #[serde(with = "OutcomeDef")]
+    outcome: Outcome,
+    #[serde(with = "exact")]
+    plan_seconds: f64,
+}
+
+/// [`RunRecord`] in a shard file.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "RunRecord")]
+struct RunRecordDef {
+    scene: String,
+    density: usize,
+    #[serde(with = "exact")]
+    radius: f64,
+    partition: Refinement,
+    sample: usize,
+    planner: Planner,
+    status: RunStatus,
+    #[serde(with = "OutcomeDef")]
+    outcome: Outcome,
+}
+
+/// A field run's [`CycleRun`] in a shard file, floats exact.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct OutcomeRecord {
-    /// [`Outcome::path_length`].
-    #[serde(with = "exact")]
-    pub path_length: f64,
-    /// [`Outcome::stops`].
-    pub stops: usize,
-    /// [`Outcome::energy`].
-    #[serde(with = "exact")]
-    pub energy: f64,
-    /// [`Outcome::replans`].
-    pub replans: usize,
-    /// [`Outcome::unflamed`].
-    pub unflamed: usize,
-    /// [`Outcome::planning_seconds`].
-    #[serde(with = "exact")]
-    pub planning_seconds: f64,
-    /// [`Outcome::capped`].
-    pub capped: bool,
-    /// [`Outcome::limited_plans`].
-    pub limited_plans: usize,
-}
+pub struct FieldRecord(#[serde(with = "CycleRunDef")] pub CycleRun);
 
-impl From<&Outcome> for OutcomeRecord {
-    fn from(outcome: &Outcome) -> OutcomeRecord {
-        OutcomeRecord {
-            path_length: outcome.path_length,
-            stops: outcome.stops,
-            energy: outcome.energy,
-            replans: outcome.replans,
-            unflamed: outcome.unflamed,
-            planning_seconds: outcome.planning_seconds,
-            capped: outcome.capped,
-            limited_plans: outcome.limited_plans,
-        }
-    }
-}
-
-impl From<OutcomeRecord> for Outcome {
-    fn from(record: OutcomeRecord) -> Outcome {
-        Outcome {
-            path_length: record.path_length,
-            stops: record.stops,
-            energy: record.energy,
-            replans: record.replans,
-            unflamed: record.unflamed,
-            planning_seconds: record.planning_seconds,
-            capped: record.capped,
-            limited_plans: record.limited_plans,
-        }
-    }
-}
-
-/// A [`CycleRun`] in a shard file.
+/// An experiment's [`RunRecord`] in a shard file, floats exact.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FieldRecord {
-    /// [`CycleRun::sample`].
-    pub sample: usize,
-    /// [`CycleRun::cycle`].
-    pub cycle: usize,
-    /// [`CycleRun::planner`].
-    pub planner: Planner,
-    /// [`CycleRun::status`].
-    pub status: RunStatus,
-    /// [`CycleRun::outcome`].
-    pub outcome: OutcomeRecord,
-    /// [`CycleRun::plan_seconds`].
-    #[serde(with = "exact")]
-    pub plan_seconds: f64,
-}
-
-impl From<&CycleRun> for FieldRecord {
-    fn from(run: &CycleRun) -> FieldRecord {
-        FieldRecord {
-            sample: run.sample,
-            cycle: run.cycle,
-            planner: run.planner,
-            status: run.status,
-            outcome: (&run.outcome).into(),
-            plan_seconds: run.plan_seconds,
-        }
-    }
-}
-
-impl From<FieldRecord> for CycleRun {
-    fn from(record: FieldRecord) -> CycleRun {
-        CycleRun {
-            sample: record.sample,
-            cycle: record.cycle,
-            planner: record.planner,
-            status: record.status,
-            outcome: record.outcome.into(),
-            plan_seconds: record.plan_seconds,
-        }
-    }
-}
-
-/// A [`RunRecord`] in a shard file.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct ExperimentRecord {
-    /// [`RunRecord::scene`].
-    pub scene: String,
-    /// [`RunRecord::density`].
-    pub density: usize,
-    /// [`RunRecord::radius`].
-    #[serde(with = "exact")]
-    pub radius: f64,
-    /// [`RunRecord::partition`].
-    pub partition: Refinement,
-    /// [`RunRecord::sample`].
-    pub sample: usize,
-    /// [`RunRecord::planner`].
-    pub planner: Planner,
-    /// [`RunRecord::status`].
-    pub status: RunStatus,
-    /// [`RunRecord::outcome`].
-    pub outcome: OutcomeRecord,
-}
-
-impl From<&RunRecord> for ExperimentRecord {
-    fn from(record: &RunRecord) -> ExperimentRecord {
-        ExperimentRecord {
-            scene: record.scene.clone(),
-            density: record.density,
-            radius: record.radius,
-            partition: record.partition,
-            sample: record.sample,
-            planner: record.planner,
-            status: record.status,
-            outcome: (&record.outcome).into(),
-        }
-    }
-}
-
-impl From<ExperimentRecord> for RunRecord {
-    fn from(record: ExperimentRecord) -> RunRecord {
-        RunRecord {
-            scene: record.scene,
-            density: record.density,
-            radius: record.radius,
-            partition: record.partition,
-            sample: record.sample,
-            planner: record.planner,
-            status: record.status,
-            outcome: record.outcome.into(),
-        }
-    }
-}
+pub struct ExperimentRecord(#[serde(with = "RunRecordDef")] pub RunRecord);
 
 /// What every shard of one `rhtp field` run must agree on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -432,43 +338,31 @@ pub struct ShardFile {
 }
 
 impl ShardFile {
-    /// The shard file of a field run.
-    pub fn field(
-        shard: Shard,
-        parameters: FieldParameters,
-        field_run: &FieldRun,
-        interrupted: bool,
-        seconds: f64,
-    ) -> ShardFile {
+    /// The file of `shard` of `study`, in the current [`SHARD_FORMAT`].
+    pub fn new(shard: Shard, study: Study, interrupted: bool, seconds: f64) -> ShardFile {
         ShardFile {
             format: SHARD_FORMAT.to_string(),
             shard,
             interrupted,
             seconds,
-            study: Study::Field {
-                parameters,
-                runs: field_run.runs.iter().map(FieldRecord::from).collect(),
-            },
+            study,
         }
     }
+}
 
-    /// The shard file of an experiment run.
-    pub fn experiment(
-        shard: Shard,
-        parameters: ExperimentParameters,
-        records: &[RunRecord],
-        interrupted: bool,
-        seconds: f64,
-    ) -> ShardFile {
-        ShardFile {
-            format: SHARD_FORMAT.to_string(),
-            shard,
-            interrupted,
-            seconds,
-            study: Study::Experiment {
-                parameters,
-                records: records.iter().map(ExperimentRecord::from).collect(),
-            },
+impl Study {
+    /// A field run's part.
+    pub fn field(parameters: FieldParameters, field_run: &FieldRun) -> Study {
+        let runs = field_run.runs.iter().cloned().map(FieldRecord).collect();
+        Study::Field { parameters, runs }
+    }
+
+    /// An experiment run's part.
+    pub fn experiment(parameters: ExperimentParameters, records: &[RunRecord]) -> Study {
+        let records = records.iter().cloned().map(ExperimentRecord).collect();
+        Study::Experiment {
+            parameters,
+            records,
         }
     }
 }
@@ -504,29 +398,62 @@ pub struct MergedExperiment {
 /// What [`merge`] answers.
 #[derive(Debug, Clone)]
 pub enum Merged {
-    /// A field run.
-    Field(MergedField),
+    /// A field run (boxed: it holds the scene).
+    Field(Box<MergedField>),
     /// An experiment run.
     Experiment(MergedExperiment),
 }
 
-/// A record error of `file`.
-fn record_error(
-    file: &Path,
-    list: &'static str,
-    record: usize,
-    field: &'static str,
-    value: impl ToString,
-    expected: String,
-) -> ShardError {
+/// Why a record is wrong: the field, its value and what it must be.
+type Misplaced = (&'static str, String, String);
+
+/// A record error of `file`: record `record` of its `list`, and why.
+fn record_error(file: &Path, list: &'static str, record: usize, why: Misplaced) -> ShardError {
+    let (field, value, expected) = why;
     ShardError::Record {
         file: file.to_path_buf(),
         list,
         record,
         field,
-        value: value.to_string(),
+        value,
         expected,
     }
+}
+
+/// Why a field shard's run does not belong where it is, if it does not:
+/// `place` is the field's cycles and samples, the shard's chunk of the
+/// cycle-major pairs and the shard; `seen` the shard's (pair, planner)s so
+/// far.
+fn misplaced_run(
+    record: &CycleRun,
+    place: (usize, usize, &Range<usize>, Shard),
+    seen: &mut HashSet<(usize, Planner)>,
+) -> Option<Misplaced> {
+    let (cycles, samples, chunk, shard) = place;
+    if record.cycle >= cycles {
+        let expected = format!("a cycle below {cycles}");
+        return Some(("cycle", record.cycle.to_string(), expected));
+    }
+    if record.sample >= samples {
+        let expected = format!("a sample below {samples}");
+        return Some(("sample", record.sample.to_string(), expected));
+    }
+    let pair = record.cycle * samples + record.sample;
+    if !chunk.contains(&pair) {
+        let expected = format!(
+            "a cycle of the pairs {}..{} of shard {shard} (cycle-major)",
+            chunk.start, chunk.end
+        );
+        return Some(("cycle", record.cycle.to_string(), expected));
+    }
+    if !seen.insert((pair, record.planner)) {
+        let expected = format!(
+            "one run of cycle {} sample {} by {}",
+            record.cycle, record.sample, record.planner
+        );
+        return Some(("planner", record.planner.to_string(), expected));
+    }
+    None
 }
 
 /// Merges the shard files of one run (see the module documentation), in
@@ -640,68 +567,21 @@ pub fn merge(mut files: Vec<(PathBuf, ShardFile)>) -> Result<Merged, ShardError>
                 };
                 let chunk = shard_file.shard.chunk(total);
                 let mut seen = HashSet::new();
-                for (index, record) in runs.into_iter().enumerate() {
-                    if record.cycle >= cycles.len() {
-                        let expected = format!("a cycle below {}", cycles.len());
-                        return Err(record_error(
-                            &file,
-                            "runs",
-                            index,
-                            "cycle",
-                            record.cycle,
-                            expected,
-                        ));
+                for (index, FieldRecord(record)) in runs.into_iter().enumerate() {
+                    let place = (cycles.len(), samples, &chunk, shard_file.shard);
+                    if let Some(why) = misplaced_run(&record, place, &mut seen) {
+                        return Err(record_error(&file, "runs", index, why));
                     }
-                    if record.sample >= samples {
-                        let expected = format!("a sample below {samples}");
-                        return Err(record_error(
-                            &file,
-                            "runs",
-                            index,
-                            "sample",
-                            record.sample,
-                            expected,
-                        ));
-                    }
-                    let pair = record.cycle * samples + record.sample;
-                    if !chunk.contains(&pair) {
-                        let expected = format!(
-                            "a cycle of the pairs {}..{} of shard {} (cycle-major)",
-                            chunk.start, chunk.end, shard_file.shard
-                        );
-                        return Err(record_error(
-                            &file,
-                            "runs",
-                            index,
-                            "cycle",
-                            record.cycle,
-                            expected,
-                        ));
-                    }
-                    if !seen.insert((pair, record.planner)) {
-                        let expected = format!(
-                            "one run of cycle {} sample {} by {}",
-                            record.cycle, record.sample, record.planner
-                        );
-                        return Err(record_error(
-                            &file,
-                            "runs",
-                            index,
-                            "planner",
-                            record.planner,
-                            expected,
-                        ));
-                    }
-                    all.push(record.into());
+                    all.push(record);
                 }
             }
-            Ok(Merged::Field(MergedField {
+            Ok(Merged::Field(Box::new(MergedField {
                 run: FieldRun::from_runs(cycles, samples, all),
                 scene,
                 parameters,
                 interrupted,
                 seconds,
-            }))
+            })))
         }
         Study::Experiment { parameters, .. } => {
             let mut all: Vec<RunRecord> = Vec::new();
@@ -709,19 +589,16 @@ pub fn merge(mut files: Vec<(PathBuf, ShardFile)>) -> Result<Merged, ShardError>
                 let Study::Experiment { records, .. } = shard_file.study else {
                     continue;
                 };
-                for (index, record) in records.into_iter().enumerate() {
+                for (index, ExperimentRecord(record)) in records.into_iter().enumerate() {
                     if record.sample >= parameters.samples {
-                        let expected = format!("a sample below {}", parameters.samples);
-                        return Err(record_error(
-                            &file,
-                            "records",
-                            index,
+                        let why = (
                             "sample",
-                            record.sample,
-                            expected,
-                        ));
+                            record.sample.to_string(),
+                            format!("a sample below {}", parameters.samples),
+                        );
+                        return Err(record_error(&file, "records", index, why));
                     }
-                    all.push(record.into());
+                    all.push(record);
                 }
             }
             Ok(Merged::Experiment(MergedExperiment {

@@ -695,7 +695,8 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
                 records.len() / 2
             );
         }
-        let file = ShardFile::experiment(shard, parameters, &records, interrupted, seconds);
+        let study = rhtp::shard::Study::experiment(parameters, &records);
+        let file = ShardFile::new(shard, study, interrupted, seconds);
         return write_shard(&options.out, &file, records.len() / 2, total);
     }
     report_experiment(&parameters, &records, &options.out, seconds, interrupted)
@@ -1038,7 +1039,8 @@ fn run_field(options: FieldOptions) -> Result<()> {
                 time_limit: options.time_limit,
                 memory_limit: options.memory_limit,
             };
-            let file = ShardFile::field(shard, parameters, &field_run, interrupted, seconds);
+            let study = rhtp::shard::Study::field(parameters, &field_run);
+            let file = ShardFile::new(shard, study, interrupted, seconds);
             write_shard(folder, &file, field_run.runs.len() / 2, total)
         }
         _ => report_field(
