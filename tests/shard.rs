@@ -415,3 +415,68 @@ fn shard_files_of_different_runs_do_not_merge() {
     std::fs::write(&moved, value.to_string()).unwrap();
     check(&[&first, &moved], &[path(&moved), "runs[0].cycle = 0"]);
 }
+
+/// Ctrl-C in a shard: the shard file says so and holds complete runs only,
+/// and a merge with it warns as an interrupted unsharded run does.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_shard_keeps_complete_runs_and_merges_with_a_warning() {
+    use std::process::Stdio;
+    let folder = scratch("interrupt");
+    let shards = folder.join("shards");
+    // Shard 2 of 2 of the whole density sweep at 1000 draws: 25,000 pairs,
+    // some seconds of work on any machine.
+    let child = rhtp()
+        .args([
+            "experiment",
+            "density",
+            "--samples",
+            "1000",
+            "--shard",
+            "2/2",
+        ])
+        .arg("--out")
+        .arg(&shards)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill is available");
+    assert!(status.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let file = shards.join("shard-2-of-2.json");
+    let mut value: serde_json::Value = serde_json::from_str(&text(&file)).unwrap();
+    let records = value["records"].as_array().unwrap().len();
+    assert_eq!(records % 2, 0, "both planners of every kept pair");
+    if !stderr.contains("interrupted:") {
+        // The machine finished the shard within the delay: nothing to check.
+        assert_eq!(value["interrupted"], false);
+        return;
+    }
+    assert_eq!(value["interrupted"], true);
+    assert!(records < 50_000, "{records} records after an interrupt");
+    // A first shard without pairs of its own: the merge holds the second
+    // one's complete runs, and says the run was interrupted.
+    value["shard"]["index"] = 1.into();
+    value["records"] = serde_json::Value::Array(Vec::new());
+    value["interrupted"] = false.into();
+    let first = shards.join("shard-1-of-2.json");
+    std::fs::write(&first, value.to_string()).unwrap();
+    let merged = folder.join("merged");
+    let output = merge(&[first, file], &["--out", path(&merged)]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "interrupted: {} of 50000 runs complete",
+            records / 2
+        )),
+        "{stderr}"
+    );
+    assert_eq!(text(&merged.join("runs.csv")).lines().count(), 1 + records);
+}
