@@ -421,12 +421,13 @@ fn shard_files_of_different_runs_do_not_merge() {
 #[cfg(unix)]
 #[test]
 fn an_interrupted_shard_keeps_complete_runs_and_merges_with_a_warning() {
+    use std::io::{BufRead, Read};
     use std::process::Stdio;
     let folder = scratch("interrupt");
     let shards = folder.join("shards");
     // Shard 2 of 2 of the whole density sweep at 1000 draws: 25,000 pairs,
     // some seconds of work on any machine.
-    let child = rhtp()
+    let mut child = rhtp()
         .args([
             "experiment",
             "density",
@@ -437,19 +438,27 @@ fn an_interrupted_shard_keeps_complete_runs_and_merges_with_a_warning() {
         ])
         .arg("--out")
         .arg(&shards)
-        .stdout(Stdio::piped())
+        .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(2500));
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+    // Its first progress line says the scenes are read and the runs begin.
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    stderr.read_line(&mut first).unwrap();
+    assert!(first.starts_with("progress: 0/25000 runs"), "{first}");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let signal = format!("kill -INT {}", child.id());
+    assert!(Command::new("sh")
+        .args(["-c", &signal])
         .status()
-        .expect("kill is available");
-    assert!(status.success());
-    let output = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{stderr}");
+        .unwrap()
+        .success());
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    let exit = child.wait().unwrap();
+    let stderr = first + &rest;
+    assert!(exit.success(), "{stderr}");
     let file = shards.join("shard-2-of-2.json");
     let mut value: serde_json::Value = serde_json::from_str(&text(&file)).unwrap();
     let records = value["records"].as_array().unwrap().len();

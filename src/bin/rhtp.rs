@@ -96,7 +96,8 @@ enum Command {
     /// outputs.
     Field(FieldOptions),
     /// Merge the shard files of a sharded `field` or `experiment` run
-    /// (`--shard K/N`) and write exactly what the unsharded run writes.
+    /// (`--shard K/N`) and write what the unsharded run writes (the same
+    /// but for timing).
     Merge(MergeOptions),
     /// Plan scenes repeatedly and print the median time of each pipeline
     /// stage and the process's peak memory, as a markdown table.
