@@ -75,6 +75,29 @@ fn plan_prints_stages_and_draws_svg() {
 }
 
 #[test]
+fn plan_draws_a_png_of_the_figure() {
+    let png = scratch("scene.png");
+    let output = rhtp()
+        .args(["plan", &scene("scene-4.rhtp"), "--png"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let image = std::fs::read(&png).unwrap();
+    assert!(image.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG file");
+    // Width and height (big-endian, in the IHDR chunk) of the figure.
+    let width = u32::from_be_bytes(image[16..20].try_into().unwrap());
+    let height = u32::from_be_bytes(image[20..24].try_into().unwrap());
+    assert!(width >= 600 && height >= 300, "{width} x {height}");
+    // A blank canvas compresses to almost nothing; a figure does not.
+    assert!(image.len() > 20_000, "{} bytes", image.len());
+}
+
+#[test]
 fn export_writes_an_instance_the_solver_reads_with_the_same_optimum() {
     let instance = scratch("scene-4.json");
     let status = rhtp()

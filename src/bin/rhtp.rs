@@ -41,6 +41,10 @@ enum Command {
         /// Draw the scene, the PTRM, the partition and the plan as SVG.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+        /// Draw the same figure as a PNG image (rendered from the SVG with
+        /// resvg and the system's sans-serif font).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
         /// Partition rule (default: the scene's, itself `levels` by default).
         #[arg(long, value_enum)]
         partition: Option<PartitionArg>,
@@ -385,6 +389,7 @@ fn run(cli: Cli) -> Result<()> {
             scene,
             json,
             svg,
+            png,
             partition,
             coverage_model,
             time_limit,
@@ -402,10 +407,17 @@ fn run(cli: Cli) -> Result<()> {
             let built = build_instance(&request, &deadline).with_context(cannot_plan)?;
             let plan = plan_built(&request, &built, &settings, &deadline, ptrm_seconds)
                 .with_context(cannot_plan)?;
-            if let Some(svg_path) = svg {
+            if svg.is_some() || png.is_some() {
                 let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan))?;
-                std::fs::write(&svg_path, drawing)
-                    .with_context(|| format!("cannot write {}", svg_path.display()))?;
+                if let Some(png_path) = &png {
+                    let image = png_of_svg(&drawing)?;
+                    std::fs::write(png_path, image)
+                        .with_context(|| format!("cannot write {}", png_path.display()))?;
+                }
+                if let Some(svg_path) = &svg {
+                    std::fs::write(svg_path, drawing)
+                        .with_context(|| format!("cannot write {}", svg_path.display()))?;
+                }
             }
             if json {
                 println!("{}", serde_json::to_string_pretty(&plan)?);
@@ -1194,6 +1206,29 @@ fn print_field(summary: &rhtp::field::FieldSummary, seconds: f64) {
     if let Some(peak) = peak_memory_mib() {
         println!("peak memory (VmHWM): {peak:.1} MiB");
     }
+}
+
+/// A PNG image of an SVG drawing, rendered at its own size by resvg with
+/// the system fonts (the first installed sans-serif face standing in for
+/// `sans-serif`, as a browser's font configuration would).
+fn png_of_svg(drawing: &str) -> Result<Vec<u8>> {
+    use resvg::{tiny_skia, usvg};
+    let mut options = usvg::Options::default();
+    options.fontdb_mut().load_system_fonts();
+    let sans = options
+        .fontdb
+        .faces()
+        .flat_map(|face| face.families.iter().map(|(family, _)| family.clone()))
+        .find(|family| family.contains("Sans"));
+    if let Some(sans) = sans {
+        options.fontdb_mut().set_sans_serif_family(sans);
+    }
+    let tree = usvg::Tree::from_str(drawing, &options).context("cannot read the drawing back")?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .context("the drawing has no area to render")?;
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.encode_png().context("cannot encode the PNG image")
 }
 
 /// The process's peak resident memory in MiB (Linux `VmHWM`), if known.
