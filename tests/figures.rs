@@ -100,17 +100,14 @@ fn images(group: &usvg::Group) -> usize {
 
 /// usvg options with the system fonts.
 fn render_options() -> usvg::Options<'static> {
-    let mut options = usvg::Options::default();
-    options.fontdb_mut().load_system_fonts();
-    // fontdb maps `sans-serif` to Arial; a browser asks fontconfig, here
-    // the first sans-serif face installed stands in.
-    let sans = options
-        .fontdb
-        .faces()
-        .flat_map(|face| face.families.iter().map(|(family, _)| family.clone()))
-        .find(|family| family.contains("Sans"))
-        .expect("no sans-serif system font for resvg to draw the labels with");
-    options.fontdb_mut().set_sans_serif_family(sans);
+    let options = rhtp::draw::render_options();
+    assert!(
+        options.fontdb.faces().any(|face| face
+            .families
+            .iter()
+            .any(|(family, _)| family.contains("Sans"))),
+        "no sans-serif system font for resvg to draw the labels with"
+    );
     options
 }
 

@@ -50,14 +50,21 @@ fn plan_prints_a_json_plan_that_covers_every_target() {
 }
 
 #[test]
-fn plan_prints_stages_and_draws_svg() {
+fn plan_prints_stages_and_draws_svg_and_png() {
     let svg = scratch("scene.svg");
+    let png = scratch("scene.png");
     let output = rhtp()
         .args(["plan", &scene("paper-example-4.rhtp"), "--svg"])
         .arg(&svg)
+        .arg("--png")
+        .arg(&png)
         .output()
         .unwrap();
-    assert!(output.status.success());
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let text = String::from_utf8(output.stdout).unwrap();
     for part in [
         "stop 1",
@@ -72,21 +79,6 @@ fn plan_prints_stages_and_draws_svg() {
     let drawing = std::fs::read_to_string(&svg).unwrap();
     assert!(drawing.starts_with("<svg") && drawing.trim_end().ends_with("</svg>"));
     assert!(drawing.contains("polyline"), "the path is drawn");
-}
-
-#[test]
-fn plan_draws_a_png_of_the_figure() {
-    let png = scratch("scene.png");
-    let output = rhtp()
-        .args(["plan", &scene("scene-4.rhtp"), "--png"])
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     let image = std::fs::read(&png).unwrap();
     assert!(image.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG file");
     // Width and height (big-endian, in the IHDR chunk) of the figure.

@@ -89,6 +89,40 @@ impl DrawError {
     }
 }
 
+/// The options under which resvg reads this module's figures: the system
+/// fonts, with the first installed sans-serif face standing in for
+/// `sans-serif` (which fontdb maps to Arial), as a browser's font
+/// configuration would.
+pub fn render_options() -> resvg::usvg::Options<'static> {
+    let mut options = resvg::usvg::Options::default();
+    options.fontdb_mut().load_system_fonts();
+    let sans = options
+        .fontdb
+        .faces()
+        .flat_map(|face| face.families.iter().map(|(family, _)| family.clone()))
+        .find(|family| family.contains("Sans"));
+    if let Some(sans) = sans {
+        options.fontdb_mut().set_sans_serif_family(sans);
+    }
+    options
+}
+
+/// A PNG image of an SVG drawing (a plan or experiment figure), rendered at
+/// its own size by resvg under [`render_options`].
+///
+/// # Errors
+/// [`DrawError`] when the drawing cannot be read back, has no area, or the
+/// image cannot be encoded.
+pub fn svg_to_png(drawing: &str) -> Result<Vec<u8>, DrawError> {
+    use resvg::{tiny_skia, usvg};
+    let tree = usvg::Tree::from_str(drawing, &render_options()).map_err(DrawError::new)?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| DrawError::new("the drawing has no area to render"))?;
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.encode_png().map_err(DrawError::new)
+}
+
 /// A rectangle in pixels (`y` grows downwards).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PixelBox {

@@ -410,7 +410,7 @@ fn run(cli: Cli) -> Result<()> {
             if svg.is_some() || png.is_some() {
                 let drawing = rhtp::draw::scene_svg(&scene, &map, &built.partition, Some(&plan))?;
                 if let Some(png_path) = &png {
-                    let image = png_of_svg(&drawing)?;
+                    let image = rhtp::draw::svg_to_png(&drawing)?;
                     std::fs::write(png_path, image)
                         .with_context(|| format!("cannot write {}", png_path.display()))?;
                 }
@@ -1206,29 +1206,6 @@ fn print_field(summary: &rhtp::field::FieldSummary, seconds: f64) {
     if let Some(peak) = peak_memory_mib() {
         println!("peak memory (VmHWM): {peak:.1} MiB");
     }
-}
-
-/// A PNG image of an SVG drawing, rendered at its own size by resvg with
-/// the system fonts (the first installed sans-serif face standing in for
-/// `sans-serif`, as a browser's font configuration would).
-fn png_of_svg(drawing: &str) -> Result<Vec<u8>> {
-    use resvg::{tiny_skia, usvg};
-    let mut options = usvg::Options::default();
-    options.fontdb_mut().load_system_fonts();
-    let sans = options
-        .fontdb
-        .faces()
-        .flat_map(|face| face.families.iter().map(|(family, _)| family.clone()))
-        .find(|family| family.contains("Sans"));
-    if let Some(sans) = sans {
-        options.fontdb_mut().set_sans_serif_family(sans);
-    }
-    let tree = usvg::Tree::from_str(drawing, &options).context("cannot read the drawing back")?;
-    let size = tree.size().to_int_size();
-    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
-        .context("the drawing has no area to render")?;
-    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().context("cannot encode the PNG image")
 }
 
 /// The process's peak resident memory in MiB (Linux `VmHWM`), if known.
