@@ -541,10 +541,12 @@ fn field_plans_stopped_by_the_limit_are_counted() {
         &path,
     );
     assert!(output.status.success());
+    let out = scratch("field-hard-out");
     let output = rhtp()
         .arg("field")
         .arg(&path)
-        .args(["--samples", "1", "--time-limit", "0.3", "--json"])
+        .args(["--samples", "1", "--time-limit", "0.3", "--json", "--out"])
+        .arg(&out)
         .output()
         .unwrap();
     assert!(
@@ -564,6 +566,25 @@ fn field_plans_stopped_by_the_limit_are_counted() {
         assert_eq!(summary["unflamed"], 0, "{summary}");
     }
     assert_eq!(summary["naive"]["limited_plans"], 0);
+    // Every view of the row can be planned: a run without a plan was
+    // stopped by the limit, and says so, never "infeasible".
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let statuses: Vec<&str> = runs
+        .lines()
+        .skip(1)
+        .map(|line| line.split(',').nth(3).unwrap())
+        .collect();
+    assert_eq!(statuses.len(), 20);
+    assert!(
+        statuses
+            .iter()
+            .all(|status| ["ok", "no-plan"].contains(status)),
+        "{statuses:?}"
+    );
+    assert_eq!(
+        statuses.iter().filter(|&&status| status != "ok").count() as u64,
+        failed
+    );
 }
 
 #[test]

@@ -26,6 +26,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::draw::DrawError;
+use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::plan::{plan_scene, Plan};
 use crate::random::{mix, normal_pair, uniform, Pcg64, Rng};
@@ -262,7 +263,7 @@ impl std::fmt::Display for Planner {
 /// How one planner's run on one draw ended.
 ///
 /// Written (serde, [`std::fmt::Display`], the CSV files) in kebab case:
-/// `ok`, `capped`, `infeasible`, `replan-infeasible`.
+/// `ok`, `capped`, `infeasible`, `replan-infeasible`, `no-plan`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RunStatus {
@@ -275,6 +276,25 @@ pub enum RunStatus {
     Infeasible,
     /// A replan during the run found no plan.
     ReplanInfeasible,
+    /// A limit (the solver's time limit, the planning deadline) stopped
+    /// the initial plan or a replan before it had any route: not a proof
+    /// that the scene cannot be planned.
+    NoPlan,
+}
+
+impl RunStatus {
+    /// The status of a run whose initial plan (`replan` false) or a replan
+    /// failed with `error`: [`RunStatus::NoPlan`] when a limit stopped it,
+    /// else infeasible.
+    pub fn of_plan_error(error: &PlanError, replan: bool) -> RunStatus {
+        match error {
+            PlanError::NoSolution { .. }
+            | PlanError::TimeLimit { .. }
+            | PlanError::Interrupted { .. } => RunStatus::NoPlan,
+            _ if replan => RunStatus::ReplanInfeasible,
+            _ => RunStatus::Infeasible,
+        }
+    }
 }
 
 impl RunStatus {
@@ -285,6 +305,7 @@ impl RunStatus {
             RunStatus::Capped => "capped",
             RunStatus::Infeasible => "infeasible",
             RunStatus::ReplanInfeasible => "replan-infeasible",
+            RunStatus::NoPlan => "no-plan",
         }
     }
 }
@@ -329,10 +350,11 @@ pub struct ExperimentScene {
 /// nothing observed (the same for every draw) and Naive-CAPM's tables.
 #[derive(Debug, Clone)]
 pub struct Prepared {
-    /// RHTP's initial plan, or why the scene cannot be planned. A scene
-    /// without targets has no plan and needs none (the robot walks to the
-    /// goal).
-    pub initial: Result<Option<Plan>, String>,
+    /// RHTP's initial plan, or the status of its runs when there is none
+    /// (infeasible, or stopped by a limit) with the planner's message. A
+    /// scene without targets has no plan and needs none (the robot walks to
+    /// the goal).
+    pub initial: Result<Option<Plan>, (RunStatus, String)>,
     /// Naive-CAPM's precomputed expected costs.
     pub naive: NaiveCapm,
 }
@@ -361,7 +383,9 @@ pub fn prepare(
                 } else {
                     plan_scene(&entry.scene, &settings.solver)
                         .map(Some)
-                        .map_err(|error| error.to_string())
+                        .map_err(|error| {
+                            (RunStatus::of_plan_error(&error, false), error.to_string())
+                        })
                 },
                 naive: NaiveCapm::new(&entry.scene),
             })
@@ -468,9 +492,11 @@ pub fn run_pairs(
                         };
                         record(Planner::Rhtp, status, Some(&outcome))
                     }
-                    Err(_) => record(Planner::Rhtp, RunStatus::ReplanInfeasible, None),
+                    Err(error) => {
+                        record(Planner::Rhtp, RunStatus::of_plan_error(&error, true), None)
+                    }
                 },
-                Err(_) => record(Planner::Rhtp, RunStatus::Infeasible, None),
+                Err((status, _)) => record(Planner::Rhtp, *status, None),
             };
             let naive = simulate_naive(scene, &truth, &prepared.naive);
             progress();
@@ -978,6 +1004,30 @@ fn draw_plot_legend<Backend: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_plan_stopped_by_a_limit_is_no_plan_not_infeasible() {
+        let stopped = PlanError::NoSolution {
+            status: covertour::Status::TimeLimit,
+            bound: 1.0,
+            time_limit: Some(0.1),
+        };
+        assert_eq!(RunStatus::of_plan_error(&stopped, false), RunStatus::NoPlan);
+        assert_eq!(RunStatus::of_plan_error(&stopped, true), RunStatus::NoPlan);
+        let unreachable = PlanError::NoRegion {
+            target: 0,
+            refinement: Refinement::Levels,
+        };
+        assert_eq!(
+            RunStatus::of_plan_error(&unreachable, false),
+            RunStatus::Infeasible
+        );
+        assert_eq!(
+            RunStatus::of_plan_error(&unreachable, true),
+            RunStatus::ReplanInfeasible
+        );
+        assert_eq!(RunStatus::NoPlan.to_string(), "no-plan");
+    }
 
     fn record(scene: &str, planner: Planner, status: RunStatus) -> RunRecord {
         RunRecord {

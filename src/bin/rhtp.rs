@@ -784,6 +784,10 @@ fn report_experiment(
         .iter()
         .filter(|record| record.status == RunStatus::Capped)
         .count();
+    let no_plan = records
+        .iter()
+        .filter(|record| record.status == RunStatus::NoPlan)
+        .count();
     let plans: f64 = records
         .iter()
         .filter(|record| record.planner == Planner::Rhtp)
@@ -795,7 +799,7 @@ fn report_experiment(
         .map(|record| record.outcome.replans)
         .sum();
     println!(
-        "\n{} runs in {seconds:.1} s ({:.3} ms per simulated run pair); RHTP replans {replans}, {:.3} ms per replan; scenes RHTP could not plan: {}{}; capped runs: {capped}",
+        "\n{} runs in {seconds:.1} s ({:.3} ms per simulated run pair); RHTP replans {replans}, {:.3} ms per replan; scenes RHTP could not plan: {}{}; capped runs: {capped}; runs without a plan within the limits: {no_plan}",
         records.len(),
         seconds * 1e3 / (records.len() / 2).max(1) as f64,
         plans * 1e3 / replans.max(1) as f64,
