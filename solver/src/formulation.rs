@@ -248,6 +248,56 @@ impl Formulation {
     /// complement `T` (`x(E(T)) <= phi(T) - phi(A) [- phi_l + 1] +
     /// (virtual(S) - virtual(T)) / 2`).
     pub fn subtour_row(&self, set: &[usize], anchor: &[usize], partner: Option<usize>) -> LpRow {
+        let cut = self.set_cut(set);
+        let mut terms = self.form_edges(&cut);
+        if cut.form == CutForm::Crossing {
+            let mut rhs = -cut.virtual_in_set;
+            terms.extend(anchor.iter().map(|&node| (node, -2.0)));
+            if let Some(partner) = partner {
+                terms.push((partner, -2.0));
+                rhs -= 2.0;
+            }
+            return LpRow {
+                terms,
+                sense: RowSense::GreaterEqual,
+                rhs,
+            };
+        }
+        let mut is_anchor = vec![false; self.node_count];
+        for &node in anchor {
+            is_anchor[node] = true;
+        }
+        let mut rhs = if partner.is_some() { 1.0 } else { 0.0 };
+        if cut.form == CutForm::InsideSet {
+            for &node in set {
+                if !is_anchor[node] {
+                    terms.push((node, -1.0));
+                }
+            }
+            if let Some(partner) = partner {
+                terms.push((partner, 1.0));
+            }
+        } else {
+            for (node, &in_set) in cut.inside.iter().enumerate() {
+                if !in_set && Some(node) != partner {
+                    terms.push((node, -1.0));
+                }
+            }
+            terms.extend(anchor.iter().map(|&node| (node, 1.0)));
+            rhs += 0.5 * (cut.virtual_in_set - cut.virtual_in_rest);
+        }
+        LpRow {
+            terms,
+            sense: RowSense::LessEqual,
+            rhs,
+        }
+    }
+
+    /// A node set's membership, the form of its cut with the fewest terms
+    /// (the crossing edges when they are no more than either side's inner
+    /// edges, else the smaller side's inner edges) and the virtual degrees
+    /// on each side: what every cut row on a node set is written from.
+    pub(crate) fn set_cut(&self, set: &[usize]) -> SetCut {
         let count = self.node_count;
         let mut inside = vec![false; count];
         for &node in set {
@@ -260,60 +310,61 @@ impl Formulation {
         let within_rest = rest * rest.saturating_sub(1) / 2;
         let virtual_in_set: f64 = set.iter().map(|&node| self.virtual_degree(node)).sum();
         let virtual_total: f64 = (0..count).map(|node| self.virtual_degree(node)).sum();
-        let virtual_in_rest = virtual_total - virtual_in_set;
-        let mut terms: Vec<(usize, f64)> = Vec::new();
-        let push_edges = |terms: &mut Vec<(usize, f64)>, keep: &dyn Fn(bool, bool) -> bool| {
-            for (edge, &(first, second)) in self.edges.iter().enumerate() {
-                if keep(inside[first], inside[second]) {
-                    terms.push((self.edge_column(edge), 1.0));
-                }
-            }
-        };
-        let mut is_anchor = vec![false; count];
-        for &node in anchor {
-            is_anchor[node] = true;
-        }
-        if crossing <= within_set.min(within_rest) {
-            push_edges(&mut terms, &|a, b| a != b);
-            let mut rhs = -virtual_in_set;
-            terms.extend(anchor.iter().map(|&node| (node, -2.0)));
-            if let Some(partner) = partner {
-                terms.push((partner, -2.0));
-                rhs -= 2.0;
-            }
-            return LpRow {
-                terms,
-                sense: RowSense::GreaterEqual,
-                rhs,
-            };
-        }
-        let mut rhs = if partner.is_some() { 1.0 } else { 0.0 };
-        if within_set <= within_rest {
-            push_edges(&mut terms, &|a, b| a && b);
-            for &node in set {
-                if !is_anchor[node] {
-                    terms.push((node, -1.0));
-                }
-            }
-            if let Some(partner) = partner {
-                terms.push((partner, 1.0));
-            }
+        let form = if crossing <= within_set.min(within_rest) {
+            CutForm::Crossing
+        } else if within_set <= within_rest {
+            CutForm::InsideSet
         } else {
-            push_edges(&mut terms, &|a, b| !a && !b);
-            for (node, &in_set) in inside.iter().enumerate() {
-                if !in_set && Some(node) != partner {
-                    terms.push((node, -1.0));
-                }
-            }
-            terms.extend(anchor.iter().map(|&node| (node, 1.0)));
-            rhs += 0.5 * (virtual_in_set - virtual_in_rest);
-        }
-        LpRow {
-            terms,
-            sense: RowSense::LessEqual,
-            rhs,
+            CutForm::InsideRest
+        };
+        SetCut {
+            inside,
+            form,
+            virtual_in_set,
+            virtual_in_rest: virtual_total - virtual_in_set,
         }
     }
+
+    /// The edge terms (coefficient 1) of a set's cut in its form: the
+    /// crossing edges, or those inside the set, or inside its complement.
+    pub(crate) fn form_edges(&self, cut: &SetCut) -> Vec<(usize, f64)> {
+        let keep = |first: bool, second: bool| match cut.form {
+            CutForm::Crossing => first != second,
+            CutForm::InsideSet => first && second,
+            CutForm::InsideRest => !first && !second,
+        };
+        self.edges
+            .iter()
+            .enumerate()
+            .filter(|(_, &(first, second))| keep(cut.inside[first], cut.inside[second]))
+            .map(|(edge, _)| (self.edge_column(edge), 1.0))
+            .collect()
+    }
+}
+
+/// Which of the three forms of a cut on a node set `S`, equal on the degree
+/// rows, a row is written in (see [`Formulation::set_cut`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CutForm {
+    /// The edges crossing `S`.
+    Crossing,
+    /// The edges inside `S`.
+    InsideSet,
+    /// The edges inside the complement of `S`.
+    InsideRest,
+}
+
+/// A node set prepared for writing a cut row on it
+/// ([`Formulation::set_cut`]).
+pub(crate) struct SetCut {
+    /// Per node, whether it is in the set.
+    pub(crate) inside: Vec<bool>,
+    /// The form with the fewest terms.
+    pub(crate) form: CutForm,
+    /// Virtual root degrees of the set's nodes, summed.
+    pub(crate) virtual_in_set: f64,
+    /// Virtual root degrees of the other nodes, summed.
+    pub(crate) virtual_in_rest: f64,
 }
 
 /// The power of two nearest to a positive finite value in log scale, kept

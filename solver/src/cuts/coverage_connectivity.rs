@@ -31,7 +31,7 @@ use std::collections::HashSet;
 
 use super::maxflow::FlowNetwork;
 use super::{CUT_VIOLATION_TOLERANCE, SUPPORT_EPSILON};
-use crate::formulation::{Formulation, Root};
+use crate::formulation::{CutForm, Formulation, Root};
 use crate::limits::StopCheck;
 use crate::model::{Demand, Instance};
 use crate::plugin::{Schedule, SeparationContext, SeparationResult, Separator};
@@ -120,50 +120,21 @@ pub fn required_set(instance: &Instance, target: usize, anchor: &[bool]) -> Opti
 /// nodes outside `S` cannot cover some probability target (see the module
 /// documentation); the caller is responsible for that.
 pub fn coverage_connectivity_row(formulation: &Formulation, set: &[usize]) -> LpRow {
-    let count = formulation.node_count;
-    let mut inside = vec![false; count];
-    for &node in set {
-        inside[node] = true;
-    }
-    let size = set.len();
-    let rest = count - size;
-    let crossing = size * rest;
-    let within_set = size * size.saturating_sub(1) / 2;
-    let within_rest = rest * rest.saturating_sub(1) / 2;
-    let virtual_in_set: f64 = set
-        .iter()
-        .map(|&node| formulation.virtual_degree(node))
-        .sum();
-    let virtual_total: f64 = (0..count)
-        .map(|node| formulation.virtual_degree(node))
-        .sum();
-    let virtual_in_rest = virtual_total - virtual_in_set;
-    let edges = |keep: &dyn Fn(bool, bool) -> bool| -> Vec<(usize, f64)> {
-        formulation
-            .edges
-            .iter()
-            .enumerate()
-            .filter(|(_, &(first, second))| keep(inside[first], inside[second]))
-            .map(|(edge, _)| (formulation.edge_column(edge), 1.0))
-            .collect()
+    let cut = formulation.set_cut(set);
+    let mut terms = formulation.form_edges(&cut);
+    let rhs = match cut.form {
+        CutForm::Crossing => {
+            return LpRow {
+                terms,
+                sense: RowSense::GreaterEqual,
+                rhs: 2.0 - cut.virtual_in_set,
+            };
+        }
+        CutForm::InsideSet => -1.0,
+        CutForm::InsideRest => -1.0 + 0.5 * (cut.virtual_in_set - cut.virtual_in_rest),
     };
-    if crossing <= within_set.min(within_rest) {
-        return LpRow {
-            terms: edges(&|a, b| a != b),
-            sense: RowSense::GreaterEqual,
-            rhs: 2.0 - virtual_in_set,
-        };
-    }
-    let (mut terms, rhs) = if within_set <= within_rest {
-        (edges(&|a, b| a && b), -1.0)
-    } else {
-        (
-            edges(&|a, b| !a && !b),
-            -1.0 + 0.5 * (virtual_in_set - virtual_in_rest),
-        )
-    };
-    let side = within_set <= within_rest;
-    for (node, &in_set) in inside.iter().enumerate() {
+    let side = cut.form == CutForm::InsideSet;
+    for (node, &in_set) in cut.inside.iter().enumerate() {
         if in_set == side {
             terms.push((node, -1.0));
         }
