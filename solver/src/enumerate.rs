@@ -99,6 +99,17 @@ pub struct Enumeration {
     pub bound: f64,
 }
 
+/// The cheapest edge into `node` from `first` or one of `inner` other than
+/// `node` itself: the least the edge entering `node` costs on any order of a
+/// route over those nodes (infinite when there is no other node).
+fn cheapest_entering(instance: &Instance, node: usize, first: usize, inner: &[usize]) -> f64 {
+    std::iter::once(first)
+        .chain(inner.iter().copied())
+        .filter(|&other| other != node)
+        .map(|other| instance.distance(other, node))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The cheapest entering edges of a route's nodes before its last node is
 /// added (see [`Walker::entering_edges`]).
 struct EnteringEdges {
@@ -567,19 +578,16 @@ impl Walker<'_> {
         sources.push(first);
         sources.extend_from_slice(&self.required_inner);
         sources.extend_from_slice(&self.chosen);
-        let mut entered: Vec<(usize, f64)> = sources[1..]
+        let entered: Vec<(usize, f64)> = sources[1..]
             .iter()
             .chain(std::iter::once(&last))
             .map(|&node| {
-                let cheapest = sources
-                    .iter()
-                    .filter(|&&other| other != node)
-                    .map(|&other| self.instance.distance(other, node))
-                    .fold(f64::INFINITY, f64::min);
-                (node, cheapest)
+                (
+                    node,
+                    cheapest_entering(self.instance, node, first, &sources[1..]),
+                )
             })
             .collect();
-        entered.shrink_to_fit();
         Some(EnteringEdges { sources, entered })
     }
 
@@ -653,19 +661,9 @@ impl Walker<'_> {
         // the cheapest such edge per node bounds the travel of every order.
         let route_size = 1 + inner.len() + usize::from(suffix.is_some());
         if route_size >= 2 {
-            let predecessors = std::iter::once(first).chain(inner.iter().copied());
-            let cheapest_from = |node: usize| {
-                predecessors
-                    .clone()
-                    .filter(|&other| other != node)
-                    .map(|other| self.instance.distance(other, node))
-                    .fold(f64::INFINITY, f64::min)
-            };
+            let cheapest_from = |node: usize| cheapest_entering(self.instance, node, first, &inner);
             let mut travel: f64 = inner.iter().map(|&node| cheapest_from(node)).sum();
-            match suffix {
-                Some(end) => travel += cheapest_from(end),
-                None => travel += cheapest_from(first),
-            }
+            travel += cheapest_from(suffix.unwrap_or(first));
             if travel.is_finite()
                 && node_cost + self.instance.travel_weight() * travel >= self.threshold
             {
