@@ -8,6 +8,17 @@ fn rhtp() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rhtp"))
 }
 
+/// Runs `command` and asserts that it succeeded (showing its stderr if not).
+fn succeeded(command: &mut Command) -> std::process::Output {
+    let output = command.output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 fn scene(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("instances")
@@ -24,15 +35,7 @@ fn scratch(name: &str) -> PathBuf {
 
 #[test]
 fn plan_prints_a_json_plan_that_covers_every_target() {
-    let output = rhtp()
-        .args(["plan", &scene("scene-4.rhtp"), "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = succeeded(rhtp().args(["plan", &scene("scene-4.rhtp"), "--json"]));
     let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(plan["status"], "Optimal");
     let stops = plan["stops"].as_array().unwrap();
@@ -53,17 +56,12 @@ fn plan_prints_a_json_plan_that_covers_every_target() {
 fn plan_prints_stages_and_draws_svg_and_png() {
     let svg = scratch("scene.svg");
     let png = scratch("scene.png");
-    let output = rhtp()
-        .args(["plan", &scene("paper-example-4.rhtp"), "--svg"])
-        .arg(&svg)
-        .arg("--png")
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeded(
+        rhtp()
+            .args(["plan", &scene("paper-example-4.rhtp"), "--svg"])
+            .arg(&svg)
+            .arg("--png")
+            .arg(&png),
     );
     let text = String::from_utf8(output.stdout).unwrap();
     for part in [
@@ -218,17 +216,7 @@ fn plan_at_its_time_limit_reports_status_bound_and_gap() {
         small_weeds_text().replace("resolution = 0.01", "resolution = 0.05"),
     )
     .unwrap();
-    let output = rhtp()
-        .arg("plan")
-        .arg(&path)
-        .args(["--time-limit", "1"])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = succeeded(rhtp().arg("plan").arg(&path).args(["--time-limit", "1"]));
     let text = String::from_utf8(output.stdout).unwrap();
     let line = text
         .lines()
@@ -380,28 +368,23 @@ fn field_prints_json_and_writes_csv() {
     assert!(output.status.success());
     let out = scratch("field-out");
     let views = scratch("field-views");
-    let output = rhtp()
-        .arg("field")
-        .arg(&path)
-        .args([
-            "--samples",
-            "2",
-            "--seed",
-            "3",
-            "--threads",
-            "2",
-            "--json",
-            "--out",
-        ])
-        .arg(&out)
-        .arg("--cycle-scenes")
-        .arg(&views)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeded(
+        rhtp()
+            .arg("field")
+            .arg(&path)
+            .args([
+                "--samples",
+                "2",
+                "--seed",
+                "3",
+                "--threads",
+                "2",
+                "--json",
+                "--out",
+            ])
+            .arg(&out)
+            .arg("--cycle-scenes")
+            .arg(&views),
     );
     // Stderr is a pipe here: plain progress lines, one at the start and one
     // per tenth of the 6 cycle runs.
@@ -448,17 +431,7 @@ fn field_prints_json_and_writes_csv() {
         let cycle_scene = rhtp::Scene::from_file(&view).unwrap();
         assert!(cycle_scene.camera.is_none());
         centres.extend(cycle_scene.targets.iter().map(|t| (t.center.x, t.center.y)));
-        let plan = rhtp()
-            .arg("plan")
-            .arg(&view)
-            .arg("--json")
-            .output()
-            .unwrap();
-        assert!(
-            plan.status.success(),
-            "{}",
-            String::from_utf8_lossy(&plan.stderr)
-        );
+        let plan = succeeded(rhtp().arg("plan").arg(&view).arg("--json"));
     }
     let mut field_centres: Vec<_> = scene
         .targets
@@ -542,17 +515,12 @@ fn field_plans_stopped_by_the_limit_are_counted() {
     );
     assert!(output.status.success());
     let out = scratch("field-hard-out");
-    let output = rhtp()
-        .arg("field")
-        .arg(&path)
-        .args(["--samples", "1", "--time-limit", "0.3", "--json", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeded(
+        rhtp()
+            .arg("field")
+            .arg(&path)
+            .args(["--samples", "1", "--time-limit", "0.3", "--json", "--out"])
+            .arg(&out),
     );
     let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let rhtp = &summary["rhtp"];
