@@ -431,7 +431,7 @@ fn field_prints_json_and_writes_csv() {
         let cycle_scene = rhtp::Scene::from_file(&view).unwrap();
         assert!(cycle_scene.camera.is_none());
         centres.extend(cycle_scene.targets.iter().map(|t| (t.center.x, t.center.y)));
-        let plan = succeeded(rhtp().arg("plan").arg(&view).arg("--json"));
+        succeeded(rhtp().arg("plan").arg(&view).arg("--json"));
     }
     let mut field_centres: Vec<_> = scene
         .targets
