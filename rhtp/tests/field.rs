@@ -1,6 +1,8 @@
 //! Fields: generated rows, the `[camera]` table and its errors, the cycles
 //! and the rule for a TROI cut by the edge of the view, whole-field runs.
 
+mod common;
+use common::{assert_names, error_of};
 use std::path::Path;
 
 use rhtp::field::{cycles, generate_field, run, summarise, FieldPattern, FieldRun, FieldSpec};
@@ -142,24 +144,6 @@ offset = [1.0, 0.0]
 center = [1.0, 0.5]
 radius = 0.2
 "#;
-
-fn error_of(text: &str) -> String {
-    match Scene::from_toml(text, Path::new("bad.rhtp")) {
-        Ok(_) => panic!("the scene was accepted:\n{text}"),
-        Err(error) => error.to_string(),
-    }
-}
-
-fn assert_names(message: &str, parts: &[&str]) {
-    assert!(
-        message.starts_with("bad.rhtp: "),
-        "no file name in: {message}"
-    );
-    assert!(!message.contains('\n'), "more than one line: {message}");
-    for part in parts {
-        assert!(message.contains(part), "{part:?} missing from: {message}");
-    }
-}
 
 #[test]
 fn the_camera_table_has_documented_defaults() {

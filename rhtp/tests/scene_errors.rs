@@ -1,6 +1,8 @@
 //! One test per kind of bad scene: each error names the file, the field and
 //! the value.
 
+mod common;
+use common::{assert_names, error_of};
 use std::path::Path;
 
 use rhtp::scene::Scene;
@@ -23,23 +25,6 @@ resolution = 0.02
 center = [0.31, 0.42]
 radius = 0.20
 "#;
-
-fn error_of(text: &str) -> String {
-    match Scene::from_toml(text, Path::new("bad.rhtp")) {
-        Ok(_) => panic!("the scene was accepted:\n{text}"),
-        Err(error) => error.to_string(),
-    }
-}
-
-fn assert_names(message: &str, parts: &[&str]) {
-    assert!(
-        message.starts_with("bad.rhtp"),
-        "no file name in: {message}"
-    );
-    for part in parts {
-        assert!(message.contains(part), "{part:?} missing from: {message}");
-    }
-}
 
 #[test]
 fn the_good_scene_is_accepted() {
