@@ -24,6 +24,16 @@
 //! - cost: `fixed + chosen costs + remaining cheapest costs + gamma * sum of
 //!   each route node's cheapest incident edge` (each node after the first is
 //!   entered by a distinct edge of any route with two or more nodes);
+//! - travel through a node: a route `first, u_1, ..., u_k, last` that
+//!   visits `v = u_i` travels at least the shortest walk from `first` to `v`
+//!   through at most `i - 1` optional nodes plus the shortest from `v` to
+//!   `last` through at most `k - i` ([`HopBounds`]; no triangle inequality
+//!   is assumed, so a region that "teleports" is accounted for). At the
+//!   start of each level `k` every optional node whose bound, minimised
+//!   over `i`, leaves no route below the threshold is dropped, and the level
+//!   is skipped altogether when some unmet target has no node left; within
+//!   the level the largest bound of the chosen nodes is part of the cost
+//!   test (a path or a depot tour with no required node inside);
 //! - coverage: a probability target whose accumulated (normalised, capped,
 //!   log-space) coverage plus the best `r` coefficients of the nodes neither
 //!   chosen nor forbidden stays below 1 (the normalised demand), with `r`
@@ -139,6 +149,110 @@ impl EnteringEdges {
     }
 }
 
+/// Hop-limited shortest walks from a route's first node and to its last
+/// (a path's start and end, a tour's depot twice), for the travel bound of
+/// the module docs: `from_first[h][v]` is the shortest walk from the first
+/// node to `v` whose inner nodes are at most `h` optional nodes, and
+/// `to_last[h][v]` the same towards the last node (the same rows when the
+/// two are one node). Rows are added as the levels deepen.
+struct HopBounds {
+    first: usize,
+    last: usize,
+    from_first: Vec<Vec<f64>>,
+    to_last: Vec<Vec<f64>>,
+}
+
+impl HopBounds {
+    fn new(instance: &Instance, first: usize, last: usize) -> Self {
+        let row = |from: usize| -> Vec<f64> {
+            (0..instance.node_count())
+                .map(|node| instance.distance(from, node))
+                .collect()
+        };
+        HopBounds {
+            first,
+            last,
+            from_first: vec![row(first)],
+            to_last: if first == last {
+                Vec::new()
+            } else {
+                vec![row(last)]
+            },
+        }
+    }
+
+    /// The rows towards the last node.
+    fn to_last(&self) -> &[Vec<f64>] {
+        if self.first == self.last {
+            &self.from_first
+        } else {
+            &self.to_last
+        }
+    }
+
+    /// One more hop: `next[v] = min(row[v], min_u row[u] + d(u, v))` over
+    /// the optional nodes `u != v`, for both directions. Walks longer than
+    /// `cap` are recorded as infinite: no route of this level or a later
+    /// one (whose allowance is at most `cap`) can use them, and a bound at
+    /// most `cap` is still exact. `spend` is called once per node of a row.
+    fn deepen(
+        &mut self,
+        instance: &Instance,
+        optional: &[usize],
+        cap: f64,
+        mut spend: impl FnMut(),
+    ) {
+        let capped = |value: f64| if value <= cap { value } else { f64::INFINITY };
+        let mut extend = |rows: &mut Vec<Vec<f64>>| {
+            let Some(row) = rows.last() else {
+                return;
+            };
+            // The nodes a walk may pass through, shortest first: the scan
+            // of a node stops at the first one that cannot improve it.
+            let mut vias: Vec<(f64, usize)> = optional
+                .iter()
+                .filter(|&&via| row[via] <= cap)
+                .map(|&via| (row[via], via))
+                .collect();
+            vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut next: Vec<f64> = row.iter().map(|&value| capped(value)).collect();
+            for &node in optional {
+                let mut best = next[node];
+                for &(walk, via) in &vias {
+                    if walk >= best {
+                        break;
+                    }
+                    if via != node {
+                        best = best.min(walk + instance.distance(via, node));
+                    }
+                }
+                next[node] = capped(best);
+                spend();
+            }
+            rows.push(next);
+        };
+        extend(&mut self.from_first);
+        if self.first != self.last {
+            extend(&mut self.to_last);
+        }
+    }
+
+    /// The number of rows built: bounds exist for routes of up to that
+    /// many optional nodes.
+    fn depth(&self) -> usize {
+        self.from_first.len()
+    }
+
+    /// The least travel of a route with `size >= 1` optional nodes that
+    /// visits `node` (needs `depth() >= size`).
+    fn through(&self, node: usize, size: usize) -> f64 {
+        let to_last = self.to_last();
+        (0..size)
+            .map(|before| self.from_first[before][node] + to_last[size - 1 - before][node])
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// Where [`Walker::last_level`] takes the last node of a subset from.
 #[derive(Debug, Clone, Copy)]
 enum LastNodes {
@@ -150,7 +264,11 @@ enum LastNodes {
 
 struct Walker<'a> {
     instance: &'a Instance,
+    /// The optional nodes of the current level (cheapest first): those of
+    /// `all_optional` that the level's travel bound keeps.
     optional: Vec<usize>,
+    /// Every optional node, cheapest first.
+    all_optional: Vec<usize>,
     /// Per node: `(target, normalised coefficient)` of its probability
     /// targets, and the exactly-one targets it belongs to.
     terms: Vec<Vec<(usize, f64)>>,
@@ -162,6 +280,15 @@ struct Walker<'a> {
     /// probability target (with the coefficient), the members of an
     /// exactly-one target (coefficient 1).
     ranked: Vec<Vec<(usize, f64)>>,
+    /// `ranked` over every optional node (`ranked` keeps, per level, the
+    /// nodes of `optional`).
+    all_ranked: Vec<Vec<(usize, f64)>>,
+    /// The hop-limited walks from and to the route's ends, when they bound
+    /// the travel (a path or depot tour with no required inner node).
+    hops: Option<HopBounds>,
+    /// Per node: the least travel of a route of the current level through
+    /// it ([`HopBounds::through`]; 0 without `hops`).
+    through: Vec<f64>,
     /// Nodes a branch of the cover branching excludes from its subtree
     /// (see [`Walker::walk`]).
     forbidden: Vec<bool>,
@@ -237,6 +364,56 @@ impl Walker<'_> {
             stopped: self.stop.reached(),
             bound,
         }
+    }
+
+    /// Prepares level `size` (subsets of `size` optional nodes): with
+    /// [`HopBounds`], the travel bound of every optional node through a
+    /// route of that level, and the nodes whose bound leaves some route
+    /// below the threshold (`optional`, `ranked`). Returns false when no
+    /// route of the level can beat the threshold: an unmet target (or
+    /// exactly-one target) none of whose nodes is kept.
+    fn prepare_level(&mut self, size: usize) -> bool {
+        let Some(mut hops) = self.hops.take() else {
+            return true;
+        };
+        let all_optional = std::mem::take(&mut self.all_optional);
+        let allowance = self.travel_allowance(0.0, size);
+        while size > 0 && hops.depth() < size && !self.out_of_work() {
+            hops.deepen(self.instance, &all_optional, allowance, || self.spend());
+        }
+        let possible = if size == 0 || hops.depth() < size {
+            // Level 0 travels the ends' own edge; an unfinished deepening
+            // (out of work) leaves the level unbounded, and the walk stops.
+            self.through.fill(0.0);
+            true
+        } else {
+            for &node in &all_optional {
+                self.through[node] = hops.through(node, size);
+            }
+            (0..self.best_sums.len()).all(|target| {
+                let unmet = if self.best_sums[target].is_empty() {
+                    self.members[target] == 0
+                } else {
+                    self.coverage[target] < NEEDED_COVERAGE
+                };
+                !unmet
+                    || self.all_ranked[target]
+                        .iter()
+                        .any(|&(node, _)| self.through[node] <= allowance)
+            })
+        };
+        let through = &self.through;
+        let kept = |node: usize| through[node] <= allowance;
+        self.optional.clear();
+        self.optional
+            .extend(all_optional.iter().copied().filter(|&node| kept(node)));
+        for (ranked, all) in self.ranked.iter_mut().zip(&self.all_ranked) {
+            ranked.clear();
+            ranked.extend(all.iter().copied().filter(|&(node, _)| kept(node)));
+        }
+        self.all_optional = all_optional;
+        self.hops = Some(hops);
+        possible
     }
 
     /// Whether `remaining` more nodes could still cover every probability
@@ -332,10 +509,18 @@ impl Walker<'_> {
             .any(|&node| self.instance.distance(end, node) <= allowance)
     }
 
+    /// The largest travel bound of the chosen nodes (see `through`).
+    fn chosen_through(&self) -> f64 {
+        self.chosen
+            .iter()
+            .map(|&node| self.through[node])
+            .fold(0.0, f64::max)
+    }
+
     fn lower_bound(&self, chosen_cost: f64, chosen_edges: f64, remaining: usize) -> f64 {
         let nodes = self.required_count + self.chosen.len() + remaining;
         let travel = if nodes >= 2 {
-            self.required_bound + chosen_edges
+            (self.required_bound + chosen_edges).max(self.chosen_through())
         } else {
             0.0
         };
@@ -486,6 +671,7 @@ impl Walker<'_> {
             LastNodes::Ranked { count, .. } => count,
         };
         let entering = self.entering_edges();
+        let chosen_through = self.chosen_through();
         // The ends no chosen node is near: the last node must be.
         let allowance = self.travel_allowance(chosen_cost, 1);
         let far_ends: Vec<usize> = self
@@ -508,7 +694,9 @@ impl Walker<'_> {
             }
             let cost = self.instance.nodes()[node].cost;
             let travel = if nodes >= 2 {
-                self.required_bound + chosen_edges + self.cheapest_edge[node]
+                (self.required_bound + chosen_edges + self.cheapest_edge[node])
+                    .max(chosen_through)
+                    .max(self.through[node])
             } else {
                 0.0
             };
@@ -910,13 +1098,26 @@ pub fn enumerate_routes_until(
             members[target] += 1;
         }
     }
+    let hops = match instance.route() {
+        RouteKind::Path { start, end } if !ends.is_empty() => {
+            Some(HopBounds::new(instance, start, end))
+        }
+        RouteKind::DepotTour { depot } if !ends.is_empty() => {
+            Some(HopBounds::new(instance, depot, depot))
+        }
+        _ => None,
+    };
     let mut walker = Walker {
         instance,
+        all_optional: optional.clone(),
         optional,
         terms,
         clusters,
         best_sums,
+        all_ranked: ranked.clone(),
         ranked,
+        hops,
+        through: vec![0.0; count],
         forbidden: vec![false; count],
         ends,
         coverage: vec![0.0; instance.targets().len()],
@@ -947,7 +1148,7 @@ pub fn enumerate_routes_until(
     }
     let mut size = 0;
     while let Some(limit) = max_size(fixed_cost, &walker.cheapest_costs, walker.threshold) {
-        if size > limit || size > walker.optional.len() {
+        if size > limit || size > walker.all_optional.len() {
             break;
         }
         if walker.required_count + size > MAX_ENUMERATED_ROUTE_NODES {
@@ -956,7 +1157,9 @@ pub fn enumerate_routes_until(
         if walker.stop.check().is_some() {
             return Some(walker.result(Some(size)));
         }
-        walker.walk(0, size, 0.0, 0.0);
+        if walker.prepare_level(size) {
+            walker.walk(0, size, 0.0, 0.0);
+        }
         if walker.out_of_work() {
             return Some(walker.result(Some(size)));
         }
