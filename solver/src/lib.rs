@@ -95,5 +95,5 @@ pub use error::{ModelError, ReadError, RouteError, SolveError};
 pub use model::Instance;
 pub use search::{solve, solve_with_relaxation};
 pub use settings::Settings;
-pub use solution::{BackendSwitch, Solution, Stats, Status};
+pub use solution::{BackendSwitch, Solution, Stats, Status, Timings};
 pub use solver::Solver;

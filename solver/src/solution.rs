@@ -91,6 +91,47 @@ pub struct Stats {
     /// Per-plugin counters (separators, then heuristics), by name.
     #[serde(default)]
     pub plugins: Vec<crate::plugin::PluginStats>,
+    /// Where the wall time went, by part of the search.
+    #[serde(default)]
+    pub timings: Timings,
+}
+
+/// Where a search spent its wall time, in seconds, by part. The parts do
+/// not add up to [`Stats::time_seconds`]: the rest is the tree's own
+/// bookkeeping, branching decisions and the log.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Timings {
+    /// Building the formulation (columns, rows, candidate edges).
+    pub formulation: f64,
+    /// Relaxation solves: at the nodes and in strong-branching probes.
+    pub relaxation: f64,
+    /// The separators (the sum of their [`Stats::plugins`] times).
+    pub separation: f64,
+    /// The primal heuristics (the sum of their [`Stats::plugins`] times).
+    pub heuristics: f64,
+    /// The cardinality-bounded enumeration, every run of it.
+    pub enumeration: f64,
+}
+
+impl Timings {
+    /// The parts by name (in the order of the fields), for tables and logs.
+    pub fn parts(&self) -> [(&'static str, f64); 5] {
+        [
+            ("formulation", self.formulation),
+            ("relaxation", self.relaxation),
+            ("separation", self.separation),
+            ("heuristics", self.heuristics),
+            ("enumeration", self.enumeration),
+        ]
+    }
+
+    /// The part that took the most time, if any took any.
+    pub fn largest(&self) -> Option<(&'static str, f64)> {
+        self.parts()
+            .into_iter()
+            .filter(|&(_, seconds)| seconds > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
 }
 
 /// A switch of the relaxation backend during a search.

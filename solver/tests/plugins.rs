@@ -311,3 +311,57 @@ fn what_cannot_be_honoured_is_an_error() {
         other => panic!("expected UnknownPlugin, got {other:?}"),
     }
 }
+
+/// The time by part adds up from the pieces it names: separation and
+/// heuristics are the sums of their plugins' times, a search that solved
+/// relaxations spent time in them, an enumeration that ran spent time in
+/// it, and no part exceeds the wall time.
+#[test]
+fn time_by_part_accounts_for_the_search() {
+    let within_wall = |solution: &covertour::Solution| {
+        let timings = &solution.stats.timings;
+        for (name, seconds) in timings.parts() {
+            assert!(
+                (0.0..=solution.stats.time_seconds + 1e-9).contains(&seconds),
+                "{name}: {seconds} s of {} s",
+                solution.stats.time_seconds
+            );
+        }
+    };
+    let searched = solve(&branching_instance(), &searching()).unwrap();
+    let timings = &searched.stats.timings;
+    assert!(searched.stats.lp_solves > 0);
+    assert!(timings.relaxation > 0.0, "{timings:?}");
+    assert!(timings.formulation > 0.0, "{timings:?}");
+    assert_eq!(timings.enumeration, 0.0, "the enumeration was off");
+    let plugin_time = |names: &[&str]| -> f64 {
+        searched
+            .stats
+            .plugins
+            .iter()
+            .filter(|plugin| names.contains(&plugin.name.as_str()))
+            .map(|plugin| plugin.time_seconds)
+            .sum()
+    };
+    let heuristics = plugin_time(&["greedy-cover", "relaxation-rounding"]);
+    let all = plugin_time(
+        &searched
+            .stats
+            .plugins
+            .iter()
+            .map(|plugin| plugin.name.as_str())
+            .collect::<Vec<_>>(),
+    );
+    assert!((timings.heuristics - heuristics).abs() <= 1e-12);
+    assert!((timings.separation - (all - heuristics)).abs() <= 1e-12);
+    within_wall(&searched);
+    assert!(timings.largest().is_some());
+
+    let rhtp_like = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../instances/reference/rhtp/rhtp-like-30-300.json");
+    let instance = covertour::io::read_instance_file(&rhtp_like).unwrap();
+    let enumerated = solve(&instance, &Settings::default()).unwrap();
+    assert!(enumerated.stats.enumerated_subsets > 0);
+    assert!(enumerated.stats.timings.enumeration > 0.0);
+    within_wall(&enumerated);
+}

@@ -72,6 +72,7 @@ impl Search<'_> {
         let integral_objective = tools.formulation.integral_objective;
         let upper = self.upper();
         let mut probes = 0u64;
+        let mut probe_seconds = 0.0;
         // A limit reached during strong branching makes the remaining
         // probes unknown (skipped by the rule); the node still branches, and
         // the search stops before the next node.
@@ -84,7 +85,10 @@ impl Search<'_> {
                 return ProbeResult::Unknown;
             }
             probes += 1;
-            match backend.probe(model, column, value) {
+            let started = std::time::Instant::now();
+            let outcome = backend.probe(model, column, value);
+            probe_seconds += started.elapsed().as_secs_f64();
+            match outcome {
                 RelaxationOutcome::Optimal { bound, .. } => {
                     if bound_reaches(bound, upper, integral_objective) {
                         ProbeResult::Infeasible
@@ -110,6 +114,7 @@ impl Search<'_> {
         };
         let decision = tools.rule.choose(&mut context);
         self.stats.lp_solves += probes;
+        self.stats.timings.relaxation += probe_seconds;
         if let Some(status) = stopped_by.or(stop.reached()) {
             self.limit_hit = Some(status);
         }

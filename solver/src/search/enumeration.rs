@@ -86,15 +86,18 @@ impl Search<'_> {
             return EnumerationEnd::NotApplicable;
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs();
-        let Some(found) = crate::enumerate::enumerate_routes_until(
+        let started = std::time::Instant::now();
+        let found = crate::enumerate::enumerate_routes_until(
             self.instance,
             upper,
             tolerance,
             budget,
             self.stop.clone(),
-        ) else {
+        );
+        let Some(found) = found else {
             return EnumerationEnd::NotApplicable;
         };
+        self.stats.timings.enumeration += started.elapsed().as_secs_f64();
         self.stats.enumerated_subsets += found.subsets;
         if let Some((route, _)) = found.improved {
             self.offer(route, "enumeration");

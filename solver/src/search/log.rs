@@ -13,7 +13,7 @@ use super::Search;
 use crate::model::RouteKind;
 use crate::plugin::{Event, Progress};
 use crate::settings::Verbosity;
-use crate::solution::{relative_gap, Solution};
+use crate::solution::{relative_gap, Solution, Stats};
 
 /// Table lines between two repetitions of the column titles.
 const HEADER_EVERY: u64 = 25;
@@ -232,6 +232,7 @@ impl Search<'_> {
                 stats.backend_switches.len()
             );
         }
+        log_timings(stats);
         eprintln!(
             "{:<22} {:>8} {:>10} {:>8} {:>10}",
             "plugin", "calls", "found", "cutoffs", "time (s)"
@@ -243,4 +244,25 @@ impl Search<'_> {
             );
         }
     }
+}
+
+/// The summary's line of where the time went: every part that took any, in
+/// seconds and as a share of the wall time, the largest named first.
+fn log_timings(stats: &Stats) {
+    let mut parts: Vec<(&str, f64)> = stats
+        .timings
+        .parts()
+        .into_iter()
+        .filter(|&(_, seconds)| seconds > 0.0)
+        .collect();
+    if parts.is_empty() {
+        return;
+    }
+    parts.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let total = stats.time_seconds.max(f64::MIN_POSITIVE);
+    let shown: Vec<String> = parts
+        .iter()
+        .map(|&(name, seconds)| format!("{name} {seconds:.3} s ({:.0} %)", 100.0 * seconds / total))
+        .collect();
+    eprintln!("time by part   {}", shown.join(", "));
 }

@@ -335,6 +335,18 @@ impl<'a> Search<'a> {
         let instance = self.instance;
         self.stats.time_seconds = self.elapsed();
         self.stats.primal_integral = self.primal_integral();
+        self.stats.timings.separation = self
+            .plugins
+            .separators
+            .iter()
+            .map(|entry| entry.stats.time_seconds)
+            .sum();
+        self.stats.timings.heuristics = self
+            .plugins
+            .heuristics
+            .iter()
+            .map(|entry| entry.stats.time_seconds)
+            .sum();
         self.stats.plugins = self
             .plugins
             .separators

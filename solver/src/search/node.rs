@@ -203,7 +203,10 @@ impl Search<'_> {
             return Err(NodeOutcome::Stopped(reached));
         }
         self.stats.lp_solves += 1;
-        match tools.backend.solve(tools.model) {
+        let started = std::time::Instant::now();
+        let outcome = tools.backend.solve(tools.model);
+        self.stats.timings.relaxation += started.elapsed().as_secs_f64();
+        match outcome {
             RelaxationOutcome::Optimal {
                 bound,
                 values,

@@ -120,7 +120,9 @@ impl Search<'_> {
             self.limit_hit = Some(Status::MemoryLimit);
             return (Status::MemoryLimit, f64::NEG_INFINITY);
         }
+        let started = std::time::Instant::now();
         let formulation = Formulation::new(self.instance);
+        self.stats.timings.formulation += started.elapsed().as_secs_f64();
         self.log_info(|| {
             format!(
                 "formulation: {} columns, {} rows",
