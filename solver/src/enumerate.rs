@@ -575,7 +575,10 @@ impl Walker<'_> {
             self.branch_on(target, count, size, chosen_cost, chosen_edges);
             return;
         }
-        let last_start = self.optional.len() - remaining;
+        // The level's travel bound may leave fewer nodes than are missing.
+        let Some(last_start) = self.optional.len().checked_sub(remaining) else {
+            return;
+        };
         for position in next..=last_start {
             let node = self.optional[position];
             if self.forbidden[node]
