@@ -34,6 +34,10 @@
 //!   is skipped altogether when some unmet target has no node left; within
 //!   the level the largest bound of the chosen nodes is part of the cost
 //!   test (a path or a depot tour with no required node inside);
+//! - packing: every feasible completion holds a candidate of each unmet
+//!   target (and end), so unmet targets whose available candidates are
+//!   pairwise disjoint need a node each; more of them than nodes still to
+//!   choose (packed greedily, fewest candidates first) prune the subtree;
 //! - coverage: a probability target whose accumulated (normalised, capped,
 //!   log-space) coverage plus the best `r` coefficients of the nodes neither
 //!   chosen nor forbidden stays below 1 (the normalised demand), with `r`
@@ -322,6 +326,13 @@ struct Walker<'a> {
     leaf_feasible: Option<bool>,
     /// Scratch: targets the chosen nodes leave short (see `last_level`).
     short: Vec<bool>,
+    /// Scratch: the unmet targets of a walk step with their candidate
+    /// counts ([`Walker::unmet_targets`]).
+    unmet_buffer: Vec<(usize, usize)>,
+    /// Per node: the stamp of the last packing that marked it as a
+    /// candidate ([`Walker::packing_exceeds`]); `stamp` is the current one.
+    marks: Vec<u32>,
+    stamp: u32,
     /// Scratch buffers of `close_route`.
     inner_buffer: Vec<usize>,
     sequence_buffer: Vec<usize>,
@@ -450,16 +461,17 @@ impl Walker<'_> {
         true
     }
 
-    /// The target to branch on, for a subset that still needs `remaining`
-    /// nodes: the unmet target whose candidates are fewest, with the number
-    /// of its ranked nodes that are candidates. A candidate of a probability
-    /// target short of `deficit` has a coefficient of at least
+    /// The unmet targets (and ends) of a subset that still needs
+    /// `remaining` nodes, each with the number of its ranked nodes that are
+    /// candidates, into `unmet` (cleared first). A candidate of a
+    /// probability target short of `deficit` has a coefficient of at least
     /// `deficit / remaining` (less the pruning slack): `remaining` nodes
     /// that all fall below it cannot make the deficit up, so every feasible
     /// completion holds a candidate. Every member of an empty exactly-one
-    /// target is a candidate. `None` when every target is met.
-    fn branching_target(&self, remaining: usize, chosen_cost: f64) -> Option<(usize, usize)> {
-        let mut best: Option<(usize, usize)> = None;
+    /// target is a candidate, and every node within the travel allowance of
+    /// an end no chosen node is near.
+    fn unmet_targets(&self, remaining: usize, chosen_cost: f64, unmet: &mut Vec<(usize, usize)>) {
+        unmet.clear();
         let allowance = self.travel_allowance(chosen_cost, remaining);
         for target in 0..self.ranked.len() {
             let count = if target >= self.best_sums.len() {
@@ -482,11 +494,67 @@ impl Walker<'_> {
                 let least = (deficit - PRUNING_SLACK) / remaining as f64;
                 self.ranked[target].partition_point(|&(_, coefficient)| coefficient >= least)
             };
+            unmet.push((target, count));
+        }
+    }
+
+    /// The target to branch on among `unmet` ([`Walker::unmet_targets`]):
+    /// the first with the fewest candidates. `None` when every target is
+    /// met.
+    fn branching_target(unmet: &[(usize, usize)]) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize)> = None;
+        for &(target, count) in unmet {
             if best.is_none_or(|(_, fewest)| count < fewest) {
                 best = Some((target, count));
             }
         }
         best
+    }
+
+    /// Whether the unmet targets need more than `remaining` nodes: every
+    /// feasible completion holds a candidate of each of them
+    /// ([`Walker::unmet_targets`]), so targets whose available candidates
+    /// (neither chosen nor forbidden) are pairwise disjoint need one node
+    /// each, and a target with none cannot be met. The packing is greedy,
+    /// fewest candidates first (sorts `unmet`).
+    fn packing_exceeds(&mut self, unmet: &mut [(usize, usize)], remaining: usize) -> bool {
+        unmet.sort_by_key(|&(target, count)| (count, target));
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.marks.fill(0);
+            self.stamp = 1;
+        }
+        let mut packed = 0;
+        for &(target, count) in unmet.iter() {
+            let mut available = 0;
+            let mut overlaps = false;
+            for &(node, _) in &self.ranked[target][..count] {
+                if self.selected[node] || self.forbidden[node] {
+                    continue;
+                }
+                available += 1;
+                if self.marks[node] == self.stamp {
+                    overlaps = true;
+                    break;
+                }
+            }
+            if available == 0 {
+                return true;
+            }
+            if overlaps {
+                continue;
+            }
+            for &(node, _) in &self.ranked[target][..count] {
+                if !self.selected[node] && !self.forbidden[node] {
+                    self.marks[node] = self.stamp;
+                }
+            }
+            packed += 1;
+            if packed > remaining {
+                return true;
+            }
+        }
+        false
     }
 
     /// The most a better route can travel with the chosen nodes and
@@ -560,7 +628,14 @@ impl Walker<'_> {
             self.close_route();
             return;
         }
-        let branching = self.branching_target(remaining, chosen_cost);
+        let mut unmet = std::mem::take(&mut self.unmet_buffer);
+        self.unmet_targets(remaining, chosen_cost, &mut unmet);
+        let branching = Self::branching_target(&unmet);
+        let exceeds = remaining >= 2 && self.packing_exceeds(&mut unmet, remaining);
+        self.unmet_buffer = unmet;
+        if exceeds {
+            return;
+        }
         if remaining == 1 {
             // The last node: one of the branching target's candidates if a
             // target is unmet, else any allowed node from `next` on.
@@ -1142,6 +1217,9 @@ pub fn enumerate_routes_until(
         stop: stop.with_interval(STOP_CHECK_WORK),
         leaf_feasible: None,
         short: Vec::new(),
+        unmet_buffer: Vec::new(),
+        marks: vec![0; count],
+        stamp: 0,
         inner_buffer: Vec::new(),
         sequence_buffer: Vec::new(),
         used_buffer: Vec::new(),
