@@ -70,9 +70,15 @@ use crate::solution::Status;
 /// nanoseconds).
 pub const STOP_CHECK_WORK: u32 = 1024;
 
-/// Largest number of nodes on an enumerated route (required nodes plus the
-/// optional ones).
+/// Default largest number of nodes on an enumerated route (required nodes
+/// plus the optional ones; [`Settings::enumeration_route_nodes`](crate::Settings::enumeration_route_nodes)).
+/// Above it a generalized TSP of eleven or more clusters would be handed to
+/// the enumeration, which the branch-and-cut solves faster.
 pub const MAX_ENUMERATED_ROUTE_NODES: usize = 10;
+
+/// The most route nodes the enumeration accepts at all: it closes each
+/// subset by enumerating its orders, up to `(n - 2)!` of them.
+pub const ROUTE_NODES_CEILING: usize = 20;
 
 /// Slack of the coverage pruning tests on top of [`COVERAGE_TOLERANCE`]
 /// (both relative to the demand: coverage coefficients are normalised), so
@@ -1023,9 +1029,8 @@ pub fn enumerate_routes(
     enumerate_routes_until(instance, incumbent, tolerance, budget, StopCheck::never())
 }
 
-/// [`enumerate_routes`] that also stops when a limit of `stop` is reached
-/// (looked at every [`STOP_CHECK_WORK`] units of work and at each level);
-/// [`Enumeration::stopped`] then names it, and the result is no proof.
+/// [`enumerate_routes_within`] with the default largest route,
+/// [`MAX_ENUMERATED_ROUTE_NODES`] nodes.
 pub fn enumerate_routes_until(
     instance: &Instance,
     incumbent: f64,
@@ -1033,6 +1038,31 @@ pub fn enumerate_routes_until(
     budget: u64,
     stop: StopCheck,
 ) -> Option<Enumeration> {
+    enumerate_routes_within(
+        instance,
+        incumbent,
+        tolerance,
+        budget,
+        MAX_ENUMERATED_ROUTE_NODES,
+        stop,
+    )
+}
+
+/// [`enumerate_routes`] that also stops when a limit of `stop` is reached
+/// (looked at every [`STOP_CHECK_WORK`] units of work and at each level;
+/// [`Enumeration::stopped`] then names it, and the result is no proof), on
+/// routes of at most `max_route_nodes` nodes (clamped to
+/// [`ROUTE_NODES_CEILING`]): `None` when a better route may have more, and
+/// a result without proof when a level would exceed it.
+pub fn enumerate_routes_within(
+    instance: &Instance,
+    incumbent: f64,
+    tolerance: f64,
+    budget: u64,
+    max_route_nodes: usize,
+    stop: StopCheck,
+) -> Option<Enumeration> {
+    let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
         return None;
     }
@@ -1074,7 +1104,7 @@ pub fn enumerate_routes_until(
             bound: cutoff,
         });
     };
-    if required.len() + first_limit > MAX_ENUMERATED_ROUTE_NODES {
+    if required.len() + first_limit > max_route_nodes {
         return None;
     }
 
@@ -1232,7 +1262,7 @@ pub fn enumerate_routes_until(
         if size > limit || size > walker.all_optional.len() {
             break;
         }
-        if walker.required_count + size > MAX_ENUMERATED_ROUTE_NODES {
+        if walker.required_count + size > max_route_nodes {
             return Some(walker.result(Some(size)));
         }
         if walker.stop.check().is_some() {
@@ -1290,5 +1320,63 @@ mod tests {
         }
         assert!(proofs > 300, "only {proofs} proofs");
         assert!(improvements > 300, "only {improvements} improvements");
+    }
+
+    /// A route-node limit is honoured: no route found has more nodes, a
+    /// proof under the limit is the reference optimum, and the limit
+    /// actually withholds proofs that the default gives (not vacuous).
+    #[test]
+    fn the_route_node_limit_is_honoured() {
+        let mut withheld = 0;
+        for seed in 0..600u64 {
+            let instance = random_instance(3 + (seed % 6) as usize, (seed % 3) as u8, seed);
+            let reference = solve_exact(&instance, &ExactLimits::default()).unwrap();
+            let Some(optimum) = reference.objective else {
+                continue;
+            };
+            let incumbent = optimum + 5.0;
+            let limit = 3;
+            let limited = enumerate_routes_within(
+                &instance,
+                incumbent,
+                1e-9,
+                5_000_000,
+                limit,
+                StopCheck::never(),
+            );
+            let full = enumerate_routes(&instance, incumbent, 1e-9, 5_000_000);
+            if let Some(found) = &limited {
+                if let Some((route, _)) = &found.improved {
+                    assert!(route.len() <= limit, "seed {seed}: {route:?}");
+                }
+                if found.proven {
+                    let best = found.improved.as_ref().map_or(incumbent, |entry| entry.1);
+                    assert!((best - optimum).abs() <= 1e-6, "seed {seed}");
+                }
+            }
+            let limited_proof = limited.is_some_and(|found| found.proven);
+            if full.is_some_and(|found| found.proven) && !limited_proof {
+                withheld += 1;
+            }
+        }
+        assert!(withheld > 20, "the limit withheld only {withheld} proofs");
+    }
+
+    /// The setting is validated against [`ROUTE_NODES_CEILING`].
+    #[test]
+    fn route_node_settings_are_validated() {
+        use crate::Settings;
+        for nodes in [1, MAX_ENUMERATED_ROUTE_NODES, ROUTE_NODES_CEILING] {
+            assert!(Settings::default()
+                .with_enumeration_route_nodes(nodes)
+                .validate()
+                .is_ok());
+        }
+        for nodes in [0, ROUTE_NODES_CEILING + 1] {
+            assert!(Settings::default()
+                .with_enumeration_route_nodes(nodes)
+                .validate()
+                .is_err());
+        }
     }
 }

@@ -178,6 +178,15 @@ pub struct Settings {
     /// `docs/design.md`). Default: 15,000,000 (about a second).
     #[serde(default = "default_enumeration_budget")]
     pub enumeration_budget: u64,
+    /// The enumeration runs only when a better route has at most this many
+    /// nodes (required and optional), 1 to
+    /// [`crate::enumerate::ROUTE_NODES_CEILING`]. Raise it for coverage
+    /// instances whose good routes stop often (the exported RHTP rows need
+    /// 5 to 9 stops); a generalized TSP of more clusters than this is left
+    /// to the branch-and-cut. Default:
+    /// [`crate::enumerate::MAX_ENUMERATED_ROUTE_NODES`] (10).
+    #[serde(default = "default_enumeration_route_nodes")]
+    pub enumeration_route_nodes: usize,
     /// A flag that stops the search when raised. Default: none.
     #[serde(skip)]
     pub interrupt: Option<Interrupt>,
@@ -233,6 +242,10 @@ fn default_enumeration_budget() -> u64 {
     15_000_000
 }
 
+fn default_enumeration_route_nodes() -> usize {
+    crate::enumerate::MAX_ENUMERATED_ROUTE_NODES
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Settings {
@@ -255,6 +268,7 @@ impl Default for Settings {
             heuristic_frequency: 10,
             verbosity: Verbosity::Quiet,
             enumeration_budget: default_enumeration_budget(),
+            enumeration_route_nodes: default_enumeration_route_nodes(),
             interrupt: None,
             memory_limit: None,
             unreliable_fallback: default_unreliable_fallback(),
@@ -383,6 +397,12 @@ impl Settings {
         self
     }
 
+    /// Sets [`Settings::enumeration_route_nodes`].
+    pub fn with_enumeration_route_nodes(mut self, nodes: usize) -> Self {
+        self.enumeration_route_nodes = nodes;
+        self
+    }
+
     /// Sets [`Settings::verbosity`].
     pub fn with_verbosity(mut self, verbosity: Verbosity) -> Self {
         self.verbosity = verbosity;
@@ -406,6 +426,13 @@ impl Settings {
                 name: "max_cuts_per_round",
                 value: 0.0,
                 expected: "at least 1",
+            });
+        }
+        if !(1..=crate::enumerate::ROUTE_NODES_CEILING).contains(&self.enumeration_route_nodes) {
+            return Err(SettingsError::OutOfRange {
+                name: "enumeration_route_nodes",
+                value: self.enumeration_route_nodes as f64,
+                expected: "1 to 20",
             });
         }
         if self.heuristic_frequency == 0 {

@@ -207,6 +207,11 @@ struct SolveOptions {
     /// search step or route costed; default: the solver's, about a second).
     #[arg(long, value_name = "UNITS", conflicts_with = "no_enumeration")]
     enumeration_budget: Option<u64>,
+    /// The enumeration runs only when a better route has at most this many
+    /// nodes, 1 to 20 (default 10; raise it for coverage instances that stop
+    /// often, such as exported RHTP rows).
+    #[arg(long, value_name = "NODES", conflicts_with = "no_enumeration")]
+    enumeration_route_nodes: Option<usize>,
     /// Switch to the next relaxation backend after this many unreliable
     /// answers in a row (0: never switch).
     #[arg(long, value_name = "ANSWERS", default_value_t = 3)]
@@ -229,6 +234,9 @@ impl SolveOptions {
             .with_unreliable_fallback(self.unreliable_fallback);
         if let Some(budget) = self.enumeration_budget {
             settings = settings.with_enumeration_budget(budget);
+        }
+        if let Some(nodes) = self.enumeration_route_nodes {
+            settings = settings.with_enumeration_route_nodes(nodes);
         }
         self.limits.apply(settings)
     }

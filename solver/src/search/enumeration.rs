@@ -87,11 +87,12 @@ impl Search<'_> {
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs();
         let started = std::time::Instant::now();
-        let found = crate::enumerate::enumerate_routes_until(
+        let found = crate::enumerate::enumerate_routes_within(
             self.instance,
             upper,
             tolerance,
             budget,
+            self.settings.enumeration_route_nodes,
             self.stop.clone(),
         );
         let Some(found) = found else {
