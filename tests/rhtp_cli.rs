@@ -209,13 +209,15 @@ fn plan_has_a_documented_default_time_limit() {
 
 #[test]
 fn plan_at_its_time_limit_reports_status_bound_and_gap() {
-    // 200 weeds at 5 cm: 1,640 regions, far from proven in one second.
-    let path = scratch("small-weeds-5cm.rhtp");
-    std::fs::write(
-        &path,
-        small_weeds_text().replace("resolution = 0.01", "resolution = 0.05"),
-    )
-    .unwrap();
+    // A generated 4 m Thomas row of 20 weeds (703 regions at 2 cm): 5 stops
+    // and more, far from proven in one second. (200 weeds in 1 m x 1 m at
+    // 5 cm, used before, is now proven in half a second.)
+    let path = scratch("thomas-row-4m.rhtp");
+    succeeded(
+        rhtp()
+            .args(["generate-field", "--length", "4", "--density", "5"])
+            .args(["--seed", "1", "-o", path.to_str().unwrap()]),
+    );
     let output = succeeded(rhtp().arg("plan").arg(&path).args(["--time-limit", "1"]));
     let text = String::from_utf8(output.stdout).unwrap();
     let line = text
@@ -495,8 +497,10 @@ fn a_bad_camera_is_a_one_line_error_naming_file_and_field() {
 
 /// A hard camera view does not hold up the field: each plan gets the
 /// per-plan solver limit, and what the limit stopped is counted (a 10 m
-/// Thomas row whose densest view holds 18 weeds, which unlimited takes many
-/// minutes).
+/// Thomas row seen through a 4 m camera: views of 4 to 32 weeds that need
+/// five stops and more, far from proven in a second; with the paper's 1 m
+/// view the densest view, 18 weeds, is now proven in a quarter of a
+/// second).
 #[test]
 fn field_plans_stopped_by_the_limit_are_counted() {
     let path = scratch("field-hard.rhtp");
@@ -514,12 +518,19 @@ fn field_plans_stopped_by_the_limit_are_counted() {
         &path,
     );
     assert!(output.status.success());
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("view_length = 1\n"), "{text}");
+    std::fs::write(
+        &path,
+        text.replace("view_length = 1\n", "view_length = 4\n"),
+    )
+    .unwrap();
     let out = scratch("field-hard-out");
     let output = succeeded(
         rhtp()
             .arg("field")
             .arg(&path)
-            .args(["--samples", "1", "--time-limit", "0.3", "--json", "--out"])
+            .args(["--samples", "1", "--time-limit", "1", "--json", "--out"])
             .arg(&out),
     );
     let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
@@ -542,7 +553,10 @@ fn field_plans_stopped_by_the_limit_are_counted() {
         .skip(1)
         .map(|line| line.split(',').nth(3).unwrap())
         .collect();
-    assert_eq!(statuses.len(), 20);
+    assert_eq!(
+        statuses.len() as u64,
+        2 * summary["cycles"].as_u64().unwrap()
+    );
     assert!(
         statuses
             .iter()
