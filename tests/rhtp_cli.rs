@@ -178,13 +178,6 @@ fn the_readme_scene_example_is_a_valid_scene() {
     assert_eq!(scene.targets.len(), 1);
 }
 
-fn small_weeds_text() -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("rhtp/tests/scenes/small-weeds-200.rhtp"),
-    )
-    .unwrap()
-}
-
 #[test]
 fn plan_has_a_documented_default_time_limit() {
     let help = rhtp().args(["plan", "--help"]).output().unwrap();
