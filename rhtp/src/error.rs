@@ -225,23 +225,23 @@ pub enum PlanError {
         /// The budget.
         limit: u64,
     },
-    /// The raster scan found more distinct signatures (candidate regions,
-    /// before slivers are dropped) than fit in
+    /// The raster scan's distinct signatures (candidate regions, before
+    /// slivers are dropped) need more memory than
     /// [`crate::partition::MAX_SIGNATURE_BYTES`].
     #[error(
-        "the partition has more than {limit} candidate regions (distinct signatures of \
-         {targets} targets, {bytes} bytes each, at most {budget} bytes in all) at \
+        "the partition's candidate regions (distinct signatures of {targets} targets) need more \
+         than {budget} bytes ({limit} of them, {bytes} bytes each on average) at \
          planning.resolution = {shown}: use a coarser planning.resolution or fewer targets",
         shown = display_number(*resolution)
     )]
     TooManySignatures {
         /// The memory budget, bytes ([`crate::partition::MAX_SIGNATURE_BYTES`]).
         budget: u64,
-        /// The number of candidate regions allowed for this scene.
+        /// Candidate regions counted when the budget ran out.
         limit: usize,
         /// Targets planned for.
         targets: usize,
-        /// Bytes one candidate region costs.
+        /// Bytes one candidate region cost on average.
         bytes: usize,
         /// The resolution.
         resolution: f64,

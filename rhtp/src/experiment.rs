@@ -34,7 +34,8 @@ use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::shard::Shard;
 use crate::simulate::{
-    sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, Outcome, SimulationSettings,
+    sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, NaiveTables, Outcome,
+    SimulationSettings,
 };
 
 /// Spread of patch centres across the row, metres.
@@ -373,6 +374,7 @@ pub fn prepare(
             *slot = true;
         }
     }
+    let naive_tables = NaiveTables::new();
     scenes
         .par_iter()
         .zip(used)
@@ -387,7 +389,7 @@ pub fn prepare(
                             (RunStatus::of_plan_error(&error, false), error.to_string())
                         })
                 },
-                naive: NaiveCapm::new(&entry.scene),
+                naive: NaiveCapm::with_tables(&entry.scene, &naive_tables),
             })
         })
         .collect()

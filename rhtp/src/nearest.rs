@@ -1,15 +1,19 @@
-//! Exact nearest-point queries between raster point sets, pruned by tiles.
+//! Exact nearest-point queries between raster point sets.
 //!
-//! Points are bucketed into square tiles; a tile pair whose bounding boxes
-//! are farther apart than the best value found so far is skipped. The
-//! answers are exactly those of the brute-force double loop (same
-//! floating-point distances), only faster: the region distances `e_d` and
-//! the layered pose path both use it.
+//! [`weighted_nearest`] (the layered pose path) buckets points into square
+//! tiles; a tile whose bounding box is farther than the best value found so
+//! far is skipped. [`least_cell_distance`] (the region distances `e_d`)
+//! works on whole cells of one raster: a [`CellLines`] lists a set's cells
+//! line by line (rows, and columns), and a pair of lines is looked at only
+//! while the distance between the lines is not more than the best found
+//! so far. The answers are exactly those of the brute-force double loop
+//! (the same floating-point distances, bit for bit), only faster.
 
 use std::collections::HashMap;
 
 use crate::deadline::Deadline;
 use crate::geometry::Point;
+use crate::raster::Raster;
 
 /// Edge of a tile, in raster cells.
 pub const TILE_CELLS: f64 = 16.0;
@@ -95,18 +99,14 @@ impl TiledPoints {
     }
 }
 
-fn box_distance_squared(first: &Tile, second: &Tile) -> f64 {
+fn box_distance(first: &Tile, second: &Tile) -> f64 {
     let dx = (first.low.x - second.high.x)
         .max(second.low.x - first.high.x)
         .max(0.0);
     let dy = (first.low.y - second.high.y)
         .max(second.low.y - first.high.y)
         .max(0.0);
-    dx * dx + dy * dy
-}
-
-fn box_distance(first: &Tile, second: &Tile) -> f64 {
-    box_distance_squared(first, second).sqrt()
+    (dx * dx + dy * dy).sqrt()
 }
 
 /// For every query point (in the order they were given), the least
@@ -157,41 +157,332 @@ pub fn weighted_nearest(
     Some(answers)
 }
 
-/// The least distance between two point sets (infinite if one is empty).
-pub fn least_distance(first: &TiledPoints, second: &TiledPoints) -> f64 {
-    // First pass: the closest pair of tiles gives an upper bound; second
-    // pass: every tile pair whose boxes are not farther apart than it.
-    let mut closest = (f64::INFINITY, 0, 0);
-    for (first_index, first_tile) in first.tiles.iter().enumerate() {
-        for (second_index, second_tile) in second.tiles.iter().enumerate() {
-            let bound = box_distance_squared(first_tile, second_tile);
-            if bound < closest.0 {
-                closest = (bound, first_index, second_index);
+/// One orientation of a [`CellLines`]: the cells grouped by line (row or
+/// column), each line's positions along it (columns or rows) sorted.
+#[derive(Debug, Clone, Default)]
+struct Lines {
+    /// Index of the first line.
+    first: usize,
+    /// `offsets[k]..offsets[k + 1]` are the positions of line `first + k`.
+    offsets: Vec<u32>,
+    /// Positions of the cells, line after line, each line's increasing.
+    positions: Vec<u32>,
+    /// Least and greatest position of each line (`(u32::MAX, 0)` for a
+    /// line without cells).
+    spans: Vec<(u32, u32)>,
+    /// Least and greatest position over every line.
+    span: (u32, u32),
+}
+
+impl Lines {
+    /// Lines of `(line, position)` pairs, any order.
+    fn new(mut cells: Vec<(u32, u32)>) -> Lines {
+        cells.sort_unstable();
+        let Some(&(first, _)) = cells.first() else {
+            return Lines::default();
+        };
+        let last = cells[cells.len() - 1].0;
+        let mut offsets = Vec::with_capacity((last - first) as usize + 2);
+        let mut positions = Vec::with_capacity(cells.len());
+        offsets.push(0);
+        let mut line = first;
+        for (cell_line, position) in cells {
+            while line < cell_line {
+                offsets.push(positions.len() as u32);
+                line += 1;
             }
+            positions.push(position);
+        }
+        offsets.push(positions.len() as u32);
+        let spans: Vec<(u32, u32)> = offsets
+            .windows(2)
+            .map(|bounds| {
+                let line = &positions[bounds[0] as usize..bounds[1] as usize];
+                match (line.first(), line.last()) {
+                    (Some(&low), Some(&high)) => (low, high),
+                    _ => (u32::MAX, 0),
+                }
+            })
+            .collect();
+        let span = spans
+            .iter()
+            .fold((u32::MAX, 0), |(low, high), &(line_low, line_high)| {
+                (low.min(line_low), high.max(line_high))
+            });
+        Lines {
+            first: first as usize,
+            offsets,
+            positions,
+            spans,
+            span,
         }
     }
-    if closest.0.is_infinite() {
+
+    /// Index of the last line.
+    fn last(&self) -> usize {
+        self.first + self.count() - 1
+    }
+
+    /// Number of lines from the first to the last.
+    fn count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// The positions of line `first + index`.
+    fn line(&self, index: usize) -> &[u32] {
+        &self.positions[self.offsets[index] as usize..self.offsets[index + 1] as usize]
+    }
+}
+
+/// A set of cells of one raster, listed by row and by column, for
+/// [`least_cell_distance`].
+#[derive(Debug, Clone, Default)]
+pub struct CellLines {
+    by_row: Lines,
+    by_column: Lines,
+}
+
+impl CellLines {
+    /// The cells with linear indices `cells` (row-major, any order) of a
+    /// raster with `columns` columns.
+    pub fn new(cells: impl Iterator<Item = usize> + Clone, columns: usize) -> CellLines {
+        let grid = |cell: usize| ((cell / columns) as u32, (cell % columns) as u32);
+        CellLines {
+            by_row: Lines::new(cells.clone().map(grid).collect()),
+            by_column: Lines::new(
+                cells
+                    .map(|cell| {
+                        let (row, column) = grid(cell);
+                        (column, row)
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
+    /// Whether there are no cells.
+    pub fn is_empty(&self) -> bool {
+        self.by_row.positions.is_empty()
+    }
+}
+
+/// The gap between the integer ranges `[low_a, high_a]` and `[low_b,
+/// high_b]` (0 if they overlap).
+fn range_gap(low_a: usize, high_a: usize, low_b: usize, high_b: usize) -> usize {
+    low_b
+        .saturating_sub(high_a)
+        .max(low_a.saturating_sub(high_b))
+}
+
+/// The least distance between the centres of two cell sets of `raster`
+/// (infinite if one is empty): exactly the brute-force
+/// `min sqrt(dx^2 + dy^2)` over every pair of centres
+/// ([`Raster::center`]), bit for bit.
+///
+/// The search runs in whole cells: the integer squared distance `dr^2 +
+/// dc^2` of the closest pairs, and among the pairs of that integer value
+/// the least floating-point `dx^2 + dy^2`. The floating-point values keep
+/// the integer order (their rounding is many orders of magnitude below one
+/// cell's `resolution^2`), so that is the brute-force minimum. The sets are
+/// read along rows, or along columns when their bounding boxes are farther
+/// apart across columns than across rows, so that the lines looked at are
+/// the few facing the other set: a pair of lines is skipped when the
+/// distance between the lines (or between their ranges of positions) is
+/// already more than the best found.
+///
+/// A set's closest pairs always join cells on its boundary (a cell whose
+/// four neighbours are in the set has one closer to any outside cell), so
+/// the boundary cells of two regions give their distance.
+pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLines) -> f64 {
+    if first.is_empty() || second.is_empty() {
         return f64::INFINITY;
     }
-    let pair_squared = |first_tile: &Tile, second_tile: &Tile| {
-        let mut best = f64::INFINITY;
-        for a in &first.points[first_tile.start..first_tile.end] {
-            for b in &second.points[second_tile.start..second_tile.end] {
-                let (dx, dy) = (a.x - b.x, a.y - b.y);
-                best = best.min(dx * dx + dy * dy);
-            }
-        }
-        best
+    let row_gap = range_gap(
+        first.by_row.first,
+        first.by_row.first + first.by_row.count() - 1,
+        second.by_row.first,
+        second.by_row.first + second.by_row.count() - 1,
+    );
+    let column_gap = range_gap(
+        first.by_column.first,
+        first.by_column.first + first.by_column.count() - 1,
+        second.by_column.first,
+        second.by_column.first + second.by_column.count() - 1,
+    );
+    let best_squared = if column_gap > row_gap {
+        least_along(&first.by_column, &second.by_column, |column, row| {
+            raster.center(row, column)
+        })
+    } else {
+        least_along(&first.by_row, &second.by_row, |row, column| {
+            raster.center(row, column)
+        })
     };
-    let mut best_squared = pair_squared(&first.tiles[closest.1], &second.tiles[closest.2]);
-    for first_tile in &first.tiles {
-        for second_tile in &second.tiles {
-            if box_distance_squared(first_tile, second_tile) < best_squared {
-                best_squared = best_squared.min(pair_squared(first_tile, second_tile));
+    best_squared.sqrt()
+}
+
+/// The least floating-point squared distance between two nonempty cell
+/// sets read along one orientation (`center(line, position)` gives a cell's
+/// centre), among the pairs of least integer squared distance.
+fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> Point) -> f64 {
+    let mut best: (u64, f64) = (u64::MAX, f64::INFINITY);
+    let (second_low, second_high) = (second.first, second.last());
+    let (first_low, first_high) = (first.first, first.last());
+    // The lines of `first` in nondecreasing distance from `second`'s
+    // lines: those level with them, then those below (descending) and
+    // those above (ascending), merged; each sequence stops once its lines
+    // are too far for the best found.
+    for line in first_low.max(second_low)..=first_high.min(second_high) {
+        visit_line(first, second, line, 0, &center, &mut best);
+    }
+    let mut below = (first_low < second_low).then(|| first_high.min(second_low - 1));
+    let mut above = (first_high > second_high).then(|| first_low.max(second_high + 1));
+    loop {
+        let below_gap = below.map(|line| second_low - line);
+        let above_gap = above.map(|line| line - second_high);
+        let take_below = match (below_gap, above_gap) {
+            (Some(low), Some(high)) => low <= high,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        if take_below {
+            let line = below.unwrap_or_default();
+            if !visit_line(first, second, line, second_low - line, &center, &mut best) {
+                below = None;
+            } else {
+                below = (line > first_low).then(|| line - 1);
+            }
+        } else {
+            let line = above.unwrap_or_default();
+            if !visit_line(first, second, line, line - second_high, &center, &mut best) {
+                above = None;
+            } else {
+                above = (line < first_high).then(|| line + 1);
             }
         }
     }
-    best_squared.sqrt()
+    best.1
+}
+
+/// The square of a count, as `u64`.
+fn square(value: usize) -> u64 {
+    (value as u64) * (value as u64)
+}
+
+/// Looks at the pairs of line `line_a` of `first`, `gap` lines from the
+/// nearest line of `second`, with the lines of `second` near enough for
+/// `best`; `false` when even the gap is too far (so are the lines beyond).
+fn visit_line(
+    first: &Lines,
+    second: &Lines,
+    line_a: usize,
+    gap: usize,
+    center: &impl Fn(usize, usize) -> Point,
+    best: &mut (u64, f64),
+) -> bool {
+    if square(gap) > best.0 {
+        return false;
+    }
+    let (span_low, span_high) = first.spans[line_a - first.first];
+    if span_low > span_high {
+        return true;
+    }
+    let (second_span_low, second_span_high) = second.span;
+    let span_gap = range_gap(
+        span_low as usize,
+        span_high as usize,
+        second_span_low as usize,
+        second_span_high as usize,
+    );
+    if square(gap) + square(span_gap) > best.0 {
+        return true;
+    }
+    let positions_a = first.line(line_a - first.first);
+    let (second_low, second_high) = (second.first, second.last());
+    let nearest = line_a.clamp(second_low, second_high);
+    let visit = |line_b: usize, best: &mut (u64, f64)| {
+        let (low_b, high_b) = second.spans[line_b - second.first];
+        if low_b > high_b {
+            return;
+        }
+        let line_gap = line_a.abs_diff(line_b);
+        let gap = range_gap(
+            span_low as usize,
+            span_high as usize,
+            low_b as usize,
+            high_b as usize,
+        );
+        if square(line_gap) + square(gap) > best.0 {
+            return;
+        }
+        closest_in_lines(
+            (line_a, positions_a),
+            (line_b, second.line(line_b - second.first)),
+            center,
+            best,
+        );
+    };
+    visit(nearest, best);
+    for step in 1.. {
+        let line_gap = gap + step;
+        if square(line_gap) > best.0 {
+            break;
+        }
+        let lower = nearest.checked_sub(step).filter(|&line| line >= second_low);
+        let upper = Some(nearest + step).filter(|&line| line <= second_high);
+        if lower.is_none() && upper.is_none() {
+            break;
+        }
+        for line_b in [lower, upper].into_iter().flatten() {
+            visit(line_b, best);
+        }
+    }
+    true
+}
+
+/// Updates `best` (the least integer squared distance and, among pairs of
+/// that value, the least floating-point one) with the pairs of two lines.
+fn closest_in_lines(
+    (line_a, positions_a): (usize, &[u32]),
+    (line_b, positions_b): (usize, &[u32]),
+    center: &impl Fn(usize, usize) -> Point,
+    best: &mut (u64, f64),
+) {
+    let line_squared = (line_a.abs_diff(line_b) as u64).pow(2);
+    let mut start = 0usize;
+    for &position_a in positions_a {
+        // Positions of line_b within the window the best value allows.
+        let room = best.0.saturating_sub(line_squared);
+        let window = if best.0 == u64::MAX {
+            u64::MAX
+        } else {
+            (room as f64).sqrt() as u64 + 1
+        };
+        let low = u64::from(position_a).saturating_sub(window);
+        while start < positions_b.len() && u64::from(positions_b[start]) < low {
+            start += 1;
+        }
+        for &position_b in &positions_b[start..] {
+            let offset = u64::from(position_a.abs_diff(position_b));
+            if position_b > position_a && offset > window {
+                break;
+            }
+            let value = line_squared + offset * offset;
+            if value > best.0 {
+                continue;
+            }
+            let a = center(line_a, position_a as usize);
+            let b = center(line_b, position_b as usize);
+            let (dx, dy) = (a.x - b.x, a.y - b.y);
+            let squared = dx * dx + dy * dy;
+            if value < best.0 {
+                *best = (value, squared);
+            } else {
+                best.1 = best.1.min(squared);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -236,18 +527,41 @@ mod tests {
         }
 
         #[test]
-        fn least_distance_equals_brute_force(first in points_strategy(), second in points_strategy()) {
-            let (first_points, _) = to_points(&first);
-            let (second_points, _) = to_points(&second);
-            let brute = first_points
+        fn least_cell_distance_equals_brute_force_bit_for_bit(
+            first in proptest::collection::vec((0..40usize, 0..40usize), 1..120),
+            second in proptest::collection::vec((0..40usize, 0..40usize), 1..120),
+            origin in (-200_000i64..200_000, -2_000i64..2_000),
+            fine in any::<bool>(),
+        ) {
+            // Far from the origin (a long row) and at two resolutions, so
+            // that the centres' rounding differs from cell to cell.
+            let raster = Raster {
+                resolution: if fine { 0.01 } else { 0.02 },
+                first_column: origin.0,
+                first_row: origin.1,
+                columns: 40,
+                rows: 40,
+            };
+            let cells = |set: &[(usize, usize)]| -> Vec<usize> {
+                set.iter().map(|&(row, column)| row * 40 + column).collect()
+            };
+            let (first, second) = (cells(&first), cells(&second));
+            let brute = first
                 .iter()
-                .flat_map(|a| second_points.iter().map(move |b| a.distance(*b)))
-                .fold(f64::INFINITY, f64::min);
-            let fast = least_distance(
-                &TiledPoints::unweighted(&first_points, 0.08),
-                &TiledPoints::unweighted(&second_points, 0.08),
+                .flat_map(|&a| second.iter().map(move |&b| (a, b)))
+                .map(|(a, b)| {
+                    let (a, b) = (raster.center_of(a), raster.center_of(b));
+                    let (dx, dy) = (a.x - b.x, a.y - b.y);
+                    dx * dx + dy * dy
+                })
+                .fold(f64::INFINITY, f64::min)
+                .sqrt();
+            let fast = least_cell_distance(
+                &raster,
+                &CellLines::new(first.iter().copied(), 40),
+                &CellLines::new(second.iter().copied(), 40),
             );
-            prop_assert!((fast - brute).abs() <= 1e-12, "{} vs {}", fast, brute);
+            prop_assert_eq!(fast.to_bits(), brute.to_bits(), "{} vs {}", fast, brute);
         }
     }
 }

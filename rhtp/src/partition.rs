@@ -38,7 +38,7 @@
 //! searched).
 
 use std::collections::{HashMap, HashSet};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use bitvec::prelude::*;
 use rayon::prelude::*;
@@ -47,7 +47,7 @@ use crate::coverage::CoverageModel;
 use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
-use crate::nearest::{least_distance, TiledPoints, TILE_CELLS};
+use crate::nearest::{least_cell_distance, CellLines};
 use crate::ptrm::ReachabilityMap;
 use crate::raster::Raster;
 use crate::refinement::Refinement;
@@ -57,32 +57,30 @@ use crate::scene::Scene;
 pub const NO_REGION: u32 = u32::MAX;
 
 /// Memory the partition may spend on candidate regions (distinct
-/// signatures, before slivers are dropped: each holds its signature, one
-/// probability sum and one least probability per target and its headers,
-/// see [`signature_bytes`]),
-/// counted over the rows' scans and the merged regions together: 1 GiB.
-pub const MAX_SIGNATURE_BYTES: u64 = 1 << 30;
+/// signatures, before slivers are dropped: each holds its sparse signature
+/// and one probability sum and one least probability per parent, see
+/// [`candidate_bytes`]), counted over the rows' scans and the merged
+/// regions together: 128 MiB, half of the 256 MiB a plan may need in all
+/// (issue 11). A window of up to 28 targets (the densest view of a
+/// generated field at 5 weeds per square metre) holds well under 1 MiB of
+/// them; a 1 m x 1 m scene of thousands of targets reaches the budget after
+/// a few hundred cells and is refused at once.
+pub const MAX_SIGNATURE_BYTES: u64 = 128 << 20;
 
 /// Most regions a partition may keep: the solver's node limit less the
 /// start and the goal. The distance matrix of that many, `(MAX_REGIONS +
 /// 2)^2` numbers, takes 3.2 GB; it is refused before it is allocated.
 pub const MAX_REGIONS: usize = covertour::model::MAX_NODES - 2;
 
-/// Bytes a candidate region costs beside its signature bits and sums (the
-/// vector headers and the hash-table entry), for [`signature_bytes`].
+/// Bytes a candidate region costs beside its signature and sums (the
+/// vector headers and the hash-table entry), for [`candidate_bytes`].
 const SIGNATURE_OVERHEAD_BYTES: usize = 128;
 
 /// Raster columns scanned between two looks at the deadline.
 const COLUMNS_PER_CHECK: usize = 1024;
 
 /// Region pairs measured between two looks at the deadline.
-const PAIRS_PER_CHECK: usize = 16;
-
-/// Bytes one candidate region of the scan costs with `targets` targets and
-/// `bits` signature bits.
-pub fn signature_bytes(targets: usize, bits: usize) -> usize {
-    2 * targets * std::mem::size_of::<f64>() + bits.div_ceil(64) * 8 + SIGNATURE_OVERHEAD_BYTES
-}
+const PAIRS_PER_CHECK: usize = 64;
 
 /// One region `Q_j` of the partition.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,11 +129,47 @@ pub struct Partition {
     pub kept_slivers: usize,
 }
 
-struct RowScan {
-    labels: Vec<u32>,
-    signatures: Vec<BitVec>,
+/// A sparse signature: the indices of its set bits (see [`Region::signature`]),
+/// increasing. A cell covered by `k` targets has at most `k (1 + levels)`
+/// of them, whatever the number of targets of the scene.
+type SparseSignature = Box<[u32]>;
+
+/// The candidate regions of one raster row (or of the whole raster, once
+/// merged): each with its sparse signature, and the sum and the least of
+/// `p_i` over its cells for each of its parents (the signature's support
+/// bits, increasing), nothing for the other targets (their `p_i` is 0).
+#[derive(Default)]
+struct Candidates {
+    signatures: Vec<SparseSignature>,
     sums: Vec<Vec<f64>>,
     minima: Vec<Vec<f64>>,
+}
+
+impl Candidates {
+    /// Adds a candidate region with no cells yet; its index.
+    fn push(&mut self, signature: SparseSignature, parents: usize) -> u32 {
+        let index = self.signatures.len() as u32;
+        self.signatures.push(signature);
+        self.sums.push(vec![0.0; parents]);
+        self.minima.push(vec![f64::INFINITY; parents]);
+        index
+    }
+
+    /// Adds the values of the parents of candidate `index` (a cell's, or a
+    /// row's sums and minima).
+    fn add(&mut self, index: u32, sums: &[f64], minima: &[f64]) {
+        for (total, value) in self.sums[index as usize].iter_mut().zip(sums) {
+            *total += value;
+        }
+        for (least, value) in self.minima[index as usize].iter_mut().zip(minima) {
+            *least = least.min(*value);
+        }
+    }
+}
+
+struct RowScan {
+    labels: Vec<u32>,
+    candidates: Candidates,
 }
 
 impl Partition {
@@ -181,19 +215,22 @@ impl Partition {
         };
         let bits = target_count * (1 + levels.len());
         let budget = SignatureBudget {
-            held: AtomicUsize::new(0),
-            limit: (signature_budget / signature_bytes(target_count, bits) as u64) as usize,
+            held: AtomicU64::new(0),
+            candidates: AtomicUsize::new(0),
+            limit: signature_budget,
         };
         let too_many = || PlanError::TooManySignatures {
             budget: signature_budget,
-            limit: budget.limit,
+            limit: budget.candidates.load(Ordering::Relaxed),
             targets: target_count,
-            bytes: signature_bytes(target_count, bits),
+            bytes: (budget.held.load(Ordering::Relaxed)
+                / budget.candidates.load(Ordering::Relaxed).max(1) as u64)
+                as usize,
             resolution: raster.resolution,
         };
         let scans: Vec<RowScan> = (0..raster.rows)
             .into_par_iter()
-            .map(|row| scan_row(&raster, map, levels, bits, row, &budget, deadline))
+            .map(|row| scan_row(&raster, map, levels, row, &budget, deadline))
             .collect::<Result<_, _>>()
             .map_err(|error| match error {
                 ScanStop::Deadline(error) => error,
@@ -202,35 +239,33 @@ impl Partition {
 
         // Merge the rows' signatures into global regions, in row-major order
         // of first appearance (deterministic for any thread count).
-        let mut index_of: HashMap<BitVec, u32> = HashMap::new();
-        let mut signatures: Vec<BitVec> = Vec::new();
-        let mut sums: Vec<Vec<f64>> = Vec::new();
-        let mut minima: Vec<Vec<f64>> = Vec::new();
+        let mut index_of: HashMap<SparseSignature, u32> = HashMap::new();
+        let mut merged = Candidates::default();
         let mut cells: Vec<Vec<u32>> = Vec::new();
         let mut labels = vec![NO_REGION; raster.rows * raster.columns];
         for (row, scan) in scans.into_iter().enumerate() {
             deadline.check(Stage::Partition)?;
-            let mut global: Vec<u32> = Vec::with_capacity(scan.signatures.len());
-            for ((signature, row_sums), row_minima) in
-                scan.signatures.into_iter().zip(scan.sums).zip(scan.minima)
+            let mut global: Vec<u32> = Vec::with_capacity(scan.candidates.signatures.len());
+            let Candidates {
+                signatures,
+                sums,
+                minima,
+            } = scan.candidates;
+            for ((signature, row_sums), row_minima) in signatures.into_iter().zip(sums).zip(minima)
             {
-                let next = signatures.len() as u32;
-                let index = *index_of.entry(signature.clone()).or_insert(next);
-                if index == next {
-                    if !budget.take() {
-                        return Err(too_many());
+                let index = match index_of.get(&signature) {
+                    Some(&index) => index,
+                    None => {
+                        if !budget.take(candidate_bytes(&signature, row_sums.len())) {
+                            return Err(too_many());
+                        }
+                        let index = merged.push(signature.clone(), row_sums.len());
+                        index_of.insert(signature, index);
+                        cells.push(Vec::new());
+                        index
                     }
-                    signatures.push(signature);
-                    sums.push(vec![0.0; target_count]);
-                    minima.push(vec![f64::INFINITY; target_count]);
-                    cells.push(Vec::new());
-                }
-                for (total, value) in sums[index as usize].iter_mut().zip(row_sums) {
-                    *total += value;
-                }
-                for (least, value) in minima[index as usize].iter_mut().zip(row_minima) {
-                    *least = least.min(value);
-                }
+                };
+                merged.add(index, &row_sums, &row_minima);
                 global.push(index);
             }
             for (column, &local) in scan.labels.iter().enumerate() {
@@ -243,6 +278,22 @@ impl Partition {
             }
         }
         drop(index_of);
+        let Candidates {
+            signatures,
+            mut sums,
+            minima,
+        } = merged;
+        // The parents of every candidate: its signature's support bits.
+        let parents_of: Vec<Vec<usize>> = signatures
+            .iter()
+            .map(|signature| {
+                signature
+                    .iter()
+                    .map(|&bit| bit as usize)
+                    .take_while(|&bit| bit < target_count)
+                    .collect()
+            })
+            .collect();
 
         // The sums become the means P_ij; slivers are dropped unless a
         // target needs them.
@@ -263,8 +314,13 @@ impl Partition {
             CoverageModel::Pose => &minima,
             CoverageModel::RegionAverage => &sums,
         };
-        let kept_slivers =
-            keep_needed_slivers(&mut keep, coefficients, target_count, scene.planning.delta);
+        let kept_slivers = keep_needed_slivers(
+            &mut keep,
+            &parents_of,
+            coefficients,
+            target_count,
+            scene.planning.delta,
+        );
         let regions_kept = keep.iter().filter(|&&kept| kept).count();
         if regions_kept > MAX_REGIONS {
             return Err(PlanError::TooManyRegions {
@@ -275,14 +331,16 @@ impl Partition {
             });
         }
 
-        // Renumber the kept regions.
+        // Renumber the kept regions; the matrices P and minima get a zero
+        // for every target outside a region's parent set.
         let mut renumber = vec![NO_REGION; signatures.len()];
         let mut regions = Vec::with_capacity(regions_kept);
-        let mut kept_means = Vec::with_capacity(regions_kept);
-        let mut kept_minima = Vec::with_capacity(regions_kept);
+        let mut probabilities = vec![vec![0.0; regions_kept]; target_count];
+        let mut least_probabilities = vec![vec![0.0; regions_kept]; target_count];
         let mut dropped = (0, 0.0);
-        for (index, ((((signature, region_cells), means), least), kept)) in signatures
+        for (index, (((((signature, parents), region_cells), means), least), kept)) in signatures
             .into_iter()
+            .zip(parents_of)
             .zip(cells)
             .zip(sums)
             .zip(minima)
@@ -294,12 +352,18 @@ impl Partition {
                 dropped.1 += region_cells.len() as f64 * cell_area;
                 continue;
             }
-            renumber[index] = regions.len() as u32;
-            let parents = (0..target_count).filter(|&i| signature[i]).collect();
-            kept_means.push(means);
-            kept_minima.push(least);
+            let region = regions.len();
+            renumber[index] = region as u32;
+            for ((&target, mean), least) in parents.iter().zip(means).zip(least) {
+                probabilities[target][region] = mean;
+                least_probabilities[target][region] = least;
+            }
+            let mut bits_set: BitVec = bitvec![0; bits];
+            for &bit in signature.iter() {
+                bits_set.set(bit as usize, true);
+            }
             regions.push(Region {
-                signature,
+                signature: bits_set,
                 parents,
                 cells: region_cells,
                 boundary: Vec::new(),
@@ -313,17 +377,12 @@ impl Partition {
         for region in regions.iter_mut() {
             region.boundary = boundary_cells(&raster, &labels, &region.cells);
         }
-        let by_target = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
-            (0..target_count)
-                .map(|target| rows.iter().map(|row| row[target]).collect())
-                .collect()
-        };
         Ok(Partition {
             raster,
             labels,
             regions,
-            probabilities: by_target(&kept_means),
-            minima: by_target(&kept_minima),
+            probabilities,
+            minima: least_probabilities,
             refinement: scene.planning.refinement,
             coverage_model,
             dropped,
@@ -368,24 +427,26 @@ impl Partition {
         deadline: &Deadline,
     ) -> Result<(), PlanError> {
         let count = self.regions.len();
-        let tile = TILE_CELLS * self.raster.resolution;
-        let tiled: Vec<TiledPoints> = self
+        let outlines: Vec<CellLines> = self
             .regions
             .par_iter()
             .map(|region| {
-                let points: Vec<Point> = region
-                    .boundary
-                    .iter()
-                    .map(|&position| {
-                        self.raster
-                            .center_of(region.cells[position as usize] as usize)
-                    })
-                    .collect();
-                TiledPoints::unweighted(&points, tile)
+                CellLines::new(
+                    region
+                        .boundary
+                        .iter()
+                        .map(|&position| region.cells[position as usize] as usize),
+                    self.raster.columns,
+                )
             })
             .collect();
         deadline.check(Stage::Distances)?;
-        let adjacent = self.adjacent_pairs();
+        // Two cells sharing an edge: the least distance between distinct
+        // cell centres. Every other pair is measured (distinct regions are
+        // never at distance 0, so a zero entry is one still to measure).
+        for (first, second) in self.adjacent_pairs() {
+            matrix[first as usize][second as usize] = self.raster.resolution;
+        }
         matrix[..count]
             .par_iter_mut()
             .enumerate()
@@ -394,13 +455,10 @@ impl Partition {
                     if (second - first) % PAIRS_PER_CHECK == 1 {
                         deadline.check(Stage::Distances)?;
                     }
-                    row[second] = if adjacent.contains(&(first as u32, second as u32)) {
-                        // Two cells sharing an edge: the least distance
-                        // between distinct cell centres.
-                        self.raster.resolution
-                    } else {
-                        least_distance(&tiled[first], &tiled[second])
-                    };
+                    if row[second] == 0.0 {
+                        row[second] =
+                            least_cell_distance(&self.raster, &outlines[first], &outlines[second]);
+                    }
                 }
                 Ok::<(), PlanError>(())
             })?;
@@ -465,18 +523,32 @@ fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
     )
 }
 
-/// The candidate regions the scan and the merge may hold (see
-/// [`MAX_SIGNATURE_BYTES`]), counted across threads.
+/// The memory the candidate regions of the scan and the merge may hold
+/// (see [`MAX_SIGNATURE_BYTES`]), counted across threads.
 struct SignatureBudget {
-    held: AtomicUsize,
-    limit: usize,
+    /// Bytes held.
+    held: AtomicU64,
+    /// Candidate regions held.
+    candidates: AtomicUsize,
+    /// The most bytes allowed.
+    limit: u64,
 }
 
 impl SignatureBudget {
-    /// Counts one more candidate region; `false` once the limit is passed.
-    fn take(&self) -> bool {
-        self.held.fetch_add(1, Ordering::Relaxed) < self.limit
+    /// Counts one more candidate region of `bytes`; `false` once the
+    /// limit is passed.
+    fn take(&self, bytes: usize) -> bool {
+        self.candidates.fetch_add(1, Ordering::Relaxed);
+        self.held.fetch_add(bytes as u64, Ordering::Relaxed) + bytes as u64 <= self.limit
     }
+}
+
+/// Bytes one candidate region costs: its sparse signature, a sum and a
+/// least probability per parent, and [`SIGNATURE_OVERHEAD_BYTES`].
+fn candidate_bytes(signature: &[u32], parents: usize) -> usize {
+    std::mem::size_of_val(signature)
+        + 2 * parents * std::mem::size_of::<f64>()
+        + SIGNATURE_OVERHEAD_BYTES
 }
 
 /// Why a row scan stopped.
@@ -487,11 +559,33 @@ enum ScanStop {
     Signatures,
 }
 
+/// The columns `[first, end)` of a raster row whose cell centres may lie
+/// inside the disc of radius `outer` around `center`, with a margin of a
+/// cell all round, so that rounding cannot leave out a cell with `p_i > 0`
+/// (every cell outside is farther than `outer`, the support's outer radius,
+/// where `p_i` is 0).
+fn columns_near(raster: &Raster, row_y: f64, center: Point, outer: f64) -> (usize, usize) {
+    let outer = outer + raster.resolution;
+    let across = row_y - center.y;
+    let room = outer * outer - across * across;
+    if !(room > 0.0) {
+        return (0, 0);
+    }
+    let half = room.sqrt();
+    let to_column = |x: f64| x / raster.resolution - raster.first_column as f64 - 0.5;
+    let first = (to_column(center.x - half).floor() - 1.0).max(0.0);
+    let end = (to_column(center.x + half).ceil() + 2.0).min(raster.columns as f64);
+    if end <= first {
+        (0, 0)
+    } else {
+        (first as usize, end as usize)
+    }
+}
+
 fn scan_row(
     raster: &Raster,
     map: &ReachabilityMap,
     levels: &[f64],
-    bits: usize,
     row: usize,
     budget: &SignatureBudget,
     deadline: &Deadline,
@@ -499,13 +593,26 @@ fn scan_row(
     let target_count = map.targets().len();
     let mut scan = RowScan {
         labels: vec![NO_REGION; raster.columns],
-        signatures: Vec::new(),
-        sums: Vec::new(),
-        minima: Vec::new(),
+        candidates: Candidates::default(),
     };
-    let mut local: HashMap<BitVec, u32> = HashMap::new();
-    let mut signature: BitVec = bitvec![0; bits];
-    let mut values = vec![0.0; target_count];
+    // The targets whose support may reach this row, with the columns it
+    // may reach: elsewhere in the row their p_i is 0.
+    let row_y = raster.center(row, 0).y;
+    let near: Vec<(usize, usize, usize)> = map
+        .targets()
+        .iter()
+        .enumerate()
+        .filter_map(|(target, target_map)| {
+            let (first, end) =
+                columns_near(raster, row_y, target_map.center(), target_map.support().1);
+            (first < end).then_some((target, first, end))
+        })
+        .collect();
+    let mut local: HashMap<SparseSignature, u32> = HashMap::new();
+    let mut signature: Vec<u32> = Vec::new();
+    let mut values: Vec<(u32, f64)> = Vec::new();
+    let mut parent_values: Vec<f64> = Vec::new();
+    let mut previous: Option<u32> = None;
     for column in 0..raster.columns {
         if column % COLUMNS_PER_CHECK == 0 {
             deadline
@@ -513,44 +620,55 @@ fn scan_row(
                 .map_err(ScanStop::Deadline)?;
         }
         let center = raster.center(row, column);
-        signature.fill(false);
-        let mut any = false;
-        for (target, value) in values.iter_mut().enumerate() {
-            *value = map.probability(target, center);
-            if *value > 0.0 {
-                any = true;
-                signature.set(target, true);
-                for (level_index, &level) in levels.iter().enumerate() {
-                    if *value >= level {
-                        signature.set(target_count * (1 + level_index) + target, true);
-                    }
-                }
+        values.clear();
+        for &(target, first, end) in &near {
+            if column < first || column >= end {
+                continue;
+            }
+            let value = map.probability(target, center);
+            if value > 0.0 {
+                values.push((target as u32, value));
             }
         }
-        if !any {
+        if values.is_empty() {
+            previous = None;
             continue;
         }
-        let index = match local.get(signature.as_bitslice()) {
-            Some(&index) => index,
-            None => {
-                if !budget.take() {
-                    return Err(ScanStop::Signatures);
+        // The set bits in increasing order: the support bits, then each
+        // level's bits (level-major), as in Region::signature.
+        signature.clear();
+        signature.extend(values.iter().map(|&(target, _)| target));
+        for (level_index, &level) in levels.iter().enumerate() {
+            let offset = (target_count * (1 + level_index)) as u32;
+            signature.extend(
+                values
+                    .iter()
+                    .filter(|&&(_, value)| value >= level)
+                    .map(|&(target, _)| offset + target),
+            );
+        }
+        let same_as_previous =
+            previous.is_some_and(|index| *scan.candidates.signatures[index as usize] == *signature);
+        let index = match previous {
+            Some(index) if same_as_previous => index,
+            _ => match local.get(signature.as_slice()) {
+                Some(&index) => index,
+                None => {
+                    if !budget.take(candidate_bytes(&signature, values.len())) {
+                        return Err(ScanStop::Signatures);
+                    }
+                    let boxed: SparseSignature = signature.as_slice().into();
+                    let index = scan.candidates.push(boxed.clone(), values.len());
+                    local.insert(boxed, index);
+                    index
                 }
-                let index = scan.signatures.len() as u32;
-                local.insert(signature.clone(), index);
-                scan.signatures.push(signature.clone());
-                scan.sums.push(vec![0.0; target_count]);
-                scan.minima.push(vec![f64::INFINITY; target_count]);
-                index
-            }
+            },
         };
-        for (total, value) in scan.sums[index as usize].iter_mut().zip(&values) {
-            *total += value;
-        }
-        for (least, &value) in scan.minima[index as usize].iter_mut().zip(&values) {
-            *least = least.min(value);
-        }
+        parent_values.clear();
+        parent_values.extend(values.iter().map(|&(_, value)| value));
+        scan.candidates.add(index, &parent_values, &parent_values);
         scan.labels[column] = index;
+        previous = Some(index);
     }
     Ok(scan)
 }
@@ -561,31 +679,39 @@ fn scan_row(
 /// until `-sum ln(1 - c_ij) >= -ln(1 - delta)`, the demand in covertour's log form without its
 /// tolerance (so that covertour accepts the target). A target that all its
 /// slivers cannot bring to delta gets none: it is infeasible either way.
-/// `coefficients[j][i]` is `c_ij`. Returns how many slivers were kept so.
+/// Region `j` has the parents `parents[j]` (increasing) and the
+/// coefficients `coefficients[j][k]` of its parent `parents[j][k]`; every
+/// other target's `c_ij` is 0. Returns how many slivers were kept so.
 fn keep_needed_slivers(
     keep: &mut [bool],
+    parents: &[Vec<usize>],
     coefficients: &[Vec<f64>],
     targets: usize,
     delta: f64,
 ) -> usize {
     let requirement = -(-delta).ln_1p();
     let log_of = |probability: f64| (-(-probability).ln_1p()).min(requirement);
+    // Each target's regions and coefficients, in region order.
+    let mut by_target: Vec<Vec<(usize, f64)>> = vec![Vec::new(); targets];
+    for (region, (region_parents, values)) in parents.iter().zip(coefficients).enumerate() {
+        for (&target, &value) in region_parents.iter().zip(values) {
+            by_target[target].push((region, value));
+        }
+    }
     let mut restored = 0;
-    for target in 0..targets {
-        let mut total: f64 = coefficients
+    for covering in &by_target {
+        let mut total: f64 = covering
             .iter()
-            .zip(keep.iter())
-            .filter(|&(_, &kept)| kept)
-            .map(|(row, _)| log_of(row[target]))
+            .filter(|&&(region, _)| keep[region])
+            .map(|&(_, value)| log_of(value))
             .sum();
         if total >= requirement {
             continue;
         }
-        let mut slivers: Vec<(f64, usize)> = coefficients
+        let mut slivers: Vec<(f64, usize)> = covering
             .iter()
-            .enumerate()
-            .filter(|&(region, row)| !keep[region] && row[target] > 0.0)
-            .map(|(region, row)| (row[target], region))
+            .filter(|&&(region, value)| !keep[region] && value > 0.0)
+            .map(|&(region, value)| (value, region))
             .collect();
         let reachable = total + slivers.iter().map(|&(p, _)| log_of(p)).sum::<f64>();
         if reachable < requirement {
@@ -646,12 +772,14 @@ mod tests {
         let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
         let full = Partition::build(&scene, &map, &Deadline::none()).unwrap();
         assert!(full.region_count() > 3);
-        let bytes = signature_bytes(2, 4) as u64;
-        let error = Partition::build_within(&scene, &map, &Deadline::none(), 3 * bytes)
+        // Three candidates of the smallest kind (one target, no level
+        // reached) fit; the scene has more, and larger ones.
+        let bytes = 3 * candidate_bytes(&[0], 1) as u64;
+        let error = Partition::build_within(&scene, &map, &Deadline::none(), bytes)
             .unwrap_err()
             .to_string();
         assert!(
-            error.contains("more than 3 candidate regions")
+            error.contains(&format!("need more than {bytes} bytes"))
                 && error.contains("planning.resolution = 0.02"),
             "{error}"
         );
@@ -684,12 +812,17 @@ mod tests {
             vec![0.3, 0.1],
         ];
         let mut keep = vec![true, false, false, false];
-        let kept = keep_needed_slivers(&mut keep, &means, 2, 0.7 - 1e-12);
+        let parents = vec![vec![0, 1]; 4];
+        let kept = keep_needed_slivers(&mut keep, &parents, &means, 2, 0.7 - 1e-12);
         assert_eq!(kept, 1);
         assert_eq!(keep, vec![true, false, true, false]);
         // A target already covered by the kept regions keeps nothing more.
         let mut keep = vec![true, false, false, false];
-        assert_eq!(keep_needed_slivers(&mut keep, &means, 1, 0.5), 0);
+        let first: Vec<Vec<f64>> = means.iter().map(|row| vec![row[0]]).collect();
+        assert_eq!(
+            keep_needed_slivers(&mut keep, &vec![vec![0]; 4], &first, 1, 0.5),
+            0
+        );
         assert_eq!(keep, vec![true, false, false, false]);
     }
 
@@ -697,7 +830,10 @@ mod tests {
     fn a_certain_sliver_is_kept_for_delta_one() {
         let means = vec![vec![0.9], vec![1.0], vec![0.95]];
         let mut keep = vec![true, false, false];
-        assert_eq!(keep_needed_slivers(&mut keep, &means, 1, 1.0), 1);
+        assert_eq!(
+            keep_needed_slivers(&mut keep, &vec![vec![0]; 3], &means, 1, 1.0),
+            1
+        );
         assert_eq!(keep, vec![true, true, false]);
     }
 }

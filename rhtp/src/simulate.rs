@@ -27,6 +27,8 @@
 //! included), replans (planning iterations after the first), plus targets
 //! left unflamed and planning time.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use covertour::Settings;
@@ -381,6 +383,14 @@ pub const NAIVE_ANGLE_STEPS: usize = 64;
 /// the ray from the TROI centre towards the robot (optimal by symmetry for
 /// an isotropic prior), at [`NAIVE_RADIUS_STEPS`] radii, or for an
 /// anisotropic prior on a polar grid of [`NAIVE_ANGLE_STEPS`] angles.
+///
+/// The expected miss costs are tabulated relative to the TROI centre: the
+/// draws of target `i` are offsets from its centre (seeded by `i` on
+/// [`Stream::NaivePrior`]), so the table of a target depends only on its
+/// index, its prior's shape (radius and covariance), the reach annulus and
+/// gamma, not on where the TROI lies. [`NaiveTables`] shares one table
+/// between every target of those values, across scenes (the cycles of a
+/// field, the scenes of an experiment).
 #[derive(Debug, Clone)]
 pub struct NaiveCapm {
     targets: Vec<NaiveTarget>,
@@ -389,59 +399,144 @@ pub struct NaiveCapm {
 #[derive(Debug, Clone)]
 struct NaiveTarget {
     center: Point,
+    table: Arc<NaiveTable>,
+}
+
+/// One target's candidate poses and their expected miss costs.
+#[derive(Debug)]
+struct NaiveTable {
     /// Candidate offsets from the centre and the expected cost of a miss
     /// there (`P(miss) + gamma E[extra; miss]`).
     candidates: Vec<(Point, f64)>,
     isotropic: bool,
 }
 
+/// What a [`NaiveTable`] depends on: the target's index (its seed), the
+/// bits of its radius and covariance, of the reach annulus and of gamma.
+type NaiveTableKey = [u64; 9];
+
+/// Naive-CAPM's tables, shared between the targets (of any scenes) whose
+/// table is the same (see [`NaiveCapm`]); safe to use from many threads,
+/// and every table is computed once.
+#[derive(Debug, Default)]
+pub struct NaiveTables {
+    tables: Mutex<HashMap<NaiveTableKey, Arc<OnceLock<Arc<NaiveTable>>>>>,
+}
+
+impl NaiveTables {
+    /// An empty set of tables.
+    pub fn new() -> NaiveTables {
+        NaiveTables::default()
+    }
+
+    /// Number of distinct tables computed or being computed.
+    pub fn len(&self) -> usize {
+        self.tables.lock().map_or(0, |tables| tables.len())
+    }
+
+    /// Whether no table has been asked for.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The table of target `index` with prior `region`, computed on first
+    /// use.
+    fn table(
+        &self,
+        index: usize,
+        region: &TargetRegion,
+        reach: Annulus,
+        gamma: f64,
+    ) -> Arc<NaiveTable> {
+        let [[xx, xy], [yx, yy]] = region.covariance;
+        let key = [
+            index as u64,
+            region.radius.to_bits(),
+            xx.to_bits(),
+            xy.to_bits(),
+            yx.to_bits(),
+            yy.to_bits(),
+            reach.inner.to_bits(),
+            reach.outer.to_bits(),
+            gamma.to_bits(),
+        ];
+        // A poisoned lock only means another thread panicked while holding
+        // it; the map itself is always consistent.
+        let slot = {
+            let mut tables = self
+                .tables
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            Arc::clone(tables.entry(key).or_default())
+        };
+        Arc::clone(slot.get_or_init(|| Arc::new(NaiveTable::new(index, region, reach, gamma))))
+    }
+}
+
+impl NaiveTable {
+    /// The table of target `index` (its seed on [`Stream::NaivePrior`])
+    /// with prior `region`, relative to the region's centre.
+    fn new(index: usize, region: &TargetRegion, reach: Annulus, gamma: f64) -> NaiveTable {
+        let centred = TargetRegion {
+            center: Point::new(0.0, 0.0),
+            ..region.clone()
+        };
+        let mut rng = generator(Stream::NaivePrior, index as u64);
+        let samples: Vec<Point> = (0..NAIVE_PRIOR_SAMPLES)
+            .map(|_| sample_mpoi(&centred, &mut rng))
+            .collect();
+        let [[xx, xy], [_, yy]] = region.covariance;
+        let isotropic = xy == 0.0 && xx == yy;
+        let outer = reach.outer + region.radius;
+        let angles = if isotropic { 1 } else { NAIVE_ANGLE_STEPS };
+        let mut candidates = Vec::with_capacity(NAIVE_RADIUS_STEPS * angles);
+        for step in 0..NAIVE_RADIUS_STEPS {
+            let radius = outer * step as f64 / (NAIVE_RADIUS_STEPS - 1) as f64;
+            for angle_step in 0..angles {
+                let angle = 2.0 * std::f64::consts::PI * angle_step as f64 / angles as f64;
+                let offset = Point::new(radius * angle.cos(), radius * angle.sin());
+                let miss_cost: f64 = samples
+                    .iter()
+                    .map(|&point| {
+                        let distance = offset.distance(point);
+                        if reach.contains_distance(distance) {
+                            0.0
+                        } else {
+                            1.0 + gamma * nearest_in_annulus(offset, point, reach).distance(offset)
+                        }
+                    })
+                    .sum::<f64>()
+                    / samples.len() as f64;
+                candidates.push((offset, miss_cost));
+            }
+        }
+        NaiveTable {
+            candidates,
+            isotropic,
+        }
+    }
+}
+
 impl NaiveCapm {
-    /// Precomputes the expected miss costs of every target of a scene.
+    /// Precomputes the expected miss costs of every target of a scene
+    /// (tables of its own: [`NaiveCapm::with_tables`] shares them).
     pub fn new(scene: &Scene) -> NaiveCapm {
+        NaiveCapm::with_tables(scene, &NaiveTables::new())
+    }
+
+    /// The expected miss costs of every target of a scene, taken from
+    /// `tables` where another target (of this or another scene) has the
+    /// same table, computed and added to it otherwise.
+    pub fn with_tables(scene: &Scene, tables: &NaiveTables) -> NaiveCapm {
         let reach = reach_of(scene);
         let gamma = scene.planning.gamma;
         let targets = scene
             .targets
             .iter()
             .enumerate()
-            .map(|(index, region)| {
-                let mut rng = generator(Stream::NaivePrior, index as u64);
-                let samples: Vec<Point> = (0..NAIVE_PRIOR_SAMPLES)
-                    .map(|_| sample_mpoi(region, &mut rng))
-                    .collect();
-                let [[xx, xy], [_, yy]] = region.covariance;
-                let isotropic = xy == 0.0 && xx == yy;
-                let outer = reach.outer + region.radius;
-                let angles = if isotropic { 1 } else { NAIVE_ANGLE_STEPS };
-                let mut candidates = Vec::with_capacity(NAIVE_RADIUS_STEPS * angles);
-                for step in 0..NAIVE_RADIUS_STEPS {
-                    let radius = outer * step as f64 / (NAIVE_RADIUS_STEPS - 1) as f64;
-                    for angle_step in 0..angles {
-                        let angle = 2.0 * std::f64::consts::PI * angle_step as f64 / angles as f64;
-                        let offset = Point::new(radius * angle.cos(), radius * angle.sin());
-                        let base =
-                            Point::new(region.center.x + offset.x, region.center.y + offset.y);
-                        let miss_cost: f64 = samples
-                            .iter()
-                            .map(|&point| {
-                                let distance = base.distance(point);
-                                if reach.contains_distance(distance) {
-                                    0.0
-                                } else {
-                                    1.0 + gamma
-                                        * nearest_in_annulus(base, point, reach).distance(base)
-                                }
-                            })
-                            .sum::<f64>()
-                            / samples.len() as f64;
-                        candidates.push((offset, miss_cost));
-                    }
-                }
-                NaiveTarget {
-                    center: region.center,
-                    candidates,
-                    isotropic,
-                }
+            .map(|(index, region)| NaiveTarget {
+                center: region.center,
+                table: tables.table(index, region, reach, gamma),
             })
             .collect();
         NaiveCapm { targets }
@@ -451,6 +546,7 @@ impl NaiveCapm {
     /// expected energy for that target.
     pub fn pose(&self, target: usize, from: Point, gamma: f64) -> (Point, f64) {
         let entry = &self.targets[target];
+        let table = &entry.table;
         let towards = from.distance(entry.center);
         let direction = if towards > 0.0 {
             (
@@ -461,8 +557,8 @@ impl NaiveCapm {
             (1.0, 0.0)
         };
         let mut best = (entry.center, f64::INFINITY);
-        for &(offset, miss_cost) in &entry.candidates {
-            let base = if entry.isotropic {
+        for &(offset, miss_cost) in &table.candidates {
+            let base = if table.isotropic {
                 // The offset's radius along the ray towards the robot.
                 let radius = offset.x;
                 Point::new(
