@@ -4,9 +4,9 @@
 //! tiles; a tile whose bounding box is farther than the best value found so
 //! far is skipped. [`least_cell_distance`] (the region distances `e_d`)
 //! works on whole cells of one raster: a [`CellLines`] lists a set's cells
-//! line by line (rows, and columns), and a pair of lines is looked at only
-//! while the distance between the lines is not more than the best found
-//! so far. The answers are exactly those of the brute-force double loop
+//! line by line (rows, and columns) as runs of consecutive cells, and a
+//! pair of lines (or of blocks of lines) is looked at only while its
+//! distance is not more than the best found so far. The answers are exactly those of the brute-force double loop
 //! (the same floating-point distances, bit for bit), only faster.
 
 use std::collections::HashMap;
@@ -158,20 +158,38 @@ pub fn weighted_nearest(
 }
 
 /// One orientation of a [`CellLines`]: the cells grouped by line (row or
-/// column), each line's positions along it (columns or rows) sorted.
+/// column), each line's cells as runs of consecutive positions along it
+/// (columns or rows), increasing.
 #[derive(Debug, Clone, Default)]
 struct Lines {
     /// Index of the first line.
     first: usize,
-    /// `offsets[k]..offsets[k + 1]` are the positions of line `first + k`.
+    /// `offsets[k]..offsets[k + 1]` are the runs of line `first + k`.
     offsets: Vec<u32>,
-    /// Positions of the cells, line after line, each line's increasing.
-    positions: Vec<u32>,
+    /// Runs of cells (first and last position), line after line, each
+    /// line's increasing and separated by at least one missing position.
+    runs: Vec<(u32, u32)>,
     /// Least and greatest position of each line (`(u32::MAX, 0)` for a
     /// line without cells).
     spans: Vec<(u32, u32)>,
+    /// Least and greatest position over each block of [`BLOCK_LINES`]
+    /// lines (the first block starts at the first line).
+    block_spans: Vec<(u32, u32)>,
     /// Least and greatest position over every line.
     span: (u32, u32),
+}
+
+/// Lines per block of [`Lines::block_spans`]: a block whose positions are
+/// too far from a line is skipped whole.
+const BLOCK_LINES: usize = 8;
+
+/// The union of position ranges (`(u32::MAX, 0)` is empty).
+fn span_union(spans: &[(u32, u32)]) -> (u32, u32) {
+    spans
+        .iter()
+        .fold((u32::MAX, 0), |(low, high), &(line_low, line_high)| {
+            (low.min(line_low), high.max(line_high))
+        })
 }
 
 impl Lines {
@@ -181,39 +199,46 @@ impl Lines {
         let Some(&(first, _)) = cells.first() else {
             return Lines::default();
         };
+        cells.dedup();
         let last = cells[cells.len() - 1].0;
         let mut offsets = Vec::with_capacity((last - first) as usize + 2);
-        let mut positions = Vec::with_capacity(cells.len());
+        let mut runs: Vec<(u32, u32)> = Vec::new();
         offsets.push(0);
         let mut line = first;
         for (cell_line, position) in cells {
-            while line < cell_line {
-                offsets.push(positions.len() as u32);
-                line += 1;
+            if line < cell_line {
+                while line < cell_line {
+                    offsets.push(runs.len() as u32);
+                    line += 1;
+                }
+            } else if let Some(run) = runs[*offsets.last().unwrap_or(&0) as usize..].last() {
+                if run.1 + 1 == position {
+                    let end = runs.len() - 1;
+                    runs[end].1 = position;
+                    continue;
+                }
             }
-            positions.push(position);
+            runs.push((position, position));
         }
-        offsets.push(positions.len() as u32);
+        offsets.push(runs.len() as u32);
         let spans: Vec<(u32, u32)> = offsets
             .windows(2)
             .map(|bounds| {
-                let line = &positions[bounds[0] as usize..bounds[1] as usize];
+                let line = &runs[bounds[0] as usize..bounds[1] as usize];
                 match (line.first(), line.last()) {
-                    (Some(&low), Some(&high)) => (low, high),
+                    (Some(&(low, _)), Some(&(_, high))) => (low, high),
                     _ => (u32::MAX, 0),
                 }
             })
             .collect();
-        let span = spans
-            .iter()
-            .fold((u32::MAX, 0), |(low, high), &(line_low, line_high)| {
-                (low.min(line_low), high.max(line_high))
-            });
+        let block_spans = spans.chunks(BLOCK_LINES).map(span_union).collect();
+        let span = span_union(&spans);
         Lines {
             first: first as usize,
             offsets,
-            positions,
+            runs,
             spans,
+            block_spans,
             span,
         }
     }
@@ -228,9 +253,9 @@ impl Lines {
         self.offsets.len().saturating_sub(1)
     }
 
-    /// The positions of line `first + index`.
-    fn line(&self, index: usize) -> &[u32] {
-        &self.positions[self.offsets[index] as usize..self.offsets[index + 1] as usize]
+    /// The runs of line `first + index`.
+    fn line(&self, index: usize) -> &[(u32, u32)] {
+        &self.runs[self.offsets[index] as usize..self.offsets[index + 1] as usize]
     }
 }
 
@@ -262,7 +287,7 @@ impl CellLines {
 
     /// Whether there are no cells.
     pub fn is_empty(&self) -> bool {
-        self.by_row.positions.is_empty()
+        self.by_row.runs.is_empty()
     }
 }
 
@@ -286,13 +311,11 @@ fn range_gap(low_a: usize, high_a: usize, low_b: usize, high_b: usize) -> usize 
 /// cell's `resolution^2`), so that is the brute-force minimum. The sets are
 /// read along rows, or along columns when their bounding boxes are farther
 /// apart across columns than across rows, so that the lines looked at are
-/// the few facing the other set: a pair of lines is skipped when the
-/// distance between the lines (or between their ranges of positions) is
-/// already more than the best found.
-///
-/// A set's closest pairs always join cells on its boundary (a cell whose
-/// four neighbours are in the set has one closer to any outside cell), so
-/// the boundary cells of two regions give their distance.
+/// the few facing the other set: a pair of lines, or of a line and a block
+/// of [`BLOCK_LINES`] lines, is skipped when the distance between the lines
+/// (or between their ranges of positions) is already more than the best
+/// found. Within two lines only the facing ends of their runs can be
+/// closest.
 pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLines) -> f64 {
     if first.is_empty() || second.is_empty() {
         return f64::INFINITY;
@@ -309,16 +332,26 @@ pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLine
         second.by_column.first,
         second.by_column.first + second.by_column.count() - 1,
     );
+    // The distance is symmetric (and so is its floating-point value:
+    // `(a - b)^2 == (b - a)^2`), so the set of fewer lines is read line by
+    // line against the other.
     let best_squared = if column_gap > row_gap {
-        least_along(&first.by_column, &second.by_column, |column, row| {
-            raster.center(row, column)
-        })
+        let (a, b) = fewer_lines_first(&first.by_column, &second.by_column);
+        least_along(a, b, |column, row| raster.center(row, column))
     } else {
-        least_along(&first.by_row, &second.by_row, |row, column| {
-            raster.center(row, column)
-        })
+        let (a, b) = fewer_lines_first(&first.by_row, &second.by_row);
+        least_along(a, b, |row, column| raster.center(row, column))
     };
     best_squared.sqrt()
+}
+
+/// The two sets, the one of fewer lines first.
+fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a Lines) {
+    if second.count() < first.count() {
+        (second, first)
+    } else {
+        (first, second)
+    }
 }
 
 /// The least floating-point squared distance between two nonempty cell
@@ -423,19 +456,45 @@ fn visit_line(
             best,
         );
     };
-    visit(nearest, best);
-    for step in 1.. {
-        let line_gap = gap + step;
+    // The blocks of lines of `second`, outward from the one of `nearest`;
+    // `false` when the block is too far in lines (so are those beyond).
+    let visit_block = |block: usize, best: &mut (u64, f64)| -> bool {
+        let low_line = second.first + block * BLOCK_LINES;
+        let high_line = (low_line + BLOCK_LINES - 1).min(second_high);
+        let line_gap = range_gap(line_a, line_a, low_line, high_line);
         if square(line_gap) > best.0 {
-            break;
+            return false;
         }
-        let lower = nearest.checked_sub(step).filter(|&line| line >= second_low);
-        let upper = Some(nearest + step).filter(|&line| line <= second_high);
-        if lower.is_none() && upper.is_none() {
-            break;
+        let (block_low, block_high) = second.block_spans[block];
+        if block_low > block_high {
+            return true;
         }
-        for line_b in [lower, upper].into_iter().flatten() {
-            visit(line_b, best);
+        let gap = range_gap(
+            span_low as usize,
+            span_high as usize,
+            block_low as usize,
+            block_high as usize,
+        );
+        if square(line_gap) + square(gap) <= best.0 {
+            for line_b in low_line..=high_line {
+                visit(line_b, best);
+            }
+        }
+        true
+    };
+    let nearest_block = (nearest - second.first) / BLOCK_LINES;
+    let blocks = second.block_spans.len();
+    visit_block(nearest_block, best);
+    let (mut lower, mut upper) = (nearest_block > 0, nearest_block + 1 < blocks);
+    for step in 1.. {
+        if lower {
+            lower = visit_block(nearest_block - step, best) && nearest_block > step;
+        }
+        if upper {
+            upper = visit_block(nearest_block + step, best) && nearest_block + step + 1 < blocks;
+        }
+        if !lower && !upper {
+            break;
         }
     }
     true
@@ -443,32 +502,32 @@ fn visit_line(
 
 /// Updates `best` (the least integer squared distance and, among pairs of
 /// that value, the least floating-point one) with the pairs of two lines.
+///
+/// Of two runs, the closest cells are their facing ends, or, where the
+/// runs overlap, any common position: the two cells then share their
+/// coordinate along the lines exactly, and their floating-point distance
+/// is the same for every such position.
 fn closest_in_lines(
-    (line_a, positions_a): (usize, &[u32]),
-    (line_b, positions_b): (usize, &[u32]),
+    (line_a, runs_a): (usize, &[(u32, u32)]),
+    (line_b, runs_b): (usize, &[(u32, u32)]),
     center: &impl Fn(usize, usize) -> Point,
     best: &mut (u64, f64),
 ) {
-    let line_squared = (line_a.abs_diff(line_b) as u64).pow(2);
-    let mut start = 0usize;
-    for &position_a in positions_a {
-        // Positions of line_b within the window the best value allows.
-        let room = best.0.saturating_sub(line_squared);
-        let window = if best.0 == u64::MAX {
-            u64::MAX
-        } else {
-            (room as f64).sqrt() as u64 + 1
-        };
-        let low = u64::from(position_a).saturating_sub(window);
-        while start < positions_b.len() && u64::from(positions_b[start]) < low {
-            start += 1;
-        }
-        for &position_b in &positions_b[start..] {
-            let offset = u64::from(position_a.abs_diff(position_b));
-            if position_b > position_a && offset > window {
-                break;
-            }
-            let value = line_squared + offset * offset;
+    let line_squared = square(line_a.abs_diff(line_b));
+    if line_squared > best.0 {
+        return;
+    }
+    for &(low_a, high_a) in runs_a {
+        for &(low_b, high_b) in runs_b {
+            let (position_a, position_b) = if high_a < low_b {
+                (high_a, low_b)
+            } else if high_b < low_a {
+                (low_a, high_b)
+            } else {
+                let common = low_a.max(low_b);
+                (common, common)
+            };
+            let value = line_squared + square(position_a.abs_diff(position_b) as usize);
             if value > best.0 {
                 continue;
             }

@@ -33,9 +33,15 @@
 //! search may pick in `Q_j` is a cell centre of `Q_j`, so it achieves at
 //! least that). [`Partition::coefficients`] is the matrix of the scene's
 //! coverage model; slivers are kept by it. `e_d(Q_j, Q_k)` is the least
-//! distance between a cell centre of `Q_j` and one of `Q_k` (exact to the
-//! raster: it is attained between boundary cells, which is what is
-//! searched).
+//! distance between a cell centre of `Q_j` and one of `Q_k`, exactly
+//! (bit for bit the brute-force minimum over every pair of cells:
+//! [`crate::nearest::least_cell_distance`]).
+//!
+//! The scan holds each candidate region's signature sparsely, as the list
+//! of its set bits, with a sum and a least probability for its parents
+//! only: a cell covered by `k` targets costs `O(k)` whatever the number of
+//! targets of the scene, and a target is evaluated only in the columns of
+//! a row that its support can reach.
 
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -432,10 +438,7 @@ impl Partition {
             .par_iter()
             .map(|region| {
                 CellLines::new(
-                    region
-                        .boundary
-                        .iter()
-                        .map(|&position| region.cells[position as usize] as usize),
+                    region.cells.iter().map(|&cell| cell as usize),
                     self.raster.columns,
                 )
             })
@@ -568,7 +571,7 @@ fn columns_near(raster: &Raster, row_y: f64, center: Point, outer: f64) -> (usiz
     let outer = outer + raster.resolution;
     let across = row_y - center.y;
     let room = outer * outer - across * across;
-    if !(room > 0.0) {
+    if room <= 0.0 {
         return (0, 0);
     }
     let half = room.sqrt();
