@@ -133,6 +133,9 @@ pub struct Partition {
     /// Regions below `planning.min_region_area` kept because a target needs
     /// them to reach delta (see the module documentation).
     pub kept_slivers: usize,
+    /// The candidate regions the rows' scans and the merge held, and their
+    /// bytes as counted against [`MAX_SIGNATURE_BYTES`].
+    pub candidates: (usize, u64),
 }
 
 /// A sparse signature: the indices of its set bits (see [`Region::signature`]),
@@ -393,6 +396,10 @@ impl Partition {
             coverage_model,
             dropped,
             kept_slivers,
+            candidates: (
+                budget.candidates.load(Ordering::Relaxed),
+                budget.held.load(Ordering::Relaxed),
+            ),
         })
     }
 
@@ -786,6 +793,71 @@ mod tests {
                 && error.contains("planning.resolution = 0.02"),
             "{error}"
         );
+    }
+
+    /// A scene of `count` TROIs of radius 0.2 m at `resolution`, the i-th
+    /// centred at `place(i)`, in a field that holds them all.
+    fn many_weeds(count: usize, resolution: f64, place: impl Fn(usize) -> (f64, f64)) -> Scene {
+        let mut text = String::new();
+        let centers: Vec<(f64, f64)> = (0..count).map(place).collect();
+        let high_x = centers.iter().map(|c| c.0).fold(1.0, f64::max) + 0.5;
+        text.push_str(&format!(
+            "name = \"many\"\n[field]\nmin = [0.0, 0.0]\nmax = [{high_x}, 1.0]\n\
+             [robot]\nstart = [-0.5, 0.5]\ngoal = [{}, 0.5]\n\
+             [planning]\nresolution = {resolution}\nmax_raster_cells = 100000000\n",
+            high_x + 0.5
+        ));
+        for (x, y) in centers {
+            text.push_str(&format!("[[targets]]\ncenter = [{x}, {y}]\nradius = 0.2\n"));
+        }
+        scene(&text)
+    }
+
+    #[test]
+    fn a_dense_scene_of_thousands_of_targets_is_refused_by_the_signature_budget() {
+        // 2,000 weeds in 1 m x 1 m: every cell is covered by hundreds of
+        // supports and almost every cell is a region of its own.
+        let scene = many_weeds(2000, 0.02, |index| {
+            let (row, column) = (index / 45, index % 45);
+            (0.01 + column as f64 * 0.022, 0.01 + row as f64 * 0.022)
+        });
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let error = Partition::build(&scene, &map, &Deadline::none()).unwrap_err();
+        assert!(
+            matches!(error, PlanError::TooManySignatures { budget, .. } if budget == MAX_SIGNATURE_BYTES),
+            "{error:?}"
+        );
+        let message = error.to_string();
+        assert!(
+            message.contains("of 2000 targets")
+                && message.contains("planning.resolution = 0.02")
+                && !message.contains('\n'),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn a_candidate_region_holds_only_the_targets_that_cover_it() {
+        // 300 weeds 0.2 m apart along a 60 m row: a cell is covered by at
+        // most 9 supports (outer radius 0.85 m), so a candidate region
+        // costs what 9 targets cost, not what 300 would (a dense sum and
+        // least probability per target were 4,800 bytes).
+        let scene = many_weeds(300, 0.05, |index| (0.1 + index as f64 * 0.2, 0.5));
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+        let (candidates, bytes) = partition.candidates;
+        assert!(candidates > partition.region_count());
+        let levels = scene.planning.levels.len();
+        let most = 9 * (4 * (1 + levels) + 16) + SIGNATURE_OVERHEAD_BYTES;
+        assert!(
+            bytes <= (candidates * most) as u64,
+            "{bytes} bytes for {candidates} candidates"
+        );
+        let dense = 2 * 300 * std::mem::size_of::<f64>();
+        assert!(bytes < (candidates * dense) as u64 / 4);
+        for region in &partition.regions {
+            assert!(region.parents.len() <= 9, "{:?}", region.parents);
+        }
     }
 
     #[test]

@@ -24,6 +24,7 @@
 //! the indicator of the manipulation annulus around the observed point.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -140,14 +141,14 @@ pub enum Belief {
     Observed(Point),
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 enum Table {
     Radial {
         step: f64,
         values: Vec<f64>,
     },
+    /// A square grid whose first sample lies at the map's `grid_origin`.
     Grid {
-        origin: Point,
         step: f64,
         size: usize,
         values: Vec<f64>,
@@ -156,6 +157,10 @@ enum Table {
 }
 
 /// The PTRM of one target: `p_i(x_b)` for any base position.
+///
+/// The table is shared (an `Arc`) by the maps of every target of the same
+/// prior shape ([`TargetMap::translated`]), so that a window of many TROIs
+/// of one shape holds one table.
 #[derive(Debug, Clone)]
 pub struct TargetMap {
     center: Point,
@@ -164,7 +169,10 @@ pub struct TargetMap {
     /// Where every point of the TROI is in reach: `p = 1` exactly.
     certain: (f64, f64),
     reach: Annulus,
-    table: Table,
+    /// The position of the grid table's first sample (unused by the
+    /// others).
+    grid_origin: Point,
+    table: Arc<Table>,
 }
 
 impl TargetMap {
@@ -186,12 +194,14 @@ impl TargetMap {
                 support_outer: reach.outer,
                 certain: (reach.inner, reach.outer),
                 reach,
-                table: Table::Indicator,
+                grid_origin: *point,
+                table: Arc::new(Table::Indicator),
             },
             Belief::Prior(region) => {
                 let support_inner = (reach.inner - region.radius).max(0.0);
                 let support_outer = reach.outer + region.radius;
                 let prior = Prior::new(region);
+                let mut grid_origin = region.center;
                 let table = if prior.isotropic() {
                     let step = support_outer / (RADIAL_TABLE_POINTS - 1) as f64;
                     let mut values = Vec::with_capacity(RADIAL_TABLE_POINTS);
@@ -220,12 +230,8 @@ impl TargetMap {
                             values[row * size + column] = prior.probability(base, reach);
                         }
                     }
-                    Table::Grid {
-                        origin,
-                        step,
-                        size,
-                        values,
-                    }
+                    grid_origin = origin;
+                    Table::Grid { step, size, values }
                 };
                 TargetMap {
                     center: region.center,
@@ -233,19 +239,20 @@ impl TargetMap {
                     support_outer,
                     certain: (reach.inner + region.radius, reach.outer - region.radius),
                     reach,
-                    table,
+                    grid_origin,
+                    table: Arc::new(table),
                 }
             }
         })
     }
 
     /// The same map moved to another centre (the tables are translation
-    /// invariant).
+    /// invariant; the moved map shares this one's table).
     pub fn translated(&self, center: Point) -> TargetMap {
         let mut moved = self.clone();
-        if let Table::Grid { origin, .. } = &mut moved.table {
-            origin.x += center.x - self.center.x;
-            origin.y += center.y - self.center.y;
+        if let Table::Grid { .. } = *moved.table {
+            moved.grid_origin.x += center.x - self.center.x;
+            moved.grid_origin.y += center.y - self.center.y;
         }
         moved.center = center;
         moved
@@ -264,13 +271,13 @@ impl TargetMap {
 
     /// Whether the belief is collapsed to an observed point.
     pub fn is_observed(&self) -> bool {
-        matches!(self.table, Table::Indicator)
+        matches!(*self.table, Table::Indicator)
     }
 
     /// `p_i(x_b)`.
     pub fn probability(&self, base: Point) -> f64 {
         let rho = base.distance(self.center);
-        match &self.table {
+        match &*self.table {
             Table::Indicator => {
                 if self.reach.contains_distance(rho) {
                     1.0
@@ -288,12 +295,8 @@ impl TargetMap {
                 let fraction = position - index as f64;
                 values[index] * (1.0 - fraction) + values[index + 1] * fraction
             }
-            Table::Grid {
-                origin,
-                step,
-                size,
-                values,
-            } => {
+            Table::Grid { step, size, values } => {
+                let origin = &self.grid_origin;
                 let column_position = ((base.x - origin.x) / step).clamp(0.0, (size - 1) as f64);
                 let row_position = ((base.y - origin.y) / step).clamp(0.0, (size - 1) as f64);
                 let column = (column_position as usize).min(size - 2);
