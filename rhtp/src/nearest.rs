@@ -175,8 +175,6 @@ struct Lines {
     /// Least and greatest position over each block of [`BLOCK_LINES`]
     /// lines (the first block starts at the first line).
     block_spans: Vec<(u32, u32)>,
-    /// Least and greatest position over every line.
-    span: (u32, u32),
 }
 
 /// Lines per block of [`Lines::block_spans`]: a block whose positions are
@@ -232,14 +230,12 @@ impl Lines {
             })
             .collect();
         let block_spans = spans.chunks(BLOCK_LINES).map(span_union).collect();
-        let span = span_union(&spans);
         Lines {
             first: first as usize,
             offsets,
             runs,
             spans,
             block_spans,
-            span,
         }
     }
 
@@ -357,42 +353,92 @@ fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a
 /// The least floating-point squared distance between two nonempty cell
 /// sets read along one orientation (`center(line, position)` gives a cell's
 /// centre), among the pairs of least integer squared distance.
+///
+/// The pair of blocks of [`BLOCK_LINES`] lines of least lower bound (the
+/// squared distance between their line ranges plus that between their
+/// position ranges) is looked at first, then every pair of blocks whose
+/// bound does not pass the best value found; within two blocks, a pair of
+/// lines is looked at when its own bound does not pass it.
 fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> Point) -> f64 {
     let mut best: (u64, f64) = (u64::MAX, f64::INFINITY);
-    let (second_low, second_high) = (second.first, second.last());
-    let (first_low, first_high) = (first.first, first.last());
-    // The lines of `first` in nondecreasing distance from `second`'s
-    // lines: those level with them, then those below (descending) and
-    // those above (ascending), merged; each sequence stops once its lines
-    // are too far for the best found.
-    for line in first_low.max(second_low)..=first_high.min(second_high) {
-        visit_line(first, second, line, 0, &center, &mut best);
-    }
-    let mut below = (first_low < second_low).then(|| first_high.min(second_low - 1));
-    let mut above = (first_high > second_high).then(|| first_low.max(second_high + 1));
-    loop {
-        let below_gap = below.map(|line| second_low - line);
-        let above_gap = above.map(|line| line - second_high);
-        let take_below = match (below_gap, above_gap) {
-            (Some(low), Some(high)) => low <= high,
-            (Some(_), None) => true,
-            (None, Some(_)) => false,
-            (None, None) => break,
-        };
-        if take_below {
-            let line = below.unwrap_or_default();
-            if !visit_line(first, second, line, second_low - line, &center, &mut best) {
-                below = None;
-            } else {
-                below = (line > first_low).then(|| line - 1);
+    let block_lines = |lines: &Lines, block: usize| {
+        let low = lines.first + block * BLOCK_LINES;
+        (low, (low + BLOCK_LINES - 1).min(lines.last()))
+    };
+    let bound = |block_a: usize, block_b: usize| -> Option<u64> {
+        let (low_a, high_a) = first.block_spans[block_a];
+        let (low_b, high_b) = second.block_spans[block_b];
+        if low_a > high_a || low_b > high_b {
+            return None;
+        }
+        let (first_line_a, last_line_a) = block_lines(first, block_a);
+        let (first_line_b, last_line_b) = block_lines(second, block_b);
+        Some(
+            square(range_gap(
+                first_line_a,
+                last_line_a,
+                first_line_b,
+                last_line_b,
+            )) + square(range_gap(
+                low_a as usize,
+                high_a as usize,
+                low_b as usize,
+                high_b as usize,
+            )),
+        )
+    };
+    let block_pairs = || {
+        (0..first.block_spans.len()).flat_map(|block_a| {
+            (0..second.block_spans.len()).map(move |block_b| (block_a, block_b))
+        })
+    };
+    let visit_blocks = |block_a: usize, block_b: usize, best: &mut (u64, f64)| {
+        let (first_line_a, last_line_a) = block_lines(first, block_a);
+        let (first_line_b, last_line_b) = block_lines(second, block_b);
+        for line_a in first_line_a..=last_line_a {
+            let (low_a, high_a) = first.spans[line_a - first.first];
+            if low_a > high_a {
+                continue;
             }
-        } else {
-            let line = above.unwrap_or_default();
-            if !visit_line(first, second, line, line - second_high, &center, &mut best) {
-                above = None;
-            } else {
-                above = (line < first_high).then(|| line + 1);
+            for line_b in first_line_b..=last_line_b {
+                let (low_b, high_b) = second.spans[line_b - second.first];
+                if low_b > high_b {
+                    continue;
+                }
+                let line_bound = square(line_a.abs_diff(line_b))
+                    + square(range_gap(
+                        low_a as usize,
+                        high_a as usize,
+                        low_b as usize,
+                        high_b as usize,
+                    ));
+                if line_bound > best.0 {
+                    continue;
+                }
+                closest_in_lines(
+                    (line_a, first.line(line_a - first.first)),
+                    (line_b, second.line(line_b - second.first)),
+                    &center,
+                    best,
+                );
             }
+        }
+    };
+    // The pair of blocks of the least bound first, for a good best value;
+    // then every pair whose bound does not pass it.
+    let Some((_, nearest_a, nearest_b)) = block_pairs()
+        .filter_map(|(block_a, block_b)| bound(block_a, block_b).map(|b| (b, block_a, block_b)))
+        .min()
+    else {
+        return f64::INFINITY;
+    };
+    visit_blocks(nearest_a, nearest_b, &mut best);
+    for (block_a, block_b) in block_pairs() {
+        if (block_a, block_b) == (nearest_a, nearest_b) {
+            continue;
+        }
+        if bound(block_a, block_b).is_some_and(|value| value <= best.0) {
+            visit_blocks(block_a, block_b, &mut best);
         }
     }
     best.1
@@ -401,103 +447,6 @@ fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> P
 /// The square of a count, as `u64`.
 fn square(value: usize) -> u64 {
     (value as u64) * (value as u64)
-}
-
-/// Looks at the pairs of line `line_a` of `first`, `gap` lines from the
-/// nearest line of `second`, with the lines of `second` near enough for
-/// `best`; `false` when even the gap is too far (so are the lines beyond).
-fn visit_line(
-    first: &Lines,
-    second: &Lines,
-    line_a: usize,
-    gap: usize,
-    center: &impl Fn(usize, usize) -> Point,
-    best: &mut (u64, f64),
-) -> bool {
-    if square(gap) > best.0 {
-        return false;
-    }
-    let (span_low, span_high) = first.spans[line_a - first.first];
-    if span_low > span_high {
-        return true;
-    }
-    let (second_span_low, second_span_high) = second.span;
-    let span_gap = range_gap(
-        span_low as usize,
-        span_high as usize,
-        second_span_low as usize,
-        second_span_high as usize,
-    );
-    if square(gap) + square(span_gap) > best.0 {
-        return true;
-    }
-    let positions_a = first.line(line_a - first.first);
-    let (second_low, second_high) = (second.first, second.last());
-    let nearest = line_a.clamp(second_low, second_high);
-    let visit = |line_b: usize, best: &mut (u64, f64)| {
-        let (low_b, high_b) = second.spans[line_b - second.first];
-        if low_b > high_b {
-            return;
-        }
-        let line_gap = line_a.abs_diff(line_b);
-        let gap = range_gap(
-            span_low as usize,
-            span_high as usize,
-            low_b as usize,
-            high_b as usize,
-        );
-        if square(line_gap) + square(gap) > best.0 {
-            return;
-        }
-        closest_in_lines(
-            (line_a, positions_a),
-            (line_b, second.line(line_b - second.first)),
-            center,
-            best,
-        );
-    };
-    // The blocks of lines of `second`, outward from the one of `nearest`;
-    // `false` when the block is too far in lines (so are those beyond).
-    let visit_block = |block: usize, best: &mut (u64, f64)| -> bool {
-        let low_line = second.first + block * BLOCK_LINES;
-        let high_line = (low_line + BLOCK_LINES - 1).min(second_high);
-        let line_gap = range_gap(line_a, line_a, low_line, high_line);
-        if square(line_gap) > best.0 {
-            return false;
-        }
-        let (block_low, block_high) = second.block_spans[block];
-        if block_low > block_high {
-            return true;
-        }
-        let gap = range_gap(
-            span_low as usize,
-            span_high as usize,
-            block_low as usize,
-            block_high as usize,
-        );
-        if square(line_gap) + square(gap) <= best.0 {
-            for line_b in low_line..=high_line {
-                visit(line_b, best);
-            }
-        }
-        true
-    };
-    let nearest_block = (nearest - second.first) / BLOCK_LINES;
-    let blocks = second.block_spans.len();
-    visit_block(nearest_block, best);
-    let (mut lower, mut upper) = (nearest_block > 0, nearest_block + 1 < blocks);
-    for step in 1.. {
-        if lower {
-            lower = visit_block(nearest_block - step, best) && nearest_block > step;
-        }
-        if upper {
-            upper = visit_block(nearest_block + step, best) && nearest_block + step + 1 < blocks;
-        }
-        if !lower && !upper {
-            break;
-        }
-    }
-    true
 }
 
 /// Updates `best` (the least integer squared distance and, among pairs of
