@@ -307,9 +307,9 @@ fn range_gap(low_a: usize, high_a: usize, low_b: usize, high_b: usize) -> usize 
 /// cell's `resolution^2`), so that is the brute-force minimum. The sets are
 /// read along rows, or along columns when their bounding boxes are farther
 /// apart across columns than across rows, so that the lines looked at are
-/// the few facing the other set: a pair of lines, or of a line and a block
-/// of [`BLOCK_LINES`] lines, is skipped when the distance between the lines
-/// (or between their ranges of positions) is already more than the best
+/// the few facing the other set: a pair of blocks of 8 lines
+/// (`BLOCK_LINES`), or of lines, is skipped when the distance between
+/// their lines and their ranges of positions is already more than the best
 /// found. Within two lines only the facing ends of their runs can be
 /// closest.
 pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLines) -> f64 {

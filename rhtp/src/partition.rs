@@ -65,7 +65,7 @@ pub const NO_REGION: u32 = u32::MAX;
 /// Memory the partition may spend on candidate regions (distinct
 /// signatures, before slivers are dropped: each holds its sparse signature
 /// and one probability sum and one least probability per parent, see
-/// [`candidate_bytes`]), counted over the rows' scans and the merged
+/// `candidate_bytes`), counted over the rows' scans and the merged
 /// regions together: 128 MiB, half of the 256 MiB a plan may need in all
 /// (issue 11). A window of up to 28 targets (the densest view of a
 /// generated field at 5 weeds per square metre) holds well under 1 MiB of
