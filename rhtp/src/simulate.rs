@@ -607,3 +607,59 @@ pub fn simulate_naive(scene: &Scene, truth: &[Point], naive: &NaiveCapm) -> Outc
     }
     execution.finish(gamma, iterations.saturating_sub(1), planning_seconds, false)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(centers: &[(f64, f64)], radius: f64) -> Scene {
+        let mut text = String::from(
+            "name = \"naive\"\n[field]\nmin = [0.0, 0.0]\nmax = [30.0, 1.0]\n\
+             [robot]\nstart = [-0.5, 0.5]\ngoal = [30.5, 0.5]\n",
+        );
+        for (x, y) in centers {
+            text.push_str(&format!(
+                "[[targets]]\ncenter = [{x}, {y}]\nradius = {radius}\n"
+            ));
+        }
+        Scene::from_toml(&text, std::path::Path::new("naive.rhtp")).unwrap()
+    }
+
+    #[test]
+    fn naive_tables_are_shared_by_index_and_shape_across_scenes() {
+        let tables = NaiveTables::new();
+        let near = scene(&[(0.5, 0.5), (0.9, 0.3)], 0.2);
+        let far = scene(&[(20.5, 0.6), (21.0, 0.4), (22.0, 0.5)], 0.2);
+        let wider = scene(&[(5.0, 0.5)], 0.25);
+        let shared_near = NaiveCapm::with_tables(&near, &tables);
+        assert_eq!(tables.len(), 2);
+        let shared_far = NaiveCapm::with_tables(&far, &tables);
+        // Indices 0 and 1 of the same shape reuse their tables; index 2 is
+        // new.
+        assert_eq!(tables.len(), 3);
+        assert!(Arc::ptr_eq(
+            &shared_near.targets[1].table,
+            &shared_far.targets[1].table
+        ));
+        // Another radius is another table, even at index 0.
+        NaiveCapm::with_tables(&wider, &tables);
+        assert_eq!(tables.len(), 4);
+        // A shared table gives exactly what a table of the scene's own
+        // gives.
+        let own = NaiveCapm::new(&far);
+        for target in 0..3 {
+            let from = Point::new(19.0 + target as f64, 0.2);
+            assert_eq!(
+                shared_far.pose(target, from, 1.12),
+                own.pose(target, from, 1.12)
+            );
+        }
+        // And the pose relative to the centre does not depend on where the
+        // TROI lies (up to the rounding of the translation).
+        let (near_pose, near_cost) = shared_near.pose(1, Point::new(0.1, 0.8), 1.12);
+        let (far_pose, far_cost) = shared_far.pose(1, Point::new(20.2, 0.9), 1.12);
+        assert!((near_pose.x - 0.9 - (far_pose.x - 21.0)).abs() < 1e-9);
+        assert!((near_pose.y - 0.3 - (far_pose.y - 0.4)).abs() < 1e-9);
+        assert!((near_cost - far_cost).abs() < 1e-9);
+    }
+}
