@@ -1,15 +1,19 @@
-//! Exact nearest-point queries between raster point sets, pruned by tiles.
+//! Exact nearest-point queries between raster point sets.
 //!
-//! Points are bucketed into square tiles; a tile pair whose bounding boxes
-//! are farther apart than the best value found so far is skipped. The
-//! answers are exactly those of the brute-force double loop (same
-//! floating-point distances), only faster: the region distances `e_d` and
-//! the layered pose path both use it.
+//! [`weighted_nearest`] (the layered pose path) buckets points into square
+//! tiles; a tile whose bounding box is farther than the best value found so
+//! far is skipped. [`least_cell_distance`] (the region distances `e_d`)
+//! works on whole cells of one raster: a [`CellLines`] lists a set's cells
+//! line by line (rows, and columns) as runs of consecutive cells, and a
+//! pair of lines (or of blocks of lines) is looked at only while its
+//! distance is not more than the best found so far. The answers are exactly those of the brute-force double loop
+//! (the same floating-point distances, bit for bit), only faster.
 
 use std::collections::HashMap;
 
 use crate::deadline::Deadline;
 use crate::geometry::Point;
+use crate::raster::Raster;
 
 /// Edge of a tile, in raster cells.
 pub const TILE_CELLS: f64 = 16.0;
@@ -95,18 +99,14 @@ impl TiledPoints {
     }
 }
 
-fn box_distance_squared(first: &Tile, second: &Tile) -> f64 {
+fn box_distance(first: &Tile, second: &Tile) -> f64 {
     let dx = (first.low.x - second.high.x)
         .max(second.low.x - first.high.x)
         .max(0.0);
     let dy = (first.low.y - second.high.y)
         .max(second.low.y - first.high.y)
         .max(0.0);
-    dx * dx + dy * dy
-}
-
-fn box_distance(first: &Tile, second: &Tile) -> f64 {
-    box_distance_squared(first, second).sqrt()
+    (dx * dx + dy * dy).sqrt()
 }
 
 /// For every query point (in the order they were given), the least
@@ -157,41 +157,340 @@ pub fn weighted_nearest(
     Some(answers)
 }
 
-/// The least distance between two point sets (infinite if one is empty).
-pub fn least_distance(first: &TiledPoints, second: &TiledPoints) -> f64 {
-    // First pass: the closest pair of tiles gives an upper bound; second
-    // pass: every tile pair whose boxes are not farther apart than it.
-    let mut closest = (f64::INFINITY, 0, 0);
-    for (first_index, first_tile) in first.tiles.iter().enumerate() {
-        for (second_index, second_tile) in second.tiles.iter().enumerate() {
-            let bound = box_distance_squared(first_tile, second_tile);
-            if bound < closest.0 {
-                closest = (bound, first_index, second_index);
+/// One orientation of a [`CellLines`]: the cells grouped by line (row or
+/// column), each line's cells as runs of consecutive positions along it
+/// (columns or rows), increasing.
+#[derive(Debug, Clone, Default)]
+struct Lines {
+    /// Index of the first line.
+    first: usize,
+    /// `offsets[k]..offsets[k + 1]` are the runs of line `first + k`.
+    offsets: Vec<u32>,
+    /// Runs of cells (first and last position), line after line, each
+    /// line's increasing and separated by at least one missing position.
+    runs: Vec<(u32, u32)>,
+    /// Least and greatest position of each line (`(u32::MAX, 0)` for a
+    /// line without cells).
+    spans: Vec<(u32, u32)>,
+    /// Least and greatest position over each block of [`BLOCK_LINES`]
+    /// lines (the first block starts at the first line).
+    block_spans: Vec<(u32, u32)>,
+}
+
+/// Lines per block of [`Lines::block_spans`]: a block whose positions are
+/// too far from a line is skipped whole.
+const BLOCK_LINES: usize = 8;
+
+/// The union of position ranges (`(u32::MAX, 0)` is empty).
+fn span_union(spans: &[(u32, u32)]) -> (u32, u32) {
+    spans
+        .iter()
+        .fold((u32::MAX, 0), |(low, high), &(line_low, line_high)| {
+            (low.min(line_low), high.max(line_high))
+        })
+}
+
+impl Lines {
+    /// Lines of `(line, position)` pairs, any order.
+    fn new(mut cells: Vec<(u32, u32)>) -> Lines {
+        cells.sort_unstable();
+        let Some(&(first, _)) = cells.first() else {
+            return Lines::default();
+        };
+        cells.dedup();
+        let last = cells[cells.len() - 1].0;
+        let mut offsets = Vec::with_capacity((last - first) as usize + 2);
+        let mut runs: Vec<(u32, u32)> = Vec::new();
+        offsets.push(0);
+        let mut line = first;
+        for (cell_line, position) in cells {
+            if line < cell_line {
+                while line < cell_line {
+                    offsets.push(runs.len() as u32);
+                    line += 1;
+                }
+            } else if let Some(run) = runs[*offsets.last().unwrap_or(&0) as usize..].last() {
+                if run.1 + 1 == position {
+                    let end = runs.len() - 1;
+                    runs[end].1 = position;
+                    continue;
+                }
             }
+            runs.push((position, position));
+        }
+        offsets.push(runs.len() as u32);
+        let spans: Vec<(u32, u32)> = offsets
+            .windows(2)
+            .map(|bounds| {
+                let line = &runs[bounds[0] as usize..bounds[1] as usize];
+                match (line.first(), line.last()) {
+                    (Some(&(low, _)), Some(&(_, high))) => (low, high),
+                    _ => (u32::MAX, 0),
+                }
+            })
+            .collect();
+        let block_spans = spans.chunks(BLOCK_LINES).map(span_union).collect();
+        Lines {
+            first: first as usize,
+            offsets,
+            runs,
+            spans,
+            block_spans,
         }
     }
-    if closest.0.is_infinite() {
+
+    /// Index of the last line.
+    fn last(&self) -> usize {
+        self.first + self.count() - 1
+    }
+
+    /// Number of lines from the first to the last.
+    fn count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// The runs of line `first + index`.
+    fn line(&self, index: usize) -> &[(u32, u32)] {
+        &self.runs[self.offsets[index] as usize..self.offsets[index + 1] as usize]
+    }
+}
+
+/// A set of cells of one raster, listed by row and by column, for
+/// [`least_cell_distance`].
+#[derive(Debug, Clone, Default)]
+pub struct CellLines {
+    by_row: Lines,
+    by_column: Lines,
+}
+
+impl CellLines {
+    /// The cells with linear indices `cells` (row-major, any order) of a
+    /// raster with `columns` columns.
+    pub fn new(cells: impl Iterator<Item = usize> + Clone, columns: usize) -> CellLines {
+        let grid = |cell: usize| ((cell / columns) as u32, (cell % columns) as u32);
+        CellLines {
+            by_row: Lines::new(cells.clone().map(grid).collect()),
+            by_column: Lines::new(
+                cells
+                    .map(|cell| {
+                        let (row, column) = grid(cell);
+                        (column, row)
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
+    /// Whether there are no cells.
+    pub fn is_empty(&self) -> bool {
+        self.by_row.runs.is_empty()
+    }
+}
+
+/// The gap between the integer ranges `[low_a, high_a]` and `[low_b,
+/// high_b]` (0 if they overlap).
+fn range_gap(low_a: usize, high_a: usize, low_b: usize, high_b: usize) -> usize {
+    low_b
+        .saturating_sub(high_a)
+        .max(low_a.saturating_sub(high_b))
+}
+
+/// The least distance between the centres of two cell sets of `raster`
+/// (infinite if one is empty): exactly the brute-force
+/// `min sqrt(dx^2 + dy^2)` over every pair of centres
+/// ([`Raster::center`]), bit for bit.
+///
+/// The search runs in whole cells: the integer squared distance `dr^2 +
+/// dc^2` of the closest pairs, and among the pairs of that integer value
+/// the least floating-point `dx^2 + dy^2`. The floating-point values keep
+/// the integer order (their rounding is many orders of magnitude below one
+/// cell's `resolution^2`), so that is the brute-force minimum. The sets are
+/// read along rows, or along columns when their bounding boxes are farther
+/// apart across columns than across rows, so that the lines looked at are
+/// the few facing the other set: a pair of blocks of 8 lines
+/// (`BLOCK_LINES`), or of lines, is skipped when the distance between
+/// their lines and their ranges of positions is already more than the best
+/// found. Within two lines only the facing ends of their runs can be
+/// closest.
+pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLines) -> f64 {
+    if first.is_empty() || second.is_empty() {
         return f64::INFINITY;
     }
-    let pair_squared = |first_tile: &Tile, second_tile: &Tile| {
-        let mut best = f64::INFINITY;
-        for a in &first.points[first_tile.start..first_tile.end] {
-            for b in &second.points[second_tile.start..second_tile.end] {
-                let (dx, dy) = (a.x - b.x, a.y - b.y);
-                best = best.min(dx * dx + dy * dy);
+    let row_gap = range_gap(
+        first.by_row.first,
+        first.by_row.first + first.by_row.count() - 1,
+        second.by_row.first,
+        second.by_row.first + second.by_row.count() - 1,
+    );
+    let column_gap = range_gap(
+        first.by_column.first,
+        first.by_column.first + first.by_column.count() - 1,
+        second.by_column.first,
+        second.by_column.first + second.by_column.count() - 1,
+    );
+    // The distance is symmetric (and so is its floating-point value:
+    // `(a - b)^2 == (b - a)^2`), so the set of fewer lines is read line by
+    // line against the other.
+    let best_squared = if column_gap > row_gap {
+        let (a, b) = fewer_lines_first(&first.by_column, &second.by_column);
+        least_along(a, b, |column, row| raster.center(row, column))
+    } else {
+        let (a, b) = fewer_lines_first(&first.by_row, &second.by_row);
+        least_along(a, b, |row, column| raster.center(row, column))
+    };
+    best_squared.sqrt()
+}
+
+/// The two sets, the one of fewer lines first.
+fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a Lines) {
+    if second.count() < first.count() {
+        (second, first)
+    } else {
+        (first, second)
+    }
+}
+
+/// The least floating-point squared distance between two nonempty cell
+/// sets read along one orientation (`center(line, position)` gives a cell's
+/// centre), among the pairs of least integer squared distance.
+///
+/// The pair of blocks of [`BLOCK_LINES`] lines of least lower bound (the
+/// squared distance between their line ranges plus that between their
+/// position ranges) is looked at first, then every pair of blocks whose
+/// bound does not pass the best value found; within two blocks, a pair of
+/// lines is looked at when its own bound does not pass it.
+fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> Point) -> f64 {
+    let mut best: (u64, f64) = (u64::MAX, f64::INFINITY);
+    let block_lines = |lines: &Lines, block: usize| {
+        let low = lines.first + block * BLOCK_LINES;
+        (low, (low + BLOCK_LINES - 1).min(lines.last()))
+    };
+    let bound = |block_a: usize, block_b: usize| -> Option<u64> {
+        let (low_a, high_a) = first.block_spans[block_a];
+        let (low_b, high_b) = second.block_spans[block_b];
+        if low_a > high_a || low_b > high_b {
+            return None;
+        }
+        let (first_line_a, last_line_a) = block_lines(first, block_a);
+        let (first_line_b, last_line_b) = block_lines(second, block_b);
+        Some(
+            square(range_gap(
+                first_line_a,
+                last_line_a,
+                first_line_b,
+                last_line_b,
+            )) + square(range_gap(
+                low_a as usize,
+                high_a as usize,
+                low_b as usize,
+                high_b as usize,
+            )),
+        )
+    };
+    let block_pairs = || {
+        (0..first.block_spans.len()).flat_map(|block_a| {
+            (0..second.block_spans.len()).map(move |block_b| (block_a, block_b))
+        })
+    };
+    let visit_blocks = |block_a: usize, block_b: usize, best: &mut (u64, f64)| {
+        let (first_line_a, last_line_a) = block_lines(first, block_a);
+        let (first_line_b, last_line_b) = block_lines(second, block_b);
+        for line_a in first_line_a..=last_line_a {
+            let (low_a, high_a) = first.spans[line_a - first.first];
+            if low_a > high_a {
+                continue;
+            }
+            for line_b in first_line_b..=last_line_b {
+                let (low_b, high_b) = second.spans[line_b - second.first];
+                if low_b > high_b {
+                    continue;
+                }
+                let line_bound = square(line_a.abs_diff(line_b))
+                    + square(range_gap(
+                        low_a as usize,
+                        high_a as usize,
+                        low_b as usize,
+                        high_b as usize,
+                    ));
+                if line_bound > best.0 {
+                    continue;
+                }
+                closest_in_lines(
+                    (line_a, first.line(line_a - first.first)),
+                    (line_b, second.line(line_b - second.first)),
+                    &center,
+                    best,
+                );
             }
         }
-        best
     };
-    let mut best_squared = pair_squared(&first.tiles[closest.1], &second.tiles[closest.2]);
-    for first_tile in &first.tiles {
-        for second_tile in &second.tiles {
-            if box_distance_squared(first_tile, second_tile) < best_squared {
-                best_squared = best_squared.min(pair_squared(first_tile, second_tile));
+    // The pair of blocks of the least bound first, for a good best value;
+    // then every pair whose bound does not pass it.
+    let Some((_, nearest_a, nearest_b)) = block_pairs()
+        .filter_map(|(block_a, block_b)| bound(block_a, block_b).map(|b| (b, block_a, block_b)))
+        .min()
+    else {
+        return f64::INFINITY;
+    };
+    visit_blocks(nearest_a, nearest_b, &mut best);
+    for (block_a, block_b) in block_pairs() {
+        if (block_a, block_b) == (nearest_a, nearest_b) {
+            continue;
+        }
+        if bound(block_a, block_b).is_some_and(|value| value <= best.0) {
+            visit_blocks(block_a, block_b, &mut best);
+        }
+    }
+    best.1
+}
+
+/// The square of a count, as `u64`.
+fn square(value: usize) -> u64 {
+    (value as u64) * (value as u64)
+}
+
+/// Updates `best` (the least integer squared distance and, among pairs of
+/// that value, the least floating-point one) with the pairs of two lines.
+///
+/// Of two runs, the closest cells are their facing ends, or, where the
+/// runs overlap, any common position: the two cells then share their
+/// coordinate along the lines exactly, and their floating-point distance
+/// is the same for every such position.
+fn closest_in_lines(
+    (line_a, runs_a): (usize, &[(u32, u32)]),
+    (line_b, runs_b): (usize, &[(u32, u32)]),
+    center: &impl Fn(usize, usize) -> Point,
+    best: &mut (u64, f64),
+) {
+    let line_squared = square(line_a.abs_diff(line_b));
+    if line_squared > best.0 {
+        return;
+    }
+    for &(low_a, high_a) in runs_a {
+        for &(low_b, high_b) in runs_b {
+            let (position_a, position_b) = if high_a < low_b {
+                (high_a, low_b)
+            } else if high_b < low_a {
+                (low_a, high_b)
+            } else {
+                let common = low_a.max(low_b);
+                (common, common)
+            };
+            let value = line_squared + square(position_a.abs_diff(position_b) as usize);
+            if value > best.0 {
+                continue;
+            }
+            let a = center(line_a, position_a as usize);
+            let b = center(line_b, position_b as usize);
+            let (dx, dy) = (a.x - b.x, a.y - b.y);
+            let squared = dx * dx + dy * dy;
+            if value < best.0 {
+                *best = (value, squared);
+            } else {
+                best.1 = best.1.min(squared);
             }
         }
     }
-    best_squared.sqrt()
 }
 
 #[cfg(test)]
@@ -236,18 +535,41 @@ mod tests {
         }
 
         #[test]
-        fn least_distance_equals_brute_force(first in points_strategy(), second in points_strategy()) {
-            let (first_points, _) = to_points(&first);
-            let (second_points, _) = to_points(&second);
-            let brute = first_points
+        fn least_cell_distance_equals_brute_force_bit_for_bit(
+            first in proptest::collection::vec((0..40usize, 0..40usize), 1..120),
+            second in proptest::collection::vec((0..40usize, 0..40usize), 1..120),
+            origin in (-200_000i64..200_000, -2_000i64..2_000),
+            fine in any::<bool>(),
+        ) {
+            // Far from the origin (a long row) and at two resolutions, so
+            // that the centres' rounding differs from cell to cell.
+            let raster = Raster {
+                resolution: if fine { 0.01 } else { 0.02 },
+                first_column: origin.0,
+                first_row: origin.1,
+                columns: 40,
+                rows: 40,
+            };
+            let cells = |set: &[(usize, usize)]| -> Vec<usize> {
+                set.iter().map(|&(row, column)| row * 40 + column).collect()
+            };
+            let (first, second) = (cells(&first), cells(&second));
+            let brute = first
                 .iter()
-                .flat_map(|a| second_points.iter().map(move |b| a.distance(*b)))
-                .fold(f64::INFINITY, f64::min);
-            let fast = least_distance(
-                &TiledPoints::unweighted(&first_points, 0.08),
-                &TiledPoints::unweighted(&second_points, 0.08),
+                .flat_map(|&a| second.iter().map(move |&b| (a, b)))
+                .map(|(a, b)| {
+                    let (a, b) = (raster.center_of(a), raster.center_of(b));
+                    let (dx, dy) = (a.x - b.x, a.y - b.y);
+                    dx * dx + dy * dy
+                })
+                .fold(f64::INFINITY, f64::min)
+                .sqrt();
+            let fast = least_cell_distance(
+                &raster,
+                &CellLines::new(first.iter().copied(), 40),
+                &CellLines::new(second.iter().copied(), 40),
             );
-            prop_assert!((fast - brute).abs() <= 1e-12, "{} vs {}", fast, brute);
+            prop_assert_eq!(fast.to_bits(), brute.to_bits(), "{} vs {}", fast, brute);
         }
     }
 }
