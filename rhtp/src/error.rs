@@ -307,6 +307,30 @@ pub enum FieldError {
     },
 }
 
+/// Why the camera-view study ([`crate::view`]) cannot be set up.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ViewStudyError {
+    /// A list of the sweep is empty or repeats a value.
+    #[error("--{parameter} {value}: expected {expected}")]
+    InvalidList {
+        /// The option's name on the command line (`views`, `densities`).
+        parameter: &'static str,
+        /// The list given, comma-separated.
+        value: String,
+        /// What it must be.
+        expected: String,
+    },
+    /// A row of the study cannot be generated (its length, say).
+    #[error(transparent)]
+    Field(#[from] FieldError),
+    /// A row with one of the study's cameras is not a valid field scene (a
+    /// view shorter than the reach annulus, say); the error names the view
+    /// length and the density in place of a file.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}
+
 /// A `--shard K/N` that cannot be used, or shard files that cannot be
 /// merged ([`crate::shard`]).
 ///

@@ -393,6 +393,29 @@ pub fn prepare(
         .collect()
 }
 
+impl Prepared {
+    /// Seconds of the initial plan a run of `planner` on this scene
+    /// shares with the scene's other runs: RHTP's plan of the scene with
+    /// nothing observed, made once by [`prepare`] (0 without one, and for
+    /// Naive-CAPM, whose decisions are all in its runs).
+    pub fn initial_seconds(&self, planner: Planner) -> f64 {
+        match (&self.initial, planner) {
+            (Ok(Some(plan)), Planner::Rhtp) => plan.times.total(),
+            _ => 0.0,
+        }
+    }
+}
+
+/// The index of every scene by its name (the names of an experiment's
+/// scenes are unique), to put a [`RunRecord`] back with its scene.
+pub fn scene_indices(scenes: &[ExperimentScene]) -> std::collections::HashMap<&str, usize> {
+    scenes
+        .iter()
+        .enumerate()
+        .map(|(index, entry)| (entry.scene.name.as_str(), index))
+        .collect()
+}
+
 /// The `(scene index, sample index)` pairs of an experiment on `scenes`
 /// scenes with `samples` draws each, scene by scene: the order of the
 /// records of [`run`], and the order a [`Shard`] cuts into chunks.
@@ -430,10 +453,25 @@ pub fn run_shard(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
+    run_shard_prepared(scenes, samples, seed, shard, settings, progress).0
+}
+
+/// [`run_shard`], with what [`prepare`] made for the shard's scenes (the
+/// initial plans, whose time a caller may count with the runs:
+/// [`Prepared::initial_seconds`]).
+pub fn run_shard_prepared(
+    scenes: &[ExperimentScene],
+    samples: usize,
+    seed: u64,
+    shard: Shard,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> (Vec<RunRecord>, Vec<Option<Prepared>>) {
     let pairs = experiment_pairs(scenes.len(), samples);
     let pairs = &pairs[shard.chunk(pairs.len())];
     let prepared = prepare(scenes, pairs, settings);
-    run_pairs(scenes, &prepared, pairs, seed, settings, progress)
+    let records = run_pairs(scenes, &prepared, pairs, seed, settings, progress);
+    (records, prepared)
 }
 
 /// Runs both planners on the given `(scene index, sample index)` pairs, in
@@ -570,10 +608,11 @@ pub struct SummaryRow {
     pub replans: Estimate,
 }
 
-/// The sweep of an experiment: Fig. 5 (density) or Fig. 6 (radius).
+/// The sweep of an experiment: Fig. 5 (density), Fig. 6 (radius), or
+/// the camera-view study of [`crate::view`].
 ///
-/// Written (serde, [`std::fmt::Display`], the output files) as `density`
-/// or `radius`.
+/// Written (serde, [`std::fmt::Display`], the output files) as `density`,
+/// `radius` or `view`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Sweep {
@@ -581,6 +620,9 @@ pub enum Sweep {
     Density,
     /// Metrics against TROI radius.
     Radius,
+    /// Energy and planning time per metre of row against the camera's view
+    /// length, one line per density ([`crate::view`]).
+    View,
 }
 
 impl Sweep {
@@ -589,6 +631,7 @@ impl Sweep {
         match self {
             Sweep::Density => "density",
             Sweep::Radius => "radius",
+            Sweep::View => "view",
         }
     }
 
@@ -597,14 +640,18 @@ impl Sweep {
         match self {
             Sweep::Density => "weeds per square metre",
             Sweep::Radius => "TROI radius (m)",
+            Sweep::View => "camera view length (m)",
         }
     }
 
-    /// A record's sweep value, for [`summarise`].
-    pub fn value(self) -> fn(&RunRecord) -> f64 {
+    /// A record's sweep value, for [`summarise`]; `None` for the view
+    /// study, whose records are cycles of fields and are summarised per
+    /// metre of row by [`crate::view::summarise`].
+    pub fn value(self) -> Option<fn(&RunRecord) -> f64> {
         match self {
-            Sweep::Density => |record| record.density as f64,
-            Sweep::Radius => |record| record.radius,
+            Sweep::Density => Some(|record| record.density as f64),
+            Sweep::Radius => Some(|record| record.radius),
+            Sweep::View => None,
         }
     }
 }

@@ -62,8 +62,8 @@ use serde::Serialize;
 
 use crate::error::FieldError;
 use crate::experiment::{
-    csv_text, prepare, round_mm, run_pairs, thomas_process, Estimate, ExperimentScene, Planner,
-    Prepared, RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
+    csv_text, prepare, round_mm, run_pairs, scene_indices, thomas_process, Estimate,
+    ExperimentScene, Planner, RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
 };
 use crate::geometry::Point;
 use crate::random::{generator, uniform, Stream};
@@ -431,26 +431,15 @@ pub fn run_shard(
     pairs.sort_by_key(|&(cycle, sample)| (sample, cycle));
     let prepared = prepare(&scenes, &pairs, settings);
     let records = run_pairs(&scenes, &prepared, &pairs, seed, settings, progress);
-    let by_name: std::collections::HashMap<&str, usize> = scenes
-        .iter()
-        .enumerate()
-        .map(|(index, entry)| (entry.scene.name.as_str(), index))
-        .collect();
+    let by_name = scene_indices(&scenes);
     let mut runs: Vec<CycleRun> = Vec::with_capacity(records.len());
     for record in records {
         let Some(&cycle) = by_name.get(record.scene.as_str()) else {
             continue;
         };
-        let initial_seconds = match (&prepared[cycle], record.planner) {
-            (
-                Some(Prepared {
-                    initial: Ok(Some(plan)),
-                    ..
-                }),
-                Planner::Rhtp,
-            ) => plan.times.total(),
-            _ => 0.0,
-        };
+        let initial_seconds = prepared[cycle]
+            .as_ref()
+            .map_or(0.0, |prepared| prepared.initial_seconds(record.planner));
         runs.push(CycleRun {
             sample: record.sample,
             cycle,

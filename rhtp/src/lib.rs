@@ -20,7 +20,8 @@
 //!
 //! 5. [`field`]: a field (a scene with a `[camera]`) is run as the paper's
 //!    renewal process, one camera view per cycle, each planned as a scene of
-//!    its own and simulated with [`simulate`].
+//!    its own and simulated with [`simulate`]; [`view`] runs rows under
+//!    cameras of several view lengths (`rhtp experiment view`).
 //!
 //! The crate contains no search of its own: every optimisation is
 //! `covertour`'s.
@@ -69,7 +70,8 @@ pub mod refinement;
 pub mod scene;
 pub mod shard;
 pub mod simulate;
+pub mod view;
 
-pub use error::{FieldError, PlanError, SceneError, ShardError};
+pub use error::{FieldError, PlanError, SceneError, ShardError, ViewStudyError};
 pub use geometry::Point;
 pub use scene::Scene;

@@ -38,11 +38,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::coverage::CoverageModel;
 use crate::error::ShardError;
-use crate::experiment::{Planner, RunRecord, RunStatus, Sweep};
+use crate::experiment::{ExperimentScene, Planner, RunRecord, RunStatus, Sweep};
 use crate::field::{cycles, CycleRun, FieldRun};
 use crate::refinement::Refinement;
 use crate::scene::Scene;
 use crate::simulate::Outcome;
+use crate::view::ViewStudy;
 
 /// The `format` of the shard files this version writes and reads.
 pub const SHARD_FORMAT: &str = "rhtp-shard/1";
@@ -253,8 +254,12 @@ pub struct ExperimentParameters {
     /// Scenes of the sweep.
     pub scenes: usize,
     /// [`fingerprint`] of the scenes as run, their [`Scene::to_toml`] one
-    /// after another.
+    /// after another ([`scenes_fingerprint`]).
     pub scenes_fingerprint: String,
+    /// The view study's sweep (`None` for the density and radius sweeps;
+    /// absent from their files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view: Option<ViewStudy>,
 }
 
 impl ExperimentParameters {
@@ -273,6 +278,12 @@ impl ExperimentParameters {
             ("coverage_model", self.coverage_model.to_string()),
             ("scenes", self.scenes.to_string()),
             ("scenes_fingerprint", self.scenes_fingerprint.clone()),
+            (
+                "view",
+                self.view
+                    .as_ref()
+                    .map_or_else(|| "none".into(), ToString::to_string),
+            ),
         ]
     }
 }
@@ -284,6 +295,17 @@ pub fn fingerprint(text: &str) -> String {
         (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3)
     });
     format!("{hash:016x}")
+}
+
+/// The [`fingerprint`] of an experiment's scenes as run: their
+/// [`Scene::to_toml`], one after another.
+pub fn scenes_fingerprint(scenes: &[ExperimentScene]) -> String {
+    fingerprint(
+        &scenes
+            .iter()
+            .map(|entry| entry.scene.to_toml())
+            .collect::<String>(),
+    )
 }
 
 /// The study a shard file holds a part of.

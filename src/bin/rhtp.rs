@@ -214,6 +214,10 @@ enum SweepArg {
     Density,
     /// Fig. 6: the density-5 scenes at TROI radii 0.15, 0.20, 0.25, 0.30 m.
     Radius,
+    /// The camera-view study: generated rows (one per density) run as
+    /// fields under cameras of several view lengths; energy and planning
+    /// time per metre of row against view length (see papers/view-length.md).
+    View,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -238,19 +242,32 @@ fn load(
     partition: Option<PartitionArg>,
     coverage_model: Option<CoverageModelArg>,
 ) -> Result<Scene> {
-    let scene = Scene::from_file(path)?;
+    Ok(with_overrides(
+        Scene::from_file(path)?,
+        partition,
+        coverage_model,
+    ))
+}
+
+/// The scene with the partition rule and the coverage model of the command
+/// line where they are given.
+fn with_overrides(
+    scene: Scene,
+    partition: Option<PartitionArg>,
+    coverage_model: Option<CoverageModelArg>,
+) -> Scene {
     let scene = match partition {
         None => scene,
         Some(PartitionArg::Paper) => scene.with_refinement(Refinement::Paper),
         Some(PartitionArg::Levels) => scene.with_refinement(Refinement::Levels),
     };
-    Ok(match coverage_model {
+    match coverage_model {
         None => scene,
         Some(CoverageModelArg::Pose) => scene.with_coverage_model(CoverageModel::Pose),
         Some(CoverageModelArg::RegionAverage) => {
             scene.with_coverage_model(CoverageModel::RegionAverage)
         }
-    })
+    }
 }
 
 fn print_plan(plan: &Plan, scene: &Scene) {
@@ -555,9 +572,10 @@ struct ExperimentOptions {
     /// Which sweep.
     #[arg(value_enum)]
     sweep: SweepArg,
-    /// MPOI draws per scene.
-    #[arg(long, default_value_t = 1000)]
-    samples: usize,
+    /// MPOI draws per scene (default 1000; view: 3 draws of each row,
+    /// rhtp::view::DEFAULT_SAMPLES).
+    #[arg(long)]
+    samples: Option<usize>,
     /// Experiment seed (draw seeds derive from it, the scene index and
     /// the sample index).
     #[arg(long, default_value_t = 1)]
@@ -568,9 +586,21 @@ struct ExperimentOptions {
     /// Output folder (a shard writes shard-K-of-N.json into it).
     #[arg(long, default_value = DEFAULT_EXPERIMENT_OUT)]
     out: PathBuf,
-    /// The scene folder (default: the shipped instances/experiments).
+    /// The scene folder (default: the shipped instances/experiments; not
+    /// of the view sweep, which generates its rows).
     #[arg(long)]
     scenes: Option<PathBuf>,
+    /// View sweep: the camera view lengths in metres, comma-separated
+    /// (default 0.65,1,1.5,2,3,4; each at least robot.reach_max, 0.65).
+    #[arg(long, value_name = "METRES,...", value_delimiter = ',')]
+    views: Option<Vec<f64>>,
+    /// View sweep: weeds per square metre, one generated row each,
+    /// comma-separated (default 1,2,3,4,5,6,7).
+    #[arg(long, value_name = "D,...", value_delimiter = ',')]
+    densities: Option<Vec<usize>>,
+    /// View sweep: the length of every row in metres (default 12).
+    #[arg(long, value_name = "METRES")]
+    length: Option<f64>,
     /// RHTP's partition rule (default: each scene's, `levels`).
     #[arg(long, value_enum)]
     partition: Option<PartitionArg>,
@@ -579,7 +609,9 @@ struct ExperimentOptions {
     /// is the paper's).
     #[arg(long, value_enum)]
     coverage_model: Option<CoverageModelArg>,
-    /// Solver time limit per plan in seconds (default: none).
+    /// Solver time limit per plan in seconds (default: none; view: 5 s,
+    /// rhtp::view::DEFAULT_PLAN_SECONDS). A plan it stops keeps its best
+    /// stops and is counted; a run it leaves without a plan fails.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
     /// Run shard K of N only (K from 1, as Slurm's --array=1-N and GNU
@@ -592,6 +624,9 @@ struct ExperimentOptions {
 /// The default output folder of `rhtp experiment` (and of `rhtp merge` of
 /// experiment shards).
 const DEFAULT_EXPERIMENT_OUT: &str = "experiment-out";
+
+/// The default draws per scene of the density and radius sweeps.
+const DEFAULT_EXPERIMENT_SAMPLES: usize = 1000;
 
 #[derive(Args)]
 struct MergeOptions {
@@ -611,6 +646,17 @@ struct MergeOptions {
 
 fn run_experiment(options: ExperimentOptions) -> Result<()> {
     use rhtp::experiment::{self, ExperimentScene};
+    if options.sweep == SweepArg::View {
+        return run_view(options);
+    }
+    for (given, option) in [
+        (options.views.is_some(), "--views"),
+        (options.densities.is_some(), "--densities"),
+        (options.length.is_some(), "--length"),
+    ] {
+        anyhow::ensure!(!given, "{option}: an option of `rhtp experiment view` only");
+    }
+    let samples = options.samples.unwrap_or(DEFAULT_EXPERIMENT_SAMPLES);
     let shard = parse_shard(options.shard.as_deref())?;
     let folder = options
         .scenes
@@ -666,37 +712,106 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
         sweep: match options.sweep {
             SweepArg::Density => experiment::Sweep::Density,
             SweepArg::Radius => experiment::Sweep::Radius,
+            SweepArg::View => experiment::Sweep::View,
         },
-        samples: options.samples,
+        samples,
         seed: options.seed,
         time_limit: options.time_limit,
         partition: scenes[0].scene.planning.refinement,
         coverage_model: scenes[0].scene.planning.coverage_model,
         scenes: scenes.len(),
-        scenes_fingerprint: rhtp::shard::fingerprint(
-            &scenes
-                .iter()
-                .map(|entry| entry.scene.to_toml())
-                .collect::<String>(),
-        ),
+        scenes_fingerprint: rhtp::shard::scenes_fingerprint(&scenes),
+        view: None,
     };
     let pool = thread_pool(options.threads)?;
     let whole = shard.unwrap_or(Shard::WHOLE);
-    let total = whole.chunk(scenes.len() * options.samples).len() as u64;
+    let total = whole.chunk(scenes.len() * samples).len() as u64;
     let progress = Progress::new(total, "runs")?;
     let clock = Instant::now();
     let records = pool.install(|| {
-        experiment::run_shard(
-            &scenes,
-            options.samples,
-            options.seed,
-            whole,
-            &simulation,
-            &|| progress.inc(),
-        )
+        experiment::run_shard(&scenes, samples, options.seed, whole, &simulation, &|| {
+            progress.inc()
+        })
     });
     progress.finish();
-    let seconds = clock.elapsed().as_secs_f64();
+    finish_experiment(
+        &parameters,
+        &records,
+        shard,
+        &options.out,
+        clock.elapsed().as_secs_f64(),
+        total,
+    )
+}
+
+/// `rhtp experiment view`: the rows, their cameras and the runs of
+/// [`rhtp::view`], written as the other sweeps are.
+fn run_view(options: ExperimentOptions) -> Result<()> {
+    use rhtp::view;
+    anyhow::ensure!(
+        options.scenes.is_none(),
+        "--scenes: the view sweep generates its rows (--densities, --length)"
+    );
+    let shard = parse_shard(options.shard.as_deref())?;
+    let samples = options.samples.unwrap_or(view::DEFAULT_SAMPLES);
+    anyhow::ensure!(samples >= 1, "--samples {samples}: expected at least 1");
+    let defaults = view::ViewStudy::default();
+    let study = view::ViewStudy {
+        view_lengths: options.views.unwrap_or(defaults.view_lengths),
+        densities: options.densities.unwrap_or(defaults.densities),
+        row_length: options.length.unwrap_or(defaults.row_length),
+    };
+    let (partition, coverage_model) = (options.partition, options.coverage_model);
+    let fields = study.fields(options.seed, &|scene| {
+        with_overrides(scene, partition, coverage_model)
+    })?;
+    let time_limit = options.time_limit.unwrap_or(view::DEFAULT_PLAN_SECONDS);
+    let simulation = rhtp::simulate::SimulationSettings {
+        solver: settings(Some(time_limit))?.with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
+        ..Default::default()
+    };
+    let scenes = view::experiment_scenes(&fields);
+    let parameters = rhtp::shard::ExperimentParameters {
+        sweep: rhtp::experiment::Sweep::View,
+        samples,
+        seed: options.seed,
+        time_limit: Some(time_limit),
+        partition: scenes[0].scene.planning.refinement,
+        coverage_model: scenes[0].scene.planning.coverage_model,
+        scenes: scenes.len(),
+        scenes_fingerprint: rhtp::shard::scenes_fingerprint(&scenes),
+        view: Some(study),
+    };
+    let pool = thread_pool(options.threads)?;
+    let whole = shard.unwrap_or(Shard::WHOLE);
+    let total = whole.chunk(scenes.len() * samples).len() as u64;
+    let progress = Progress::new(total, "cycle runs")?;
+    let clock = Instant::now();
+    let records = pool.install(|| {
+        view::run_shard(&fields, samples, options.seed, whole, &simulation, &|| {
+            progress.inc()
+        })
+    });
+    progress.finish();
+    finish_experiment(
+        &parameters,
+        &records,
+        shard,
+        &options.out,
+        clock.elapsed().as_secs_f64(),
+        total,
+    )
+}
+
+/// After the runs of an experiment: its shard file, or its outputs.
+fn finish_experiment(
+    parameters: &rhtp::shard::ExperimentParameters,
+    records: &[rhtp::experiment::RunRecord],
+    shard: Option<Shard>,
+    out: &Path,
+    seconds: f64,
+    total: u64,
+) -> Result<()> {
     let interrupted = interrupt().is_raised();
     if let Some(shard) = shard {
         if interrupted {
@@ -705,11 +820,11 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
                 records.len() / 2
             );
         }
-        let study = rhtp::shard::Study::experiment(parameters, &records);
+        let study = rhtp::shard::Study::experiment(parameters.clone(), records);
         let file = ShardFile::new(shard, study, interrupted, seconds);
-        return write_shard(&options.out, &file, records.len() / 2, total);
+        return write_shard(out, &file, records.len() / 2, total);
     }
-    report_experiment(&parameters, &records, &options.out, seconds, interrupted)
+    report_experiment(parameters, records, out, seconds, interrupted)
 }
 
 /// `--shard K/N`, if given.
@@ -755,12 +870,15 @@ fn report_experiment(
     }
     let sweep = parameters.sweep;
     let (sweep_name, sweep_label) = (sweep.name(), sweep.label());
-    let summary = experiment::summarise(records, sweep.value());
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |name: &str, text: &str| -> Result<()> {
         let path = out.join(name);
         covertour::io::write_atomically(&path, text).context("cannot write the experiment's output")
     };
+    let Some(value) = sweep.value() else {
+        return report_view(parameters, records, &write, seconds);
+    };
+    let summary = experiment::summarise(records, value);
     write("runs.csv", &experiment::records_csv(records))?;
     write(
         "summary.csv",
@@ -809,6 +927,76 @@ fn report_experiment(
         } else {
             format!(" ({})", infeasible.into_iter().collect::<Vec<_>>().join(", "))
         }
+    );
+    if let Some(peak) = peak_memory_mib() {
+        println!("peak memory (VmHWM): {peak:.1} MiB");
+    }
+    Ok(())
+}
+
+/// The outputs of the view sweep (`write` puts a file into the output
+/// folder): runs.csv, summary.csv, summary.md and view.svg, the table and
+/// a line of counts, limits and timing on stdout.
+fn report_view(
+    parameters: &rhtp::shard::ExperimentParameters,
+    records: &[rhtp::experiment::RunRecord],
+    write: &dyn Fn(&str, &str) -> Result<()>,
+    seconds: f64,
+) -> Result<()> {
+    use rhtp::experiment::{Planner, RunStatus};
+    use rhtp::view;
+    let study = parameters
+        .view
+        .as_ref()
+        .context("the view sweep's parameters lack its view lengths and densities")?;
+    // The rows again, as the runs made them (the shards' scenes, checked by
+    // their fingerprint).
+    let partition = parameters.partition;
+    let coverage_model = parameters.coverage_model;
+    let fields = study.fields(parameters.seed, &|scene| {
+        scene
+            .with_refinement(partition)
+            .with_coverage_model(coverage_model)
+    })?;
+    let fingerprint = rhtp::shard::scenes_fingerprint(&view::experiment_scenes(&fields));
+    anyhow::ensure!(
+        fingerprint == parameters.scenes_fingerprint,
+        "scenes_fingerprint = {}: expected {fingerprint}, the rows this version of rhtp generates for {study} seed {} (were the shards written by another version?)",
+        parameters.scenes_fingerprint,
+        parameters.seed
+    );
+    let rows = view::summarise(&fields, records);
+    write("runs.csv", &view::runs_csv(&fields, records))?;
+    write("summary.csv", &view::summary_csv(&rows))?;
+    let markdown = view::summary_markdown(&rows);
+    write("summary.md", &markdown)?;
+    let time_limit = parameters
+        .time_limit
+        .map_or_else(|| "none".into(), |limit| format!("{limit} s"));
+    let title = format!(
+        "camera view length: {} m rows, {} draws, plan time limit {time_limit}, partition {}, coverage model {}",
+        study.row_length, parameters.samples, parameters.partition, parameters.coverage_model
+    );
+    write("view.svg", &view::plot_svg(&rows, &title)?)?;
+    print!("{markdown}");
+    let rhtp: Vec<&rhtp::experiment::RunRecord> = records
+        .iter()
+        .filter(|record| record.planner == Planner::Rhtp)
+        .collect();
+    let count = |status: RunStatus| rhtp.iter().filter(|record| record.status == status).count();
+    let limited_plans: usize = rhtp
+        .iter()
+        .filter(|record| record.status == RunStatus::Ok)
+        .map(|record| record.outcome.limited_plans)
+        .sum();
+    println!(
+        "\n{} cycle runs in {seconds:.1} s; RHTP plans stopped at the time limit of {time_limit} per plan (best stops kept, not proven optimal): {limited_plans}; RHTP runs failed: {} of {} (no plan within the limits {}, infeasible {}, capped {})",
+        records.len(),
+        rhtp.len() - count(RunStatus::Ok),
+        rhtp.len(),
+        count(RunStatus::NoPlan),
+        count(RunStatus::Infeasible) + count(RunStatus::ReplanInfeasible),
+        count(RunStatus::Capped),
     );
     if let Some(peak) = peak_memory_mib() {
         println!("peak memory (VmHWM): {peak:.1} MiB");
