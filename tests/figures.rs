@@ -313,3 +313,139 @@ fn the_experiment_figure_shows_failed_runs() {
         .count();
     assert!(white < pixmap.pixels().len() * 97 / 100);
 }
+
+/// Every text of an SVG file rendered with the system fonts, and the
+/// rendering saved as `name.png`; fails on a blank image.
+fn rendered_texts(svg_path: &Path, name: &str) -> Vec<String> {
+    let svg = std::fs::read_to_string(svg_path).unwrap();
+    let tree = usvg::Tree::from_str(&svg, &render_options()).unwrap();
+    let mut found = Vec::new();
+    texts(tree.root(), &mut found);
+    let pixmap = render(&tree, name);
+    let white = pixmap
+        .pixels()
+        .iter()
+        .filter(|pixel| pixel.red() > 250 && pixel.green() > 250 && pixel.blue() > 250)
+        .count();
+    assert!(white < pixmap.pixels().len() * 99 / 100, "{name} is blank");
+    found
+}
+
+/// `rhtp field --svg`: the strip of a 12 m row renders, with axes in
+/// metres, a title naming the sample, and a legend whose stop counts are
+/// the run's (from the JSON summary of the one sample).
+#[test]
+fn the_field_strip_renders_with_the_runs_stops() {
+    let folder = output_folder();
+    let scene = folder.join("strip-field.rhtp");
+    rhtp(|command| {
+        command
+            .args(["generate-field", "--length", "12", "--density", "3"])
+            .args(["--seed", "2", "-o"])
+            .arg(&scene);
+    });
+    let svg_path = folder.join("field-strip.svg");
+    let output = rhtp(|command| {
+        command
+            .arg("field")
+            .arg(&scene)
+            .args(["--samples", "1", "--json", "--svg"])
+            .arg(&svg_path);
+    });
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let stops = |planner: &str| summary[planner]["total"]["stops"]["mean"].as_f64().unwrap();
+    let found = rendered_texts(&svg_path, "field-strip");
+    let expected = [
+        format!("RHTP path and stops ({})", stops("rhtp")),
+        format!("Naive-CAPM path and stops ({})", stops("naive")),
+        format!("weeds, TROI centres ({})", summary["targets"]),
+        "edge of a camera view".to_string(),
+        "regenerative point (photo)".to_string(),
+        "x along the row (m)".to_string(),
+        "y (m)".to_string(),
+    ];
+    for text in &expected {
+        assert!(found.contains(text), "no {text:?} in {found:?}");
+    }
+    assert!(
+        found
+            .iter()
+            .any(|text| text.starts_with("field-thomas-12x1-d3-seed2: sample 0 of 1 (")),
+        "{found:?}"
+    );
+    // 12 m of row and the ends: two panels of about 6.5 m.
+    assert_eq!(
+        found
+            .iter()
+            .filter(|text| *text == "x along the row (m)")
+            .count(),
+        2
+    );
+}
+
+/// `rhtp experiment view`: the figure renders with its panels and legend,
+/// and its counts of failed runs and runs at a limit are those of
+/// summary.csv (a time limit this short stops some plans).
+#[test]
+fn the_view_figure_counts_runs_at_a_limit() {
+    let out = output_folder().join("experiment-view");
+    rhtp(|command| {
+        command
+            .args([
+                "experiment",
+                "view",
+                "--views",
+                "0.65,2",
+                "--densities",
+                "2,6",
+            ])
+            .args([
+                "--length",
+                "4",
+                "--samples",
+                "2",
+                "--time-limit",
+                "0.02",
+                "--out",
+            ])
+            .arg(&out);
+    });
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(summary.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|field| field == name).unwrap();
+    let (mut failed, mut limited, mut all) = (0, 0, 0);
+    for record in reader.records() {
+        let record = record.unwrap();
+        if &record[column("planner")] == "rhtp" {
+            let number = |name: &str| record[column(name)].parse::<usize>().unwrap();
+            failed += number("failed");
+            limited += number("limited_runs");
+            all += number("runs") + number("failed");
+        }
+    }
+    // 2 densities x (7 + 2 cycles) x 2 samples.
+    assert_eq!(all, 36);
+    let found = rendered_texts(&out.join("view.svg"), "experiment-view");
+    for text in [
+        "energy of eq. (2) per metre of row".to_string(),
+        "RHTP planning seconds per metre of row".to_string(),
+        "RHTP runs failed or with a plan stopped by a limit".to_string(),
+        "camera view length (m)".to_string(),
+        "Naive-CAPM (energy, for reference)".to_string(),
+        format!("RHTP: {failed} of {all} runs failed (no plan within the limits, infeasible"),
+        format!("{limited} finished with a plan stopped by the time limit (kept: best"),
+    ] {
+        assert!(found.contains(&text), "no {text:?} in {found:?}");
+    }
+    assert!(
+        found
+            .iter()
+            .any(|text| text.starts_with("6 weeds per square metre (")),
+        "{found:?}"
+    );
+    assert!(
+        failed + limited > 0,
+        "the 0.02 s limit stopped no plan: {summary}"
+    );
+}

@@ -1099,6 +1099,314 @@ fn draw_strip(
     Ok(())
 }
 
+/// Longest stretch of row one panel of [`field_svg`] shows, metres, for
+/// rows up to [`FIELD_PANELS`] times as long; a longer row is cut into
+/// [`FIELD_PANELS`] panels.
+pub const FIELD_PANEL_METRES: f64 = 10.0;
+/// Most panels of [`field_svg`].
+pub const FIELD_PANELS: usize = 10;
+/// Width of a panel's plot area of [`field_svg`], pixels.
+const FIELD_PLOT_WIDTH: u32 = 1100;
+/// Height of a panel of [`field_svg`] with its axes, pixels.
+const FIELD_PANEL_HEIGHT: u32 = 200;
+/// Height of the title and legend above the panels of [`field_svg`].
+const FIELD_HEADER_HEIGHT: u32 = 92;
+/// Colour of RHTP's path and stops in [`field_svg`].
+const RHTP_PATH: RGBColor = RGBColor(40, 110, 210);
+/// Colour of Naive-CAPM's path and stops in [`field_svg`].
+const NAIVE_PATH: RGBColor = RGBColor(150, 150, 150);
+
+/// The part of the segment `from`-`to` with `low <= x <= high`, if any.
+fn clip_to_columns(from: Point, to: Point, low: f64, high: f64) -> Option<(Point, Point)> {
+    let (left, right) = if from.x <= to.x {
+        (from, to)
+    } else {
+        (to, from)
+    };
+    if right.x < low || left.x > high {
+        return None;
+    }
+    let at = |x: f64| {
+        if right.x == left.x {
+            Point::new(x, left.y)
+        } else {
+            let share = (x - left.x) / (right.x - left.x);
+            Point::new(x, left.y + share * (right.y - left.y))
+        }
+    };
+    let start = if left.x < low { at(low) } else { left };
+    let end = if right.x > high { at(high) } else { right };
+    Some((start, end))
+}
+
+/// A strip of a field run ([`crate::field::run_traced`]): the row cut into
+/// panels of up to [`FIELD_PANEL_METRES`] (at most [`FIELD_PANELS`]
+/// panels, longer ones for a longer row), each with axes in metres; the
+/// row, the weeds (TROI centres), the edges of the camera views, the
+/// regenerative points, and the base path and stops of the traced sample's
+/// runs of both planners (RHTP solid, Naive-CAPM grey and thin), with a
+/// title naming the sample and a legend with the counts above the panels.
+///
+/// # Errors
+/// [`DrawError`] when the run kept no poses (no traced sample, or it did
+/// not complete), or the drawing backend fails.
+pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<String, DrawError> {
+    use crate::experiment::Planner;
+    let Some(sample) = field_run.traced else {
+        return Err(DrawError::new(
+            "the field run kept no sample's poses (interrupted before one was complete?)",
+        ));
+    };
+    let field = &scene.field;
+    let poses_of = |planner: Planner| -> Vec<Point> {
+        let mut poses: Vec<Point> = Vec::new();
+        for trail in field_run
+            .trails
+            .iter()
+            .filter(|trail| trail.planner == planner)
+        {
+            // A cycle starts where the last one ended.
+            let skip = usize::from(poses.last() == trail.poses.first());
+            poses.extend(trail.poses.iter().skip(skip));
+        }
+        poses
+    };
+    let stops_of = |planner: Planner| -> Vec<Point> {
+        field_run
+            .trails
+            .iter()
+            .filter(|trail| trail.planner == planner && trail.poses.len() > 2)
+            .flat_map(|trail| trail.poses[1..trail.poses.len() - 1].iter().copied())
+            .collect()
+    };
+    let paths = [
+        (
+            Planner::Rhtp,
+            poses_of(Planner::Rhtp),
+            stops_of(Planner::Rhtp),
+        ),
+        (
+            Planner::NaiveCapm,
+            poses_of(Planner::NaiveCapm),
+            stops_of(Planner::NaiveCapm),
+        ),
+    ];
+    let all: Vec<Point> = paths
+        .iter()
+        .flat_map(|(_, poses, _)| poses.iter().copied())
+        .chain([field.min, field.max, scene.robot.start, scene.robot.goal])
+        .collect();
+    let (x_low, x_high) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), point| {
+            (low.min(point.x), high.max(point.x))
+        });
+    let (y_low, y_high) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), point| {
+            (low.min(point.y), high.max(point.y))
+        });
+    let (y_low, y_high) = (y_low - 0.1, y_high + 0.1);
+    let length = x_high - x_low;
+    let panels = ((length / FIELD_PANEL_METRES).ceil() as usize).clamp(1, FIELD_PANELS);
+    let panel_metres = length / panels as f64;
+    let width = FIELD_PLOT_WIDTH + 90;
+    let height = FIELD_HEADER_HEIGHT + panels as u32 * FIELD_PANEL_HEIGHT;
+    let energy = |planner: Planner| -> f64 {
+        field_run
+            .runs
+            .iter()
+            .filter(|run| run.sample == sample && run.planner == planner)
+            .map(|run| run.outcome.energy)
+            .sum()
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(error)?;
+        let (header, body) = root.split_vertically(FIELD_HEADER_HEIGHT);
+        header
+            .draw(&Text::new(
+                format!(
+                    "{}: sample {sample} of {} ({} weeds, {} camera views); RHTP energy {:.2}, Naive-CAPM {:.2}",
+                    scene.name,
+                    field_run.samples.len(),
+                    scene.targets.len(),
+                    field_run.cycles.len(),
+                    energy(Planner::Rhtp),
+                    energy(Planner::NaiveCapm)
+                ),
+                (12, 8),
+                ("sans-serif", 17).into_font(),
+            ))
+            .map_err(error)?;
+        let font = ("sans-serif", 14).into_font();
+        let mut left = 12;
+        let legend_y = 44;
+        let entries: [(String, u8); 5] = [
+            (format!("RHTP path and stops ({})", paths[0].2.len()), 0),
+            (
+                format!("Naive-CAPM path and stops ({})", paths[1].2.len()),
+                1,
+            ),
+            (format!("weeds, TROI centres ({})", scene.targets.len()), 2),
+            ("edge of a camera view".to_string(), 3),
+            ("regenerative point (photo)".to_string(), 4),
+        ];
+        for (text, mark) in entries {
+            let (x, y) = (left + 12, legend_y + 8);
+            match mark {
+                0 => {
+                    header
+                        .draw(&PathElement::new(
+                            vec![(left, y), (left + 24, y)],
+                            RHTP_PATH.stroke_width(2),
+                        ))
+                        .map_err(error)?;
+                    header
+                        .draw(&Circle::new((x, y), 5, STOP.filled()))
+                        .map_err(error)?;
+                }
+                1 => {
+                    header
+                        .draw(&PathElement::new(
+                            vec![(left, y), (left + 24, y)],
+                            NAIVE_PATH.stroke_width(1),
+                        ))
+                        .map_err(error)?;
+                    header
+                        .draw(&Circle::new((x, y), 3, NAIVE_PATH.filled()))
+                        .map_err(error)?;
+                }
+                2 => header
+                    .draw(&Circle::new((x, y), 3, TARGET.filled()))
+                    .map_err(error)?,
+                3 => header
+                    .draw(&PathElement::new(
+                        vec![(x, y - 8), (x, y + 8)],
+                        BLACK.mix(0.4).stroke_width(1),
+                    ))
+                    .map_err(error)?,
+                _ => header
+                    .draw(&TriangleMarker::new((x, y), 6, BLACK.filled()))
+                    .map_err(error)?,
+            }
+            header
+                .draw(&Text::new(
+                    text.clone(),
+                    (left + 32, legend_y),
+                    font.clone(),
+                ))
+                .map_err(error)?;
+            left += 40 + (text.len() as i32) * 7;
+        }
+        header
+            .draw(&Text::new(
+                "stops: base poses where the robot observes and flames; a view's weeds are planned in its cycle",
+                (12, legend_y + 24),
+                ("sans-serif", 13).into_font(),
+            ))
+            .map_err(error)?;
+        for (index, area) in body.split_evenly((panels, 1)).iter().enumerate() {
+            let low = x_low + index as f64 * panel_metres;
+            let high = low + panel_metres;
+            let mut chart = ChartBuilder::on(area)
+                .margin_top(6)
+                .margin_right(20)
+                .x_label_area_size(40)
+                .y_label_area_size(62)
+                .build_cartesian_2d(low..high, y_low..y_high)
+                .map_err(error)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("x along the row (m)")
+                .y_desc("y (m)")
+                .x_labels(12)
+                .y_labels(4)
+                .x_label_formatter(&|value| metres(*value))
+                .y_label_formatter(&|value| metres(*value))
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 14))
+                .draw()
+                .map_err(error)?;
+            let inside = |point: &Point| point.x >= low && point.x <= high;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (field.min.x.max(low), field.min.y),
+                        (field.max.x.min(high), field.max.y),
+                    ],
+                    RGBColor(225, 240, 215).filled(),
+                )))
+                .map_err(error)?;
+            for cycle in &field_run.cycles {
+                let edge = cycle.view_min.x;
+                if (low..=high).contains(&edge) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(edge, y_low), (edge, y_high)],
+                            BLACK.mix(0.4).stroke_width(1),
+                        )))
+                        .map_err(error)?;
+                }
+            }
+            chart
+                .draw_series(
+                    scene
+                        .targets
+                        .iter()
+                        .map(|target| target.center)
+                        .filter(inside)
+                        .map(|center| Circle::new((center.x, center.y), 3, TARGET.filled())),
+                )
+                .map_err(error)?;
+            for (planner, poses, stops) in paths.iter().rev() {
+                let (colour, stroke, radius) = match planner {
+                    Planner::Rhtp => (RHTP_PATH, 2, 5),
+                    Planner::NaiveCapm => (NAIVE_PATH, 1, 3),
+                };
+                let segments = poses
+                    .windows(2)
+                    .filter_map(|pair| clip_to_columns(pair[0], pair[1], low, high));
+                chart
+                    .draw_series(segments.map(|(from, to)| {
+                        PathElement::new(
+                            vec![(from.x, from.y), (to.x, to.y)],
+                            colour.stroke_width(stroke),
+                        )
+                    }))
+                    .map_err(error)?;
+                let fill = if *planner == Planner::Rhtp {
+                    STOP
+                } else {
+                    colour
+                };
+                chart
+                    .draw_series(
+                        stops
+                            .iter()
+                            .filter(|point| inside(point))
+                            .map(|stop| Circle::new((stop.x, stop.y), radius, fill.filled())),
+                    )
+                    .map_err(error)?;
+            }
+            chart
+                .draw_series(
+                    field_run
+                        .cycles
+                        .iter()
+                        .map(|cycle| cycle.start)
+                        .filter(inside)
+                        .map(|point| TriangleMarker::new((point.x, point.y), 6, BLACK.filled())),
+                )
+                .map_err(error)?;
+        }
+        root.present().map_err(error)?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

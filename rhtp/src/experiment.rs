@@ -34,7 +34,8 @@ use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::shard::Shard;
 use crate::simulate::{
-    sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, Outcome, SimulationSettings,
+    sample_mpois, simulate_naive_traced, simulate_rhtp_traced, NaiveCapm, Outcome,
+    SimulationSettings,
 };
 
 /// Spread of patch centres across the row, metres.
@@ -230,7 +231,7 @@ pub fn density_scenes() -> Vec<(String, usize, Scene)> {
 #[serde(rename_all = "kebab-case")]
 pub enum Planner {
     /// RHTP: the planner of this crate ([`crate::plan`]), replanning as
-    /// [`simulate_rhtp`] runs it.
+    /// [`crate::simulate::simulate_rhtp`] runs it.
     Rhtp,
     /// The paper's baseline, [`NaiveCapm`].
     NaiveCapm,
@@ -488,6 +489,34 @@ pub fn run_pairs(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
+    run_pairs_traced(scenes, prepared, pairs, seed, settings, progress, None).0
+}
+
+/// The base poses of one planner's run of one scene on one draw, in order:
+/// the start, every stop, the goal.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trail {
+    /// The scene's index.
+    pub scene: usize,
+    /// The sample.
+    pub sample: usize,
+    /// The planner.
+    pub planner: Planner,
+    /// The poses.
+    pub poses: Vec<Point>,
+}
+
+/// [`run_pairs`], with the [`Trail`]s of both planners' runs of sample
+/// `traced` (none without it), for the pairs that are kept, in their order.
+pub fn run_pairs_traced(
+    scenes: &[ExperimentScene],
+    prepared: &[Option<Prepared>],
+    pairs: &[(usize, usize)],
+    seed: u64,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+    traced: Option<usize>,
+) -> (Vec<RunRecord>, Vec<Trail>) {
     let interrupted = || {
         settings
             .solver
@@ -520,38 +549,67 @@ pub fn run_pairs(
                         .cloned()
                         .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
                 };
-            let rhtp = match &prepared.initial {
-                Ok(initial) => match simulate_rhtp(scene, &truth, initial.as_ref(), settings) {
-                    Ok(outcome) => {
-                        let status = if outcome.capped {
-                            RunStatus::Capped
-                        } else {
-                            RunStatus::Ok
-                        };
-                        record(Planner::Rhtp, status, Some(&outcome))
-                    }
-                    Err(error) => {
-                        record(Planner::Rhtp, RunStatus::of_plan_error(&error, true), None)
-                    }
-                },
-                Err((status, _)) => record(Planner::Rhtp, *status, None),
+            let trail = |planner: Planner, poses: Vec<Point>| Trail {
+                scene: index,
+                sample,
+                planner,
+                poses,
             };
-            let naive = simulate_naive(scene, &truth, &prepared.naive);
+            let (rhtp, rhtp_trail) = match &prepared.initial {
+                Ok(initial) => {
+                    match simulate_rhtp_traced(scene, &truth, initial.as_ref(), settings) {
+                        Ok((outcome, poses)) => {
+                            let status = if outcome.capped {
+                                RunStatus::Capped
+                            } else {
+                                RunStatus::Ok
+                            };
+                            (
+                                record(Planner::Rhtp, status, Some(&outcome)),
+                                Some(trail(Planner::Rhtp, poses)),
+                            )
+                        }
+                        Err(error) => (
+                            record(Planner::Rhtp, RunStatus::of_plan_error(&error, true), None),
+                            None,
+                        ),
+                    }
+                }
+                Err((status, _)) => (record(Planner::Rhtp, *status, None), None),
+            };
+            let (naive, naive_poses) = simulate_naive_traced(scene, &truth, &prepared.naive);
             progress();
+            let trails: Vec<Trail> = if traced == Some(sample) {
+                rhtp_trail
+                    .into_iter()
+                    .chain(std::iter::once(trail(Planner::NaiveCapm, naive_poses)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
             // A pair that finished after an interrupt may hold a plan the
             // solver stopped early: it is left out, so every record kept is
             // a complete, regular run.
             (!interrupted()).then(|| {
-                [
-                    rhtp,
-                    record(Planner::NaiveCapm, RunStatus::Ok, Some(&naive)),
-                ]
+                (
+                    [
+                        rhtp,
+                        record(Planner::NaiveCapm, RunStatus::Ok, Some(&naive)),
+                    ],
+                    trails,
+                )
             })
         })
         .collect::<Vec<_>>()
         .into_iter()
-        .flatten()
-        .collect()
+        .fold(
+            (Vec::new(), Vec::new()),
+            |(mut records, mut trails), (pair, pair_trails)| {
+                records.extend(pair);
+                trails.extend(pair_trails);
+                (records, trails)
+            },
+        )
 }
 
 /// Mean and half-width of the 95% normal interval of one metric.

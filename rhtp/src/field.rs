@@ -62,8 +62,8 @@ use serde::Serialize;
 
 use crate::error::FieldError;
 use crate::experiment::{
-    csv_text, prepare, round_mm, run_pairs, scene_indices, thomas_process, Estimate,
-    ExperimentScene, Planner, RunStatus, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
+    csv_text, prepare, round_mm, run_pairs_traced, scene_indices, thomas_process, Estimate,
+    ExperimentScene, Planner, RunStatus, Trail, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
 };
 use crate::geometry::Point;
 use crate::random::{generator, uniform, Stream};
@@ -376,6 +376,12 @@ pub struct FieldRun {
     pub samples: Vec<usize>,
     /// The runs, by sample, then cycle, then planner (RHTP first).
     pub runs: Vec<CycleRun>,
+    /// The sample whose base poses were kept ([`run_traced`]), if it is
+    /// complete.
+    pub traced: Option<usize>,
+    /// Its poses, by cycle (a [`Trail`]'s scene is the cycle's index), RHTP
+    /// first; empty without a traced sample.
+    pub trails: Vec<Trail>,
 }
 
 /// Runs a whole field (see the module documentation) on `samples` draws,
@@ -388,6 +394,28 @@ pub fn run(
     progress: &(dyn Fn() + Sync),
 ) -> FieldRun {
     run_shard(scene, samples, seed, Shard::WHOLE, settings, progress)
+}
+
+/// [`run`], keeping the base poses of both planners' runs of sample
+/// `traced` in every cycle ([`FieldRun::trails`], drawn by
+/// [`crate::draw::field_svg`]).
+pub fn run_traced(
+    scene: &Scene,
+    samples: usize,
+    seed: u64,
+    traced: usize,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> FieldRun {
+    run_shard_traced(
+        scene,
+        samples,
+        seed,
+        Shard::WHOLE,
+        settings,
+        progress,
+        Some(traced),
+    )
 }
 
 /// The `(cycle index, sample index)` pairs of a field of `cycles` cycles
@@ -418,6 +446,19 @@ pub fn run_shard(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> FieldRun {
+    run_shard_traced(scene, samples, seed, shard, settings, progress, None)
+}
+
+/// [`run_shard`], keeping the poses of sample `traced` if given.
+fn run_shard_traced(
+    scene: &Scene,
+    samples: usize,
+    seed: u64,
+    shard: Shard,
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+    traced: Option<usize>,
+) -> FieldRun {
     let cycles = cycles(scene);
     let scenes: Vec<ExperimentScene> = cycles
         .iter()
@@ -430,7 +471,8 @@ pub fn run_shard(
     let mut pairs = all[shard.chunk(all.len())].to_vec();
     pairs.sort_by_key(|&(cycle, sample)| (sample, cycle));
     let prepared = prepare(&scenes, &pairs, settings);
-    let records = run_pairs(&scenes, &prepared, &pairs, seed, settings, progress);
+    let (records, trails) =
+        run_pairs_traced(&scenes, &prepared, &pairs, seed, settings, progress, traced);
     let by_name = scene_indices(&scenes);
     let mut runs: Vec<CycleRun> = Vec::with_capacity(records.len());
     for record in records {
@@ -453,7 +495,15 @@ pub fn run_shard(
     for &(_, sample) in &pairs {
         expected[sample] += 2;
     }
-    FieldRun::assemble(cycles, samples, runs, &expected)
+    let mut field_run = FieldRun::assemble(cycles, samples, runs, &expected);
+    field_run.traced = traced.filter(|sample| field_run.samples.contains(sample));
+    if field_run.traced.is_some() {
+        field_run.trails = trails;
+        field_run
+            .trails
+            .sort_by_key(|trail| (trail.scene, trail.planner));
+    }
+    field_run
 }
 
 impl FieldRun {
@@ -498,6 +548,8 @@ impl FieldRun {
                 .filter(|&sample| complete(sample))
                 .collect(),
             runs,
+            traced: None,
+            trails: Vec::new(),
         }
     }
 }

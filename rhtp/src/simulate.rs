@@ -156,6 +156,8 @@ struct Execution<'a> {
     flamed: Vec<bool>,
     path_length: f64,
     stops: usize,
+    /// The base poses so far, the start first.
+    poses: Vec<Point>,
 }
 
 impl<'a> Execution<'a> {
@@ -169,6 +171,7 @@ impl<'a> Execution<'a> {
             flamed: vec![false; truth.len()],
             path_length: 0.0,
             stops: 0,
+            poses: vec![scene.robot.start],
         }
     }
 
@@ -176,6 +179,14 @@ impl<'a> Execution<'a> {
         self.path_length += self.position.distance(pose);
         self.position = pose;
         self.stops += 1;
+        self.poses.push(pose);
+    }
+
+    /// The base poses of the run: the start, every stop, the goal.
+    fn trail(&mut self) -> Vec<Point> {
+        let mut poses = std::mem::take(&mut self.poses);
+        poses.push(self.scene.robot.goal);
+        poses
     }
 
     fn flame(&mut self, target: usize) {
@@ -271,6 +282,20 @@ pub fn simulate_rhtp(
     initial: Option<&Plan>,
     settings: &SimulationSettings,
 ) -> Result<Outcome, PlanError> {
+    simulate_rhtp_traced(scene, truth, initial, settings).map(|(outcome, _)| outcome)
+}
+
+/// [`simulate_rhtp`], with the base poses of the run in order: the start,
+/// every stop, the goal.
+///
+/// # Errors
+/// A [`PlanError`] when a (re)plan fails.
+pub fn simulate_rhtp_traced(
+    scene: &Scene,
+    truth: &[Point],
+    initial: Option<&Plan>,
+    settings: &SimulationSettings,
+) -> Result<(Outcome, Vec<Point>), PlanError> {
     let mut execution = Execution::start(scene, truth);
     let mut plans = 0;
     let mut limited_plans = 0;
@@ -281,6 +306,7 @@ pub fn simulate_rhtp(
             break;
         }
         if plans >= settings.max_plans {
+            let poses = execution.trail();
             let mut outcome = execution.finish(
                 scene.planning.gamma,
                 plans.saturating_sub(1),
@@ -288,7 +314,7 @@ pub fn simulate_rhtp(
                 true,
             );
             outcome.limited_plans = limited_plans;
-            return Ok(outcome);
+            return Ok((outcome, poses));
         }
         let owned;
         let current: &Plan = match (plans, initial) {
@@ -331,6 +357,7 @@ pub fn simulate_rhtp(
             }
         }
     }
+    let poses = execution.trail();
     let mut outcome = execution.finish(
         scene.planning.gamma,
         plans.saturating_sub(1),
@@ -338,7 +365,7 @@ pub fn simulate_rhtp(
         false,
     );
     outcome.limited_plans = limited_plans;
-    Ok(outcome)
+    Ok((outcome, poses))
 }
 
 /// The nearest point of the annulus `R_m(point)` to `from`.
@@ -483,6 +510,16 @@ impl NaiveCapm {
 
 /// Simulates Naive-CAPM on one draw of the MPOIs.
 pub fn simulate_naive(scene: &Scene, truth: &[Point], naive: &NaiveCapm) -> Outcome {
+    simulate_naive_traced(scene, truth, naive).0
+}
+
+/// [`simulate_naive`], with the base poses of the run in order: the start,
+/// every stop, the goal.
+pub fn simulate_naive_traced(
+    scene: &Scene,
+    truth: &[Point],
+    naive: &NaiveCapm,
+) -> (Outcome, Vec<Point>) {
     let mut planning_seconds = 0.0;
     let reach = reach_of(scene);
     let gamma = scene.planning.gamma;
@@ -509,5 +546,7 @@ pub fn simulate_naive(scene: &Scene, truth: &[Point], naive: &NaiveCapm) -> Outc
         }
         execution.flame(target);
     }
-    execution.finish(gamma, iterations.saturating_sub(1), planning_seconds, false)
+    let poses = execution.trail();
+    let outcome = execution.finish(gamma, iterations.saturating_sub(1), planning_seconds, false);
+    (outcome, poses)
 }

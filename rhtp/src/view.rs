@@ -306,6 +306,11 @@ pub struct ViewRow {
     /// Plans (initial plans and replans) that a limit stopped, over the
     /// finished runs.
     pub limited_plans: usize,
+    /// Energy per metre of the same cycles without weeds: one move from
+    /// each regenerative point to the next, `sum (1 + gamma |goal - start|)
+    /// / sum row length` (about `1 / V + gamma`), the floor that the stop
+    /// at every photo sets.
+    pub walk_energy_per_metre: f64,
     /// Long-run energy of eq. (2) per metre of row.
     pub energy_per_metre: Estimate,
     /// Long-run energy per target.
@@ -362,6 +367,18 @@ pub fn summarise(fields: &[ViewField], records: &[RunRecord]) -> Vec<ViewRow> {
                     .iter()
                     .map(|(record, _)| record.outcome.limited_plans)
                     .sum(),
+                walk_energy_per_metre: field
+                    .cycles
+                    .iter()
+                    .map(|cycle| {
+                        1.0 + field.scene.planning.gamma * cycle.start.distance(cycle.goal)
+                    })
+                    .sum::<f64>()
+                    / field
+                        .cycles
+                        .iter()
+                        .map(|cycle| cycle.row_length)
+                        .sum::<f64>(),
                 energy_per_metre: ratio(|record| record.outcome.energy, |cycle| cycle.row_length),
                 energy_per_target: ratio(
                     |record| record.outcome.energy,
@@ -445,6 +462,7 @@ pub fn summary_csv(rows: &[ViewRow]) -> String {
             "failed",
             "limited_runs",
             "limited_plans",
+            "walk_energy_per_metre",
             "energy_per_metre",
             "energy_per_metre_ci",
             "energy_per_target",
@@ -467,6 +485,7 @@ pub fn summary_csv(rows: &[ViewRow]) -> String {
                 row.failed.to_string(),
                 row.limited_runs.to_string(),
                 row.limited_plans.to_string(),
+                format!("{:.6}", row.walk_energy_per_metre),
             ];
             for estimate in [
                 row.energy_per_metre,
@@ -501,16 +520,17 @@ fn cell(estimate: Estimate, digits: usize) -> String {
 /// with both planners; the timing columns come last.
 pub fn summary_markdown(rows: &[ViewRow]) -> String {
     let mut text = String::from(
-        "| weeds/m² | view (m) | cycles | weeds | RHTP energy/m | Naive-CAPM energy/m | RHTP/Naive | RHTP stops/m | RHTP runs failed | RHTP runs at a limit | RHTP plan s/m | RHTP plan s/cycle |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| weeds/m² | view (m) | cycles | weeds | walk energy/m | RHTP energy/m | Naive-CAPM energy/m | RHTP/Naive | RHTP stops/m | RHTP runs failed | RHTP runs at a limit | RHTP plan s/m | RHTP plan s/cycle |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for pair in rows.chunks(2) {
         let [rhtp, naive] = pair else { continue };
         text.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {:.3} | {} | {} of {} | {} of {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.3} | {} | {} | {:.3} | {} | {} of {} | {} of {} | {} | {} |\n",
             rhtp.density,
             rhtp.view_length,
             rhtp.cycles,
             rhtp.targets,
+            rhtp.walk_energy_per_metre,
             cell(rhtp.energy_per_metre, 3),
             cell(naive.energy_per_metre, 3),
             rhtp.energy_per_metre.mean / naive.energy_per_metre.mean,
@@ -635,8 +655,12 @@ pub fn plot_svg(rows: &[ViewRow], title: &str) -> Result<String, DrawError> {
             .collect();
         let time_low = times.iter().copied().fold(f64::INFINITY, f64::min);
         let time_high = times.iter().copied().fold(0.0, f64::max);
+        // Whole decades, so that the axis has its powers of ten.
         let (time_low, time_high) = if time_low <= time_high {
-            (time_low / 2.0, time_high * 2.0)
+            (
+                10f64.powf(time_low.log10().floor()),
+                10f64.powf((time_high.log10() + 1e-9).ceil()),
+            )
         } else {
             (1e-3, 1.0)
         };
@@ -651,13 +675,18 @@ pub fn plot_svg(rows: &[ViewRow], title: &str) -> Result<String, DrawError> {
             .configure_mesh()
             .x_desc(crate::experiment::Sweep::View.label())
             .y_desc("seconds per metre (log)")
+            .y_label_formatter(&|value| format!("{value:e}"))
             .draw()
             .map_err(error)?;
         for &density in &densities {
             let colour = colour(density);
+            // No point at zero seconds on a logarithmic axis.
             let rhtp: Vec<&ViewRow> = of(Planner::Rhtp, density)
                 .into_iter()
-                .filter(|row| row.plan_seconds_per_metre.mean > 0.0)
+                .filter(|row| {
+                    row.plan_seconds_per_metre.mean.is_nan()
+                        || row.plan_seconds_per_metre.mean > 0.0
+                })
                 .collect();
             draw_estimates(
                 &mut chart,

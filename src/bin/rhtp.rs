@@ -175,6 +175,10 @@ struct FieldOptions {
     /// Write runs.csv and summary.csv into this folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Draw a strip of the row with both planners' paths and stops in the
+    /// first sample (sample 0) of the run, axes in metres, as SVG.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
     /// Solver time limit per plan in seconds: a plan stopped by it keeps its
     /// best stops and is counted as a limited plan in the output.
     #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_FIELD_PLAN_SECONDS)]
@@ -1181,6 +1185,10 @@ fn run_field(options: FieldOptions) -> Result<()> {
             !options.json,
             "--shard {shard}: --json is the merged summary's (rhtp merge SHARD_FILES... --json)"
         );
+        anyhow::ensure!(
+            options.svg.is_none(),
+            "--shard {shard}: --svg draws a whole run's first sample; run `rhtp field --svg` with --samples 1 for it"
+        );
     }
     anyhow::ensure!(
         options.samples >= 1,
@@ -1209,14 +1217,25 @@ fn run_field(options: FieldOptions) -> Result<()> {
     let progress = Progress::new(total, "cycle runs")?;
     let clock = Instant::now();
     let field_run = pool.install(|| {
-        field::run_shard(
-            &scene,
-            options.samples,
-            options.seed,
-            whole,
-            &simulation,
-            &|| progress.inc(),
-        )
+        if options.svg.is_some() {
+            field::run_traced(
+                &scene,
+                options.samples,
+                options.seed,
+                0,
+                &simulation,
+                &|| progress.inc(),
+            )
+        } else {
+            field::run_shard(
+                &scene,
+                options.samples,
+                options.seed,
+                whole,
+                &simulation,
+                &|| progress.inc(),
+            )
+        }
     });
     progress.finish();
     let seconds = clock.elapsed().as_secs_f64();
@@ -1239,14 +1258,22 @@ fn run_field(options: FieldOptions) -> Result<()> {
             let file = ShardFile::new(shard, study, interrupted, seconds);
             write_shard(folder, &file, field_run.runs.len() / 2, total)
         }
-        _ => report_field(
-            &scene,
-            &field_run,
-            options.out.as_deref(),
-            options.json,
-            seconds,
-            interrupted,
-        ),
+        _ => {
+            report_field(
+                &scene,
+                &field_run,
+                options.out.as_deref(),
+                options.json,
+                seconds,
+                interrupted,
+            )?;
+            if let Some(path) = &options.svg {
+                let drawing = rhtp::draw::field_svg(&scene, &field_run)?;
+                std::fs::write(path, drawing)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            Ok(())
+        }
     }
 }
 
