@@ -493,6 +493,102 @@ fn a_bad_camera_is_a_one_line_error_naming_file_and_field() {
     assert!(stderr.contains("camera.view_length = 0.4"), "{stderr}");
 }
 
+/// Runs `rhtp` with `args`: it must fail with exit code 1 and one line on
+/// stderr, `error: ` and every one of `parts`, without a panic.
+fn one_line_error(args: &[&std::ffi::OsStr], parts: &[&str]) {
+    let output = rhtp().args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for part in parts {
+        assert!(stderr.contains(part), "{part:?} missing from: {stderr}");
+    }
+}
+
+/// Issue 11's bad fields: a camera outside the field, a weed outside the
+/// row, a view smaller than the reach annulus and a view over the memory
+/// budget are each one line naming the file, the field and the value, for
+/// `field` and `plan` alike.
+#[test]
+fn bad_fields_are_one_line_errors_naming_file_field_and_value() {
+    let row = "name = \"x\"\n[field]\nmin = [0.0, 0.0]\nmax = [300.0, 1.0]\n";
+    let weed = "[[targets]]\ncenter = [1.0, 0.6]\nradius = 0.2\n";
+    let cases: [(&str, String, &[&str]); 4] = [
+        (
+            "camera-outside.rhtp",
+            format!("{row}[camera]\noffset = [-1.0, 0.0]\n{weed}"),
+            &["camera.offset = [-1.0, 0.0]", "outside the field"],
+        ),
+        (
+            "weed-outside.rhtp",
+            format!("{row}[camera]\n[[targets]]\ncenter = [1.0, 1.6]\nradius = 0.2\n"),
+            &["targets[0].center = [1.0, 1.6]", "inside the field"],
+        ),
+        (
+            "view-small.rhtp",
+            format!("{row}[camera]\nview_length = 0.5\n{weed}"),
+            &[
+                "camera.view_length = 0.5",
+                "robot.reach_max = 0.65",
+                "smaller than the reach annulus",
+            ],
+        ),
+        (
+            "view-over-memory.rhtp",
+            format!("{row}[planning]\nresolution = 0.0003\n[camera]\n{weed}"),
+            &[
+                "planning.resolution = 0.0003",
+                "planning.max_raster_cells = 4000000",
+            ],
+        ),
+    ];
+    for (name, text, parts) in cases {
+        let path = scratch(name);
+        std::fs::write(&path, text).unwrap();
+        let mut all = parts.to_vec();
+        let file = path.to_string_lossy().to_string();
+        all.push(&file);
+        for command in ["field", "plan"] {
+            one_line_error(&[command.as_ref(), path.as_os_str()], &all);
+        }
+    }
+}
+
+/// A sweep of `experiment view` that cannot be run is one line naming the
+/// option and the value (a view shorter than the reach annulus names the
+/// point of the sweep, as a scene file is named).
+#[test]
+fn a_bad_view_sweep_is_one_line_naming_the_option_and_the_value() {
+    let cases: [(&[&str], &[&str]); 6] = [
+        (
+            &["view", "--views", "0.5,1"],
+            &[
+                "experiment view --views 0.5 --densities 1",
+                "camera.view_length = 0.5",
+                "robot.reach_max = 0.65",
+            ],
+        ),
+        (&["view", "--views", "1,1"], &["--views 1,1", "different"]),
+        (&["view", "--views", "1,nan"], &["--views 1,NaN", "not NaN"]),
+        (&["view", "--length", "0"], &["--length 0"]),
+        (&["view", "--samples", "0"], &["--samples 0"]),
+        (
+            &["density", "--views", "1"],
+            &["--views", "`rhtp experiment view` only"],
+        ),
+    ];
+    let out = scratch("bad-view-out");
+    for (args, parts) in cases {
+        let mut all: Vec<&std::ffi::OsStr> = vec!["experiment".as_ref()];
+        all.extend(args.iter().map(std::ffi::OsStr::new));
+        all.extend(["--out".as_ref(), out.as_os_str()]);
+        one_line_error(&all, parts);
+    }
+    assert!(!out.exists(), "a refused sweep wrote {}", out.display());
+}
+
 /// A hard camera view does not hold up the field: each plan gets the
 /// per-plan solver limit, and what the limit stopped is counted (a 10 m
 /// Thomas row whose densest view holds 18 weeds, which unlimited takes many

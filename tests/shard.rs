@@ -266,6 +266,122 @@ fn merged_radius_shards_are_the_unsharded_run() {
     experiment_matches(&folder, &run, "radius", 3, 8);
 }
 
+/// CSV text without its columns named in `timing` (which must be there).
+fn without_columns(csv: &str, timing: &[&str]) -> String {
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&index| !timing.contains(&&header[index]))
+        .collect();
+    assert_eq!(keep.len() + timing.len(), header.len(), "{header:?}");
+    std::iter::once(header)
+        .chain(reader.records().map(Result::unwrap))
+        .map(|record| {
+            keep.iter()
+                .map(|&index| record[index].to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A markdown table without its last `count` columns.
+fn without_last_cells(table: &str, count: usize) -> String {
+    table
+        .lines()
+        .map(|line| {
+            // `| a | b |`: an empty cell before the first bar and after the
+            // last.
+            let cells: Vec<&str> = line.split('|').collect();
+            assert!(cells.len() > count + 2, "{line}");
+            cells[..cells.len() - 1 - count].join("|")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The view study: its merged shards give the unsharded outputs but for
+/// the planning times (the last column of runs.csv, the `plan_seconds_*`
+/// columns of summary.csv, the last two of summary.md; the figure plots
+/// them too).
+#[test]
+fn merged_view_shards_are_the_unsharded_run() {
+    let folder = scratch("view");
+    let run = [
+        "experiment",
+        "view",
+        "--views",
+        "0.65,1.5",
+        "--densities",
+        "1,3",
+        "--length",
+        "3",
+        "--samples",
+        "2",
+        "--seed",
+        "4",
+    ];
+    let whole = folder.join("whole");
+    let mut args = run.to_vec();
+    args.extend(["--threads", "2", "--out", path(&whole)]);
+    let whole_stdout = String::from_utf8(ok(&args).stdout).unwrap();
+    // Per density 5 cycles of 0.65 m and 2 of 1.5 m; 2 densities, 2
+    // samples, 2 planners.
+    let whole_runs = text(&whole.join("runs.csv"));
+    assert_eq!(
+        whole_runs.lines().count(),
+        1 + 2 * 7 * 2 * 2,
+        "{whole_runs}"
+    );
+    let timing = [
+        "plan_seconds_per_metre",
+        "plan_seconds_per_metre_ci",
+        "plan_seconds_per_cycle",
+        "plan_seconds_per_cycle_ci",
+    ];
+    for count in [3, 5] {
+        let shards = folder.join(format!("shards-{count}"));
+        let files = run_shards(&run, count, &shards);
+        let merged = shards.join("merged");
+        let merged_stdout =
+            String::from_utf8(merge(&files, &["--out", path(&merged)]).stdout).unwrap();
+        assert_eq!(
+            without_last_column(&text(&merged.join("runs.csv")), "planning_seconds"),
+            without_last_column(&whole_runs, "planning_seconds"),
+            "{count} shards"
+        );
+        assert_eq!(
+            without_columns(&text(&merged.join("summary.csv")), &timing),
+            without_columns(&text(&whole.join("summary.csv")), &timing),
+            "{count} shards"
+        );
+        assert_eq!(
+            without_last_cells(&text(&merged.join("summary.md")), 2),
+            without_last_cells(&text(&whole.join("summary.md")), 2),
+        );
+        let table = |stdout: &str| without_last_cells(stdout.split("\n\n").next().unwrap(), 2);
+        assert_eq!(table(&merged_stdout), table(&whole_stdout));
+        assert!(merged.join("view.svg").exists());
+        assert!(
+            merged_stdout.contains(&format!("\n{} cycle runs in ", 2 * 7 * 2 * 2)),
+            "{merged_stdout}"
+        );
+    }
+    // A view shard does not merge with a shard of another sweep of the
+    // view study.
+    let other = folder.join("other");
+    let mut args = run.to_vec();
+    args[3] = "0.65,2";
+    let other_files = run_shards(&args, 3, &other);
+    let shards = folder.join("shards-3");
+    let mut mixed = run_shards(&run, 3, &shards);
+    mixed[0] = other_files[0].clone();
+    let mut merge_args = vec!["merge"];
+    merge_args.extend(mixed.iter().map(|file| path(file)));
+    fails(&merge_args, &["view", "0.65,2"]);
+}
+
 #[test]
 fn bad_shard_specs_are_one_line_errors() {
     let folder = scratch("specs");
@@ -307,6 +423,19 @@ fn bad_shard_specs_are_one_line_errors() {
             path(&out),
         ],
         &["--shard 1/2: --json", "rhtp merge"],
+    );
+    fails(
+        &[
+            "field",
+            path(&scene),
+            "--shard",
+            "1/2",
+            "--svg",
+            path(&folder.join("strip.svg")),
+            "--out",
+            path(&out),
+        ],
+        &["--shard 1/2: --svg"],
     );
     assert!(!out.exists(), "a refused shard wrote {}", out.display());
 }

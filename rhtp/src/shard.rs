@@ -276,14 +276,14 @@ impl ExperimentParameters {
             ),
             ("partition", self.partition.to_string()),
             ("coverage_model", self.coverage_model.to_string()),
-            ("scenes", self.scenes.to_string()),
-            ("scenes_fingerprint", self.scenes_fingerprint.clone()),
             (
                 "view",
                 self.view
                     .as_ref()
                     .map_or_else(|| "none".into(), ToString::to_string),
             ),
+            ("scenes", self.scenes.to_string()),
+            ("scenes_fingerprint", self.scenes_fingerprint.clone()),
         ]
     }
 }

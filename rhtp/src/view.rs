@@ -48,7 +48,9 @@ use crate::experiment::{
     csv_text, run_shard_prepared, scene_indices, Estimate, ExperimentScene, Planner, RunRecord,
     RunStatus,
 };
-use crate::field::{cycles, generate_field, ratio_estimate, Cycle, FieldPattern, FieldSpec};
+use crate::field::{
+    cycles, generate_field, ratio_estimate, Cycle, FieldPattern, FieldSpec, MAX_FIELD_LENGTH,
+};
 use crate::random::mix;
 use crate::scene::{Camera, Scene, DEFAULT_END_OFFSET};
 use crate::shard::Shard;
@@ -172,6 +174,20 @@ impl ViewStudy {
                 expected: expected.to_string(),
             })
         };
+        if let Some(&bad) = self
+            .view_lengths
+            .iter()
+            .find(|&&view| !(view > 0.0 && view <= MAX_FIELD_LENGTH))
+        {
+            return invalid(
+                "views",
+                list(&self.view_lengths),
+                &format!(
+                    "view lengths in (0, {MAX_FIELD_LENGTH}] metres, not {}",
+                    covertour::error::display_number(bad)
+                ),
+            );
+        }
         let mut views = self.view_lengths.clone();
         views.sort_by(f64::total_cmp);
         if views.is_empty() || views.windows(2).any(|pair| pair[0] == pair[1]) {
@@ -951,6 +967,13 @@ mod tests {
                 "camera.view_length = 0.5",
                 "robot.reach_max = 0.65",
             ],
+        );
+        bad(
+            ViewStudy {
+                view_lengths: vec![1.0, f64::NAN],
+                ..study.clone()
+            },
+            &["--views 1,NaN", "not NaN"],
         );
         bad(
             ViewStudy {
