@@ -589,6 +589,42 @@ fn a_bad_view_sweep_is_one_line_naming_the_option_and_the_value() {
     assert!(!out.exists(), "a refused sweep wrote {}", out.display());
 }
 
+/// The view sweep's progress counts the initial plans of its cycles, all
+/// made first, then its (cycle, sample) pairs: 7 + 2 cycles of a 4 m row
+/// under views of 0.65 m and 2 m, and 9 x 2 pairs.
+#[test]
+fn the_view_sweep_counts_its_initial_plans_and_runs() {
+    let out = scratch("view-progress");
+    let output = succeeded(
+        rhtp()
+            .args([
+                "experiment",
+                "view",
+                "--views",
+                "0.65,2",
+                "--densities",
+                "2",
+            ])
+            .args(["--length", "4", "--samples", "2", "--out"])
+            .arg(&out),
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert!(
+        lines[0].starts_with("progress: 0/27 initial plans and cycle runs (0%)"),
+        "{stderr}"
+    );
+    assert!(
+        lines[lines.len() - 1].starts_with("progress: 27/27 initial plans and cycle runs (100%)"),
+        "{stderr}"
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("\n36 cycle runs in "), "{stdout}");
+    assert!(stdout.contains("RHTP runs failed: 0 of 18"), "{stdout}");
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 36);
+}
+
 /// A hard camera view does not hold up the field: each plan gets the
 /// per-plan solver limit, and what the limit stopped is counted (a 10 m
 /// Thomas row whose densest view holds 18 weeds, which unlimited takes many

@@ -368,6 +368,25 @@ pub fn prepare(
     pairs: &[(usize, usize)],
     settings: &SimulationSettings,
 ) -> Vec<Option<Prepared>> {
+    prepare_reporting(scenes, pairs, settings, &|| {})
+}
+
+/// The number of scenes that [`prepare`] prepares for `pairs` (sorted by
+/// scene, as [`experiment_pairs`] and its chunks are): one item each of
+/// [`prepare_reporting`]'s progress.
+pub fn scenes_of(pairs: &[(usize, usize)]) -> usize {
+    let mut scenes: Vec<usize> = pairs.iter().map(|&(scene, _)| scene).collect();
+    scenes.dedup();
+    scenes.len()
+}
+
+/// [`prepare`], calling `progress` once per scene prepared.
+pub fn prepare_reporting(
+    scenes: &[ExperimentScene],
+    pairs: &[(usize, usize)],
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Option<Prepared>> {
     let mut used = vec![false; scenes.len()];
     for &(scene, _) in pairs {
         if let Some(slot) = used.get_mut(scene) {
@@ -378,17 +397,21 @@ pub fn prepare(
         .par_iter()
         .zip(used)
         .map(|(entry, used)| {
-            used.then(|| Prepared {
-                initial: if entry.scene.targets.is_empty() {
-                    Ok(None)
-                } else {
-                    plan_scene(&entry.scene, &settings.solver)
-                        .map(Some)
-                        .map_err(|error| {
-                            (RunStatus::of_plan_error(&error, false), error.to_string())
-                        })
-                },
-                naive: NaiveCapm::new(&entry.scene),
+            used.then(|| {
+                let prepared = Prepared {
+                    initial: if entry.scene.targets.is_empty() {
+                        Ok(None)
+                    } else {
+                        plan_scene(&entry.scene, &settings.solver)
+                            .map(Some)
+                            .map_err(|error| {
+                                (RunStatus::of_plan_error(&error, false), error.to_string())
+                            })
+                    },
+                    naive: NaiveCapm::new(&entry.scene),
+                };
+                progress();
+                prepared
             })
         })
         .collect()
@@ -454,42 +477,27 @@ pub fn run_shard(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
-    run_shard_prepared(scenes, samples, seed, shard, settings, progress).0
+    run_shard_prepared(scenes, samples, seed, shard, settings, &|| {}, progress).0
 }
 
 /// [`run_shard`], with what [`prepare`] made for the shard's scenes (the
 /// initial plans, whose time a caller may count with the runs:
-/// [`Prepared::initial_seconds`]).
+/// [`Prepared::initial_seconds`]); `planned` is called once per scene
+/// prepared ([`scenes_of`] the shard's pairs), before the pairs run.
 pub fn run_shard_prepared(
     scenes: &[ExperimentScene],
     samples: usize,
     seed: u64,
     shard: Shard,
     settings: &SimulationSettings,
+    planned: &(dyn Fn() + Sync),
     progress: &(dyn Fn() + Sync),
 ) -> (Vec<RunRecord>, Vec<Option<Prepared>>) {
     let pairs = experiment_pairs(scenes.len(), samples);
     let pairs = &pairs[shard.chunk(pairs.len())];
-    let prepared = prepare(scenes, pairs, settings);
-    let records = run_pairs(scenes, &prepared, pairs, seed, settings, progress);
+    let prepared = prepare_reporting(scenes, pairs, settings, planned);
+    let (records, _) = run_pairs(scenes, &prepared, pairs, seed, settings, progress, None);
     (records, prepared)
-}
-
-/// Runs both planners on the given `(scene index, sample index)` pairs, in
-/// parallel on the current rayon pool, as [`run_shard`] does; `prepared` is
-/// [`prepare`]'s answer for `scenes` and these pairs (a pair whose scene
-/// was not prepared is skipped). The records come in the order of the
-/// pairs (RHTP, then Naive-CAPM, for each), so that the caller's order
-/// decides which pairs an interrupt leaves complete.
-pub fn run_pairs(
-    scenes: &[ExperimentScene],
-    prepared: &[Option<Prepared>],
-    pairs: &[(usize, usize)],
-    seed: u64,
-    settings: &SimulationSettings,
-    progress: &(dyn Fn() + Sync),
-) -> Vec<RunRecord> {
-    run_pairs_traced(scenes, prepared, pairs, seed, settings, progress, None).0
 }
 
 /// The base poses of one planner's run of one scene on one draw, in order:
@@ -506,9 +514,15 @@ pub struct Trail {
     pub poses: Vec<Point>,
 }
 
-/// [`run_pairs`], with the [`Trail`]s of both planners' runs of sample
-/// `traced` (none without it), for the pairs that are kept, in their order.
-pub fn run_pairs_traced(
+/// Runs both planners on the given `(scene index, sample index)` pairs, in
+/// parallel on the current rayon pool, as [`run_shard`] does; `prepared` is
+/// [`prepare`]'s answer for `scenes` and these pairs (a pair whose scene
+/// was not prepared is skipped). The records come in the order of the
+/// pairs (RHTP, then Naive-CAPM, for each), so that the caller's order
+/// decides which pairs an interrupt leaves complete. With `traced`, the
+/// [`Trail`]s of both planners' runs of that sample come too, for the
+/// pairs that are kept, in their order.
+pub fn run_pairs(
     scenes: &[ExperimentScene],
     prepared: &[Option<Prepared>],
     pairs: &[(usize, usize)],
@@ -916,21 +930,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
             ("replans", |row| row.replans),
             ("failed runs (%)", failed_share),
         ];
-        let (x_low, x_high) = rows
-            .iter()
-            .map(|row| row.x)
-            .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), x| {
-                (low.min(x), high.max(x))
-            });
-        // No rows (an experiment interrupted before its first complete
-        // run): empty panels over a unit range.
-        let (x_low, x_high) = if x_low <= x_high {
-            (x_low, x_high)
-        } else {
-            (0.0, 1.0)
-        };
-        let pad = ((x_high - x_low) * 0.08).max(0.01);
+        let x_range = padded_range(rows.iter().map(|row| row.x), 0.08, 0.01);
         for (index, (panel, (label, metric))) in panels.iter().zip(metrics).enumerate() {
             let is_failures = index == 4;
             let low = rows
@@ -959,7 +959,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                 .margin(12)
                 .x_label_area_size(36)
                 .y_label_area_size(52)
-                .build_cartesian_2d((x_low - pad)..(x_high + pad), low..high)
+                .build_cartesian_2d(x_range.clone(), low..high)
                 .map_err(error)?;
             chart
                 .configure_mesh()
@@ -1049,6 +1049,56 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
     Ok(svg)
 }
 
+/// The x range of a figure over the finite `values`: from the least to the
+/// greatest, widened on each side by `share` of the span (at least
+/// `least`); no values (an experiment interrupted before its first complete
+/// run) give empty panels over a unit range.
+pub fn padded_range(
+    values: impl Iterator<Item = f64>,
+    share: f64,
+    least: f64,
+) -> std::ops::Range<f64> {
+    let (low, high) = values
+        .filter(|value| value.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), value| {
+            (low.min(value), high.max(value))
+        });
+    let (low, high) = if low <= high { (low, high) } else { (0.0, 1.0) };
+    let pad = ((high - low) * share).max(least);
+    (low - pad)..(high + pad)
+}
+
+/// The legend rows of the marks of a point with failed runs (filled: all
+/// finished; hollow: some failed; a cross: all failed), `step` pixels
+/// apart from `y` down, at `left`; answers the `y` below them.
+///
+/// # Errors
+/// The drawing backend's.
+pub fn draw_marks_legend<Backend: DrawingBackend>(
+    area: &DrawingArea<Backend, plotters::coord::Shift>,
+    left: i32,
+    mut y: i32,
+    step: i32,
+    font: &FontDesc<'_>,
+) -> Result<i32, DrawingAreaErrorKind<Backend::ErrorType>> {
+    let marks: [(&str, u8); 3] = [
+        ("mean ± 95% interval, every run finished", 0),
+        ("mean of the finished runs only (some failed)", 1),
+        ("every run failed: no mean (on the x axis)", 2),
+    ];
+    for (text, mark) in marks {
+        let center = (left + 15, y + 8);
+        match mark {
+            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
+            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
+            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
+        y += step;
+    }
+    Ok(y)
+}
+
 /// The legend panel of [`plot_svg`]: planners with their failed runs, and
 /// what the marks mean.
 fn draw_plot_legend<Backend: DrawingBackend>(
@@ -1078,21 +1128,7 @@ fn draw_plot_legend<Backend: DrawingBackend>(
         y += 28;
     }
     y += 8;
-    let marks: [(&str, u8); 3] = [
-        ("mean ± 95% interval, every run finished", 0),
-        ("mean of the finished runs only (some failed)", 1),
-        ("every run failed: no mean (on the x axis)", 2),
-    ];
-    for (text, mark) in marks {
-        let center = (left + 15, y + 8);
-        match mark {
-            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
-            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
-            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
-        }
-        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
-        y += 28;
-    }
+    let y = draw_marks_legend(area, left, y, 28, &font)?;
     area.draw(&Text::new(
         "failed: the scene could not be planned, a replan found",
         (left, y + 8),

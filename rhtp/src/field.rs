@@ -62,7 +62,7 @@ use serde::Serialize;
 
 use crate::error::FieldError;
 use crate::experiment::{
-    csv_text, prepare, round_mm, run_pairs_traced, scene_indices, thomas_process, Estimate,
+    csv_text, prepare, round_mm, run_pairs, scene_indices, thomas_process, Estimate,
     ExperimentScene, Planner, RunStatus, Trail, DENSITY_SWEEP_RADIUS, EXPERIMENT_RESOLUTION,
 };
 use crate::geometry::Point;
@@ -376,7 +376,7 @@ pub struct FieldRun {
     pub samples: Vec<usize>,
     /// The runs, by sample, then cycle, then planner (RHTP first).
     pub runs: Vec<CycleRun>,
-    /// The sample whose base poses were kept ([`run_traced`]), if it is
+    /// The sample whose base poses were kept ([`run_shard`]), if it is
     /// complete.
     pub traced: Option<usize>,
     /// Its poses, by cycle (a [`Trail`]'s scene is the cycle's index), RHTP
@@ -393,29 +393,7 @@ pub fn run(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> FieldRun {
-    run_shard(scene, samples, seed, Shard::WHOLE, settings, progress)
-}
-
-/// [`run`], keeping the base poses of both planners' runs of sample
-/// `traced` in every cycle ([`FieldRun::trails`], drawn by
-/// [`crate::draw::field_svg`]).
-pub fn run_traced(
-    scene: &Scene,
-    samples: usize,
-    seed: u64,
-    traced: usize,
-    settings: &SimulationSettings,
-    progress: &(dyn Fn() + Sync),
-) -> FieldRun {
-    run_shard_traced(
-        scene,
-        samples,
-        seed,
-        Shard::WHOLE,
-        settings,
-        progress,
-        Some(traced),
-    )
+    run_shard(scene, samples, seed, Shard::WHOLE, settings, progress, None)
 }
 
 /// The `(cycle index, sample index)` pairs of a field of `cycles` cycles
@@ -438,19 +416,11 @@ pub fn field_pairs(cycles: usize, samples: usize) -> Vec<(usize, usize)> {
 /// Of a shard, [`FieldRun::samples`] lists the samples it has pairs of,
 /// all of them complete; [`FieldRun::from_runs`] puts the runs of every
 /// shard together into the run of the whole field, which is [`run`]'s.
+///
+/// With `traced`, the run keeps the base poses of both planners' runs of
+/// that sample in every cycle ([`FieldRun::trails`], drawn by
+/// [`crate::draw::field_svg`]).
 pub fn run_shard(
-    scene: &Scene,
-    samples: usize,
-    seed: u64,
-    shard: Shard,
-    settings: &SimulationSettings,
-    progress: &(dyn Fn() + Sync),
-) -> FieldRun {
-    run_shard_traced(scene, samples, seed, shard, settings, progress, None)
-}
-
-/// [`run_shard`], keeping the poses of sample `traced` if given.
-fn run_shard_traced(
     scene: &Scene,
     samples: usize,
     seed: u64,
@@ -471,8 +441,7 @@ fn run_shard_traced(
     let mut pairs = all[shard.chunk(all.len())].to_vec();
     pairs.sort_by_key(|&(cycle, sample)| (sample, cycle));
     let prepared = prepare(&scenes, &pairs, settings);
-    let (records, trails) =
-        run_pairs_traced(&scenes, &prepared, &pairs, seed, settings, progress, traced);
+    let (records, trails) = run_pairs(&scenes, &prepared, &pairs, seed, settings, progress, traced);
     let by_name = scene_indices(&scenes);
     let mut runs: Vec<CycleRun> = Vec::with_capacity(records.len());
     for record in records {
@@ -780,44 +749,56 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
     }
 }
 
+/// The columns of a cycle run in `runs.csv` of a field and of the view
+/// study ([`cycle_columns`]), between the run's key and its timing.
+pub const CYCLE_COLUMNS: [&str; 9] = [
+    "targets",
+    "row_length",
+    "energy",
+    "stops",
+    "path_length",
+    "replans",
+    "unflamed",
+    "capped",
+    "limited_plans",
+];
+
+/// The [`CYCLE_COLUMNS`] of `outcome`, a run of `cycle`.
+pub fn cycle_columns(cycle: &Cycle, outcome: &Outcome) -> [String; 9] {
+    [
+        cycle.targets.len().to_string(),
+        cycle.row_length.to_string(),
+        outcome.energy.to_string(),
+        outcome.stops.to_string(),
+        outcome.path_length.to_string(),
+        outcome.replans.to_string(),
+        outcome.unflamed.to_string(),
+        outcome.capped.to_string(),
+        outcome.limited_plans.to_string(),
+    ]
+}
+
 /// Every run as CSV: one line per (sample, cycle, planner). Timing is the
 /// last column, so that the rest compares across machines and threads.
 pub fn runs_csv(field_run: &FieldRun) -> String {
+    let header: Vec<&str> = ["sample", "cycle", "planner", "status"]
+        .into_iter()
+        .chain(CYCLE_COLUMNS)
+        .chain(["plan_seconds"])
+        .collect();
     csv_text(
-        &[
-            "sample",
-            "cycle",
-            "planner",
-            "status",
-            "targets",
-            "row_length",
-            "energy",
-            "stops",
-            "path_length",
-            "replans",
-            "unflamed",
-            "capped",
-            "limited_plans",
-            "plan_seconds",
-        ],
+        &header,
         field_run.runs.iter().map(|run| {
-            let cycle = &field_run.cycles[run.cycle];
             [
                 run.sample.to_string(),
                 run.cycle.to_string(),
                 run.planner.to_string(),
                 run.status.to_string(),
-                cycle.targets.len().to_string(),
-                cycle.row_length.to_string(),
-                run.outcome.energy.to_string(),
-                run.outcome.stops.to_string(),
-                run.outcome.path_length.to_string(),
-                run.outcome.replans.to_string(),
-                run.outcome.unflamed.to_string(),
-                run.outcome.capped.to_string(),
-                run.outcome.limited_plans.to_string(),
-                run.plan_seconds.to_string(),
             ]
+            .into_iter()
+            .chain(cycle_columns(&field_run.cycles[run.cycle], &run.outcome))
+            .chain([run.plan_seconds.to_string()])
+            .collect::<Vec<String>>()
         }),
     )
 }

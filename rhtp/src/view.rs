@@ -45,11 +45,12 @@ use serde::{Deserialize, Serialize};
 use crate::draw::DrawError;
 use crate::error::ViewStudyError;
 use crate::experiment::{
-    csv_text, run_shard_prepared, scene_indices, Estimate, ExperimentScene, Planner, RunRecord,
-    RunStatus,
+    csv_text, draw_marks_legend, experiment_pairs, padded_range, run_shard_prepared, scene_indices,
+    scenes_of, Estimate, ExperimentScene, Planner, RunRecord, RunStatus,
 };
 use crate::field::{
-    cycles, generate_field, ratio_estimate, Cycle, FieldPattern, FieldSpec, MAX_FIELD_LENGTH,
+    cycle_columns, cycles, generate_field, ratio_estimate, Cycle, FieldPattern, FieldSpec,
+    CYCLE_COLUMNS, MAX_FIELD_LENGTH,
 };
 use crate::random::mix;
 use crate::scene::{Camera, Scene, DEFAULT_END_OFFSET};
@@ -250,11 +251,22 @@ pub fn experiment_scenes(fields: &[ViewField]) -> Vec<ExperimentScene> {
         .collect()
 }
 
+/// The items `progress` of [`run_shard`] counts for `shard`: the initial
+/// plans of its cycles, then its (cycle, sample) pairs.
+pub fn progress_items(fields: &[ViewField], samples: usize, shard: Shard) -> usize {
+    let cycles = fields.iter().map(|field| field.cycles.len()).sum();
+    let pairs = experiment_pairs(cycles, samples);
+    let chunk = &pairs[shard.chunk(pairs.len())];
+    scenes_of(chunk) + chunk.len()
+}
+
 /// Runs the `shard`'s chunk of the study's (cycle, sample) pairs
 /// ([`Shard::WHOLE`] for all), on the current rayon pool, with the
-/// experiment runner's progress and interrupt handling; the RHTP records
-/// hold their cycle's initial plan time in their planning seconds (see the
-/// module documentation).
+/// experiment runner's interrupt handling; `progress` is called once per
+/// initial plan of a cycle (all are made first, a view of a dense row can
+/// take seconds) and once per finished pair ([`progress_items`] in all).
+/// The RHTP records hold their cycle's initial plan time in their planning
+/// seconds (see the module documentation).
 pub fn run_shard(
     fields: &[ViewField],
     samples: usize,
@@ -265,7 +277,7 @@ pub fn run_shard(
 ) -> Vec<RunRecord> {
     let scenes = experiment_scenes(fields);
     let (mut records, prepared) =
-        run_shard_prepared(&scenes, samples, seed, shard, settings, progress);
+        run_shard_prepared(&scenes, samples, seed, shard, settings, progress, progress);
     let by_name = scene_indices(&scenes);
     for record in &mut records {
         if let Some(Some(prepared)) = by_name
@@ -419,47 +431,40 @@ pub fn summarise(fields: &[ViewField], records: &[RunRecord]) -> Vec<ViewRow> {
 /// planner), in the records' order. Timing is the last column.
 pub fn runs_csv(fields: &[ViewField], records: &[RunRecord]) -> String {
     let places = placement(fields, records);
+    let header: Vec<&str> = [
+        "density",
+        "view_length",
+        "cycle",
+        "sample",
+        "planner",
+        "status",
+    ]
+    .into_iter()
+    .chain(CYCLE_COLUMNS)
+    .chain(["planning_seconds"])
+    .collect();
     csv_text(
-        &[
-            "density",
-            "view_length",
-            "cycle",
-            "sample",
-            "planner",
-            "status",
-            "targets",
-            "row_length",
-            "energy",
-            "stops",
-            "path_length",
-            "replans",
-            "unflamed",
-            "limited_plans",
-            "planning_seconds",
-        ],
+        &header,
         records.iter().zip(places).filter_map(|(record, place)| {
             let (field_index, cycle_index) = place?;
             let (field, cycle) = (
                 &fields[field_index],
                 &fields[field_index].cycles[cycle_index],
             );
-            Some([
+            let key = [
                 field.density.to_string(),
                 field.view_length.to_string(),
                 cycle_index.to_string(),
                 record.sample.to_string(),
                 record.planner.to_string(),
                 record.status.to_string(),
-                cycle.targets.len().to_string(),
-                cycle.row_length.to_string(),
-                record.outcome.energy.to_string(),
-                record.outcome.stops.to_string(),
-                record.outcome.path_length.to_string(),
-                record.outcome.replans.to_string(),
-                record.outcome.unflamed.to_string(),
-                record.outcome.limited_plans.to_string(),
-                record.outcome.planning_seconds.to_string(),
-            ])
+            ];
+            Some(
+                key.into_iter()
+                    .chain(cycle_columns(cycle, &record.outcome))
+                    .chain([record.outcome.planning_seconds.to_string()])
+                    .collect::<Vec<String>>(),
+            )
         }),
     )
 }
@@ -599,19 +604,7 @@ pub fn plot_svg(rows: &[ViewRow], title: &str) -> Result<String, DrawError> {
             .filter(|row| row.planner == planner && row.density == density)
             .collect()
     };
-    let (x_low, x_high) = rows
-        .iter()
-        .map(|row| row.view_length)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), x| {
-            (low.min(x), high.max(x))
-        });
-    let (x_low, x_high) = if x_low <= x_high {
-        (x_low, x_high)
-    } else {
-        (0.0, 1.0)
-    };
-    let pad = ((x_high - x_low) * 0.06).max(0.05);
-    let x_range = (x_low - pad)..(x_high + pad);
+    let x_range = padded_range(rows.iter().map(|row| row.view_length), 0.06, 0.05);
     let finite_top = |values: &mut dyn Iterator<Item = f64>| {
         values.filter(|value| value.is_finite()).fold(0.0, f64::max)
     };
@@ -878,21 +871,7 @@ fn draw_legend<Backend: DrawingBackend>(
         font.clone(),
     ))?;
     y += 28;
-    let marks: [(&str, u8); 3] = [
-        ("mean ± 95% interval, every run finished", 0),
-        ("mean of the finished runs only (some failed)", 1),
-        ("every run failed: no mean (on the x axis)", 2),
-    ];
-    for (text, mark) in marks {
-        let center = (left + 15, y + 8);
-        match mark {
-            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
-            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
-            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
-        }
-        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
-        y += 22;
-    }
+    y = draw_marks_legend(area, left, y, 22, &font)?;
     let rhtp = rows.iter().filter(|row| row.planner == Planner::Rhtp);
     let (failed, limited, all) = rhtp.fold((0, 0, 0), |(failed, limited, all), row| {
         (

@@ -727,25 +727,29 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
         scenes_fingerprint: rhtp::shard::scenes_fingerprint(&scenes),
         view: None,
     };
-    let pool = thread_pool(options.threads)?;
     let whole = shard.unwrap_or(Shard::WHOLE);
     let total = whole.chunk(scenes.len() * samples).len() as u64;
-    let progress = Progress::new(total, "runs")?;
+    let (records, seconds) = with_progress(options.threads, total, "runs", |progress| {
+        experiment::run_shard(&scenes, samples, options.seed, whole, &simulation, progress)
+    })?;
+    finish_experiment(&parameters, &records, shard, &options.out, seconds, total)
+}
+
+/// Runs `work` on a pool of `threads` workers (default: all cores) under a
+/// [`Progress`] of `items` items named `unit`, which `work` is handed to
+/// count them; answers its result and its wall seconds.
+fn with_progress<T: Send>(
+    threads: Option<usize>,
+    items: u64,
+    unit: &'static str,
+    work: impl FnOnce(&(dyn Fn() + Sync)) -> T + Send,
+) -> Result<(T, f64)> {
+    let pool = thread_pool(threads)?;
+    let progress = Progress::new(items, unit)?;
     let clock = Instant::now();
-    let records = pool.install(|| {
-        experiment::run_shard(&scenes, samples, options.seed, whole, &simulation, &|| {
-            progress.inc()
-        })
-    });
+    let result = pool.install(|| work(&|| progress.inc()));
     progress.finish();
-    finish_experiment(
-        &parameters,
-        &records,
-        shard,
-        &options.out,
-        clock.elapsed().as_secs_f64(),
-        total,
-    )
+    Ok((result, clock.elapsed().as_secs_f64()))
 }
 
 /// `rhtp experiment view`: the rows, their cameras and the runs of
@@ -786,25 +790,14 @@ fn run_view(options: ExperimentOptions) -> Result<()> {
         scenes_fingerprint: rhtp::shard::scenes_fingerprint(&scenes),
         view: Some(study),
     };
-    let pool = thread_pool(options.threads)?;
     let whole = shard.unwrap_or(Shard::WHOLE);
     let total = whole.chunk(scenes.len() * samples).len() as u64;
-    let progress = Progress::new(total, "cycle runs")?;
-    let clock = Instant::now();
-    let records = pool.install(|| {
-        view::run_shard(&fields, samples, options.seed, whole, &simulation, &|| {
-            progress.inc()
-        })
-    });
-    progress.finish();
-    finish_experiment(
-        &parameters,
-        &records,
-        shard,
-        &options.out,
-        clock.elapsed().as_secs_f64(),
-        total,
-    )
+    let items = view::progress_items(&fields, samples, whole) as u64;
+    let unit = "initial plans and cycle runs";
+    let (records, seconds) = with_progress(options.threads, items, unit, |progress| {
+        view::run_shard(&fields, samples, options.seed, whole, &simulation, progress)
+    })?;
+    finish_experiment(&parameters, &records, shard, &options.out, seconds, total)
 }
 
 /// After the runs of an experiment: its shard file, or its outputs.
@@ -1201,7 +1194,6 @@ fn run_field(options: FieldOptions) -> Result<()> {
             .with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
         ..Default::default()
     };
-    let pool = thread_pool(options.threads)?;
     let cycles = field::cycles(&scene);
     if let Some(folder) = &options.cycle_scenes {
         std::fs::create_dir_all(folder)
@@ -1214,31 +1206,12 @@ fn run_field(options: FieldOptions) -> Result<()> {
     }
     let whole = shard.unwrap_or(Shard::WHOLE);
     let total = whole.chunk(cycles.len() * options.samples).len() as u64;
-    let progress = Progress::new(total, "cycle runs")?;
-    let clock = Instant::now();
-    let field_run = pool.install(|| {
-        if options.svg.is_some() {
-            field::run_traced(
-                &scene,
-                options.samples,
-                options.seed,
-                0,
-                &simulation,
-                &|| progress.inc(),
-            )
-        } else {
-            field::run_shard(
-                &scene,
-                options.samples,
-                options.seed,
-                whole,
-                &simulation,
-                &|| progress.inc(),
-            )
-        }
-    });
-    progress.finish();
-    let seconds = clock.elapsed().as_secs_f64();
+    // The strip draws sample 0.
+    let traced = options.svg.is_some().then_some(0);
+    let (field_run, seconds) = with_progress(options.threads, total, "cycle runs", |progress| {
+        let (samples, seed) = (options.samples, options.seed);
+        field::run_shard(&scene, samples, seed, whole, &simulation, progress, traced)
+    })?;
     let interrupted = interrupt().is_raised();
     match (shard, &options.out) {
         (Some(shard), Some(folder)) => {
