@@ -1140,8 +1140,9 @@ fn clip_to_columns(from: Point, to: Point, low: f64, high: f64) -> Option<(Point
 }
 
 /// A strip of a field run ([`crate::field::run_shard`] with a traced
-/// sample): the row cut into panels of up to [`FIELD_PANEL_METRES`] (at most [`FIELD_PANELS`]
-/// panels, longer ones for a longer row), each with axes in metres; the
+/// sample): the row cut into panels of up to [`FIELD_PANEL_METRES`] (at
+/// most [`FIELD_PANELS`] panels, longer ones for a longer row), each with
+/// axes in metres; the
 /// row, the weeds (TROI centres), the edges of the camera views, the
 /// regenerative points, and the base path and stops of the traced sample's
 /// runs of both planners (RHTP solid, Naive-CAPM grey and thin), with a

@@ -36,6 +36,14 @@
 //! the limits, infeasible, capped) is left out of the means and counted;
 //! a run one of whose plans a limit stopped (best stops, not proven
 //! optimal) is kept in the means and counted apart.
+//!
+//! The study and its results: `papers/view-length.md`.
+//!
+//! # References
+//! Y. Xie, K. Goldberg, D. Song, "Energy-efficient planning for repetitive
+//! heterogeneous tasks" (Section III: the overhead photo from the row's
+//! centre line as the regenerative point of the renewal process; Section V:
+//! the 1 m x 1 m workspaces of its experiments).
 
 use std::path::Path;
 
