@@ -449,3 +449,35 @@ fn the_view_figure_counts_runs_at_a_limit() {
         "the 0.02 s limit stopped no plan: {summary}"
     );
 }
+
+/// The committed figure of `papers/view-length.md` renders, and its counts
+/// of failed runs and runs at a limit are those of the committed
+/// `summary.csv` beside it.
+#[test]
+fn the_committed_view_figure_renders_with_its_summary() {
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("papers/results/view");
+    let summary = std::fs::read_to_string(folder.join("summary.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(summary.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|field| field == name).unwrap();
+    let (mut failed, mut limited, mut all, mut rows) = (0, 0, 0, 0);
+    for record in reader.records() {
+        let record = record.unwrap();
+        rows += 1;
+        if &record[column("planner")] == "rhtp" {
+            let number = |name: &str| record[column(name)].parse::<usize>().unwrap();
+            failed += number("failed");
+            limited += number("limited_runs");
+            all += number("runs") + number("failed");
+        }
+    }
+    // 7 densities x 6 view lengths x 2 planners.
+    assert_eq!(rows, 84);
+    let found = rendered_texts(&folder.join("view.svg"), "view-length-paper");
+    for text in [
+        format!("RHTP: {failed} of {all} runs failed (no plan within the limits, infeasible"),
+        format!("{limited} finished with a plan stopped by the time limit (kept: best"),
+    ] {
+        assert!(found.contains(&text), "no {text:?} in {found:?}");
+    }
+}

@@ -618,7 +618,7 @@ pub fn plot_svg(rows: &[ViewRow], title: &str) -> Result<String, DrawError> {
     };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1200, 820)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1200, 900)).into_drawing_area();
         root.fill(&WHITE).map_err(error)?;
         let (top, body) = root.split_vertically(40);
         top.titled(title, ("sans-serif", 20)).map_err(error)?;
@@ -932,6 +932,44 @@ mod tests {
                 assert!((cycle.view_min.x - cycle.start.x - 0.5).abs() < 1e-9);
             }
         }
+    }
+
+    /// Rows without weeds: every cycle is a walk to the next regenerative
+    /// point, so both planners' energy per metre is the walk floor, and
+    /// nothing is planned.
+    #[test]
+    fn rows_without_weeds_cost_the_walk_floor() {
+        let study = ViewStudy {
+            view_lengths: vec![0.65, 2.0],
+            densities: vec![0],
+            row_length: 3.0,
+        };
+        let fields = study.fields(1, &|scene| scene).unwrap();
+        let records = run_shard(
+            &fields,
+            2,
+            1,
+            Shard::WHOLE,
+            &SimulationSettings::default(),
+            &|| {},
+        );
+        // (5 + 2 cycles) x 2 samples x 2 planners.
+        assert_eq!(records.len(), 28);
+        let rows = summarise(&fields, &records);
+        assert_eq!(rows.len(), 4);
+        for row in &rows {
+            let cycles = if row.view_length == 2.0 { 2 } else { 5 };
+            assert_eq!((row.runs, row.failed, row.limited_runs), (2 * cycles, 0, 0));
+            let floor = row.walk_energy_per_metre;
+            assert!((row.energy_per_metre.mean - floor).abs() < 1e-12, "{row:?}");
+            assert_eq!(row.stops_per_metre.mean, 0.0);
+            assert!(row.energy_per_target.mean.is_nan());
+        }
+        // At 2 m: two moves of 2 m (from -0.5 to 1.5, then to the goal at
+        // 3.5) over 3 m of row.
+        assert_eq!(rows[2].view_length, 2.0);
+        let floor = 2.0 * (1.0 + 1.12 * 2.0) / 3.0;
+        assert!((rows[2].walk_energy_per_metre - floor).abs() < 1e-12);
     }
 
     #[test]
