@@ -410,34 +410,24 @@ fn the_view_figure_counts_runs_at_a_limit() {
             ])
             .arg(&out);
     });
-    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    let mut reader = csv::Reader::from_reader(summary.as_bytes());
-    let header = reader.headers().unwrap().clone();
-    let column = |name: &str| header.iter().position(|field| field == name).unwrap();
-    let (mut failed, mut limited, mut all) = (0, 0, 0);
-    for record in reader.records() {
-        let record = record.unwrap();
-        if &record[column("planner")] == "rhtp" {
-            let number = |name: &str| record[column(name)].parse::<usize>().unwrap();
-            failed += number("failed");
-            limited += number("limited_runs");
-            all += number("runs") + number("failed");
-        }
-    }
-    // 2 densities x (7 + 2 cycles) x 2 samples.
-    assert_eq!(all, 36);
+    let (counts, rows) = view_counts(&out);
+    // 2 densities x 2 view lengths x 2 planners; 2 densities x (7 + 2
+    // cycles) x 2 samples.
+    assert_eq!((rows, counts.2), (8, 36));
     let found = rendered_texts(&out.join("view.svg"), "experiment-view");
     for text in [
-        "energy of eq. (2) per metre of row".to_string(),
-        "RHTP planning seconds per metre of row".to_string(),
-        "RHTP runs failed or with a plan stopped by a limit".to_string(),
-        "camera view length (m)".to_string(),
-        "Naive-CAPM (energy, for reference)".to_string(),
-        format!("RHTP: {failed} of {all} runs failed (no plan within the limits, infeasible"),
-        format!("{limited} finished with a plan stopped by the time limit (kept: best"),
+        "energy of eq. (2) per metre of row",
+        "RHTP planning seconds per metre of row",
+        "RHTP runs failed or with a plan stopped by a limit",
+        "camera view length (m)",
+        "Naive-CAPM (energy, for reference)",
     ] {
-        assert!(found.contains(&text), "no {text:?} in {found:?}");
+        assert!(
+            found.iter().any(|found| found == text),
+            "no {text:?} in {found:?}"
+        );
     }
+    assert_legend_counts(&found, counts);
     assert!(
         found
             .iter()
@@ -445,8 +435,8 @@ fn the_view_figure_counts_runs_at_a_limit() {
         "{found:?}"
     );
     assert!(
-        failed + limited > 0,
-        "the 0.02 s limit stopped no plan: {summary}"
+        counts.0 + counts.1 > 0,
+        "the 0.02 s limit stopped no plan: {counts:?}"
     );
 }
 
@@ -456,24 +446,37 @@ fn the_view_figure_counts_runs_at_a_limit() {
 #[test]
 fn the_committed_view_figure_renders_with_its_summary() {
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("papers/results/view");
+    let (counts, rows) = view_counts(&folder);
+    // 7 densities x 6 view lengths x 2 planners.
+    assert_eq!(rows, 84);
+    let found = rendered_texts(&folder.join("view.svg"), "view-length-paper");
+    assert_legend_counts(&found, counts);
+}
+
+/// RHTP's failed runs, runs at a limit and all runs over the rows of the
+/// view study's `summary.csv` in `folder`, and the number of rows.
+fn view_counts(folder: &Path) -> ((usize, usize, usize), usize) {
     let summary = std::fs::read_to_string(folder.join("summary.csv")).unwrap();
     let mut reader = csv::Reader::from_reader(summary.as_bytes());
     let header = reader.headers().unwrap().clone();
     let column = |name: &str| header.iter().position(|field| field == name).unwrap();
-    let (mut failed, mut limited, mut all, mut rows) = (0, 0, 0, 0);
+    let (mut counts, mut rows) = ((0, 0, 0), 0);
     for record in reader.records() {
         let record = record.unwrap();
         rows += 1;
         if &record[column("planner")] == "rhtp" {
             let number = |name: &str| record[column(name)].parse::<usize>().unwrap();
-            failed += number("failed");
-            limited += number("limited_runs");
-            all += number("runs") + number("failed");
+            counts.0 += number("failed");
+            counts.1 += number("limited_runs");
+            counts.2 += number("runs") + number("failed");
         }
     }
-    // 7 densities x 6 view lengths x 2 planners.
-    assert_eq!(rows, 84);
-    let found = rendered_texts(&folder.join("view.svg"), "view-length-paper");
+    (counts, rows)
+}
+
+/// The view figure's legend states `counts` (failed, at a limit, all).
+fn assert_legend_counts(found: &[String], counts: (usize, usize, usize)) {
+    let (failed, limited, all) = counts;
     for text in [
         format!("RHTP: {failed} of {all} runs failed (no plan within the limits, infeasible"),
         format!("{limited} finished with a plan stopped by the time limit (kept: best"),
