@@ -34,7 +34,7 @@ use crate::refinement::Refinement;
 use crate::scene::{Field, Planning, Robot, Scene, TargetRegion};
 use crate::shard::Shard;
 use crate::simulate::{
-    sample_mpois, simulate_naive, simulate_rhtp, NaiveCapm, NaiveTables, Outcome,
+    sample_mpois, simulate_naive_traced, simulate_rhtp_traced, NaiveCapm, NaiveTables, Outcome,
     SimulationSettings,
 };
 
@@ -231,7 +231,7 @@ pub fn density_scenes() -> Vec<(String, usize, Scene)> {
 #[serde(rename_all = "kebab-case")]
 pub enum Planner {
     /// RHTP: the planner of this crate ([`crate::plan`]), replanning as
-    /// [`simulate_rhtp`] runs it.
+    /// [`crate::simulate::simulate_rhtp`] runs it.
     Rhtp,
     /// The paper's baseline, [`NaiveCapm`].
     NaiveCapm,
@@ -368,6 +368,25 @@ pub fn prepare(
     pairs: &[(usize, usize)],
     settings: &SimulationSettings,
 ) -> Vec<Option<Prepared>> {
+    prepare_reporting(scenes, pairs, settings, &|| {})
+}
+
+/// The number of scenes that [`prepare`] prepares for `pairs` (sorted by
+/// scene, as [`experiment_pairs`] and its chunks are): one item each of
+/// [`prepare_reporting`]'s progress.
+pub fn scenes_of(pairs: &[(usize, usize)]) -> usize {
+    let mut scenes: Vec<usize> = pairs.iter().map(|&(scene, _)| scene).collect();
+    scenes.dedup();
+    scenes.len()
+}
+
+/// [`prepare`], calling `progress` once per scene prepared.
+pub fn prepare_reporting(
+    scenes: &[ExperimentScene],
+    pairs: &[(usize, usize)],
+    settings: &SimulationSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Option<Prepared>> {
     let mut used = vec![false; scenes.len()];
     for &(scene, _) in pairs {
         if let Some(slot) = used.get_mut(scene) {
@@ -379,19 +398,46 @@ pub fn prepare(
         .par_iter()
         .zip(used)
         .map(|(entry, used)| {
-            used.then(|| Prepared {
-                initial: if entry.scene.targets.is_empty() {
-                    Ok(None)
-                } else {
-                    plan_scene(&entry.scene, &settings.solver)
-                        .map(Some)
-                        .map_err(|error| {
-                            (RunStatus::of_plan_error(&error, false), error.to_string())
-                        })
-                },
-                naive: NaiveCapm::with_tables(&entry.scene, &naive_tables),
+            used.then(|| {
+                let prepared = Prepared {
+                    initial: if entry.scene.targets.is_empty() {
+                        Ok(None)
+                    } else {
+                        plan_scene(&entry.scene, &settings.solver)
+                            .map(Some)
+                            .map_err(|error| {
+                                (RunStatus::of_plan_error(&error, false), error.to_string())
+                            })
+                    },
+                    naive: NaiveCapm::with_tables(&entry.scene, &naive_tables),
+                };
+                progress();
+                prepared
             })
         })
+        .collect()
+}
+
+impl Prepared {
+    /// Seconds of the initial plan a run of `planner` on this scene
+    /// shares with the scene's other runs: RHTP's plan of the scene with
+    /// nothing observed, made once by [`prepare`] (0 without one, and for
+    /// Naive-CAPM, whose decisions are all in its runs).
+    pub fn initial_seconds(&self, planner: Planner) -> f64 {
+        match (&self.initial, planner) {
+            (Ok(Some(plan)), Planner::Rhtp) => plan.times.total(),
+            _ => 0.0,
+        }
+    }
+}
+
+/// The index of every scene by its name (the names of an experiment's
+/// scenes are unique), to put a [`RunRecord`] back with its scene.
+pub fn scene_indices(scenes: &[ExperimentScene]) -> std::collections::HashMap<&str, usize> {
+    scenes
+        .iter()
+        .enumerate()
+        .map(|(index, entry)| (entry.scene.name.as_str(), index))
         .collect()
 }
 
@@ -432,10 +478,41 @@ pub fn run_shard(
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
+    run_shard_prepared(scenes, samples, seed, shard, settings, &|| {}, progress).0
+}
+
+/// [`run_shard`], with what [`prepare`] made for the shard's scenes (the
+/// initial plans, whose time a caller may count with the runs:
+/// [`Prepared::initial_seconds`]); `planned` is called once per scene
+/// prepared ([`scenes_of`] the shard's pairs), before the pairs run.
+pub fn run_shard_prepared(
+    scenes: &[ExperimentScene],
+    samples: usize,
+    seed: u64,
+    shard: Shard,
+    settings: &SimulationSettings,
+    planned: &(dyn Fn() + Sync),
+    progress: &(dyn Fn() + Sync),
+) -> (Vec<RunRecord>, Vec<Option<Prepared>>) {
     let pairs = experiment_pairs(scenes.len(), samples);
     let pairs = &pairs[shard.chunk(pairs.len())];
-    let prepared = prepare(scenes, pairs, settings);
-    run_pairs(scenes, &prepared, pairs, seed, settings, progress)
+    let prepared = prepare_reporting(scenes, pairs, settings, planned);
+    let (records, _) = run_pairs(scenes, &prepared, pairs, seed, settings, progress, None);
+    (records, prepared)
+}
+
+/// The base poses of one planner's run of one scene on one draw, in order:
+/// the start, every stop, the goal.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trail {
+    /// The scene's index.
+    pub scene: usize,
+    /// The sample.
+    pub sample: usize,
+    /// The planner.
+    pub planner: Planner,
+    /// The poses.
+    pub poses: Vec<Point>,
 }
 
 /// Runs both planners on the given `(scene index, sample index)` pairs, in
@@ -443,7 +520,9 @@ pub fn run_shard(
 /// [`prepare`]'s answer for `scenes` and these pairs (a pair whose scene
 /// was not prepared is skipped). The records come in the order of the
 /// pairs (RHTP, then Naive-CAPM, for each), so that the caller's order
-/// decides which pairs an interrupt leaves complete.
+/// decides which pairs an interrupt leaves complete. With `traced`, the
+/// [`Trail`]s of both planners' runs of that sample come too, for the
+/// pairs that are kept, in their order.
 pub fn run_pairs(
     scenes: &[ExperimentScene],
     prepared: &[Option<Prepared>],
@@ -451,7 +530,8 @@ pub fn run_pairs(
     seed: u64,
     settings: &SimulationSettings,
     progress: &(dyn Fn() + Sync),
-) -> Vec<RunRecord> {
+    traced: Option<usize>,
+) -> (Vec<RunRecord>, Vec<Trail>) {
     let interrupted = || {
         settings
             .solver
@@ -484,38 +564,67 @@ pub fn run_pairs(
                         .cloned()
                         .unwrap_or_else(|| Outcome::missing(scene.targets.len())),
                 };
-            let rhtp = match &prepared.initial {
-                Ok(initial) => match simulate_rhtp(scene, &truth, initial.as_ref(), settings) {
-                    Ok(outcome) => {
-                        let status = if outcome.capped {
-                            RunStatus::Capped
-                        } else {
-                            RunStatus::Ok
-                        };
-                        record(Planner::Rhtp, status, Some(&outcome))
-                    }
-                    Err(error) => {
-                        record(Planner::Rhtp, RunStatus::of_plan_error(&error, true), None)
-                    }
-                },
-                Err((status, _)) => record(Planner::Rhtp, *status, None),
+            let trail = |planner: Planner, poses: Vec<Point>| Trail {
+                scene: index,
+                sample,
+                planner,
+                poses,
             };
-            let naive = simulate_naive(scene, &truth, &prepared.naive);
+            let (rhtp, rhtp_trail) = match &prepared.initial {
+                Ok(initial) => {
+                    match simulate_rhtp_traced(scene, &truth, initial.as_ref(), settings) {
+                        Ok((outcome, poses)) => {
+                            let status = if outcome.capped {
+                                RunStatus::Capped
+                            } else {
+                                RunStatus::Ok
+                            };
+                            (
+                                record(Planner::Rhtp, status, Some(&outcome)),
+                                Some(trail(Planner::Rhtp, poses)),
+                            )
+                        }
+                        Err(error) => (
+                            record(Planner::Rhtp, RunStatus::of_plan_error(&error, true), None),
+                            None,
+                        ),
+                    }
+                }
+                Err((status, _)) => (record(Planner::Rhtp, *status, None), None),
+            };
+            let (naive, naive_poses) = simulate_naive_traced(scene, &truth, &prepared.naive);
             progress();
+            let trails: Vec<Trail> = if traced == Some(sample) {
+                rhtp_trail
+                    .into_iter()
+                    .chain(std::iter::once(trail(Planner::NaiveCapm, naive_poses)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
             // A pair that finished after an interrupt may hold a plan the
             // solver stopped early: it is left out, so every record kept is
             // a complete, regular run.
             (!interrupted()).then(|| {
-                [
-                    rhtp,
-                    record(Planner::NaiveCapm, RunStatus::Ok, Some(&naive)),
-                ]
+                (
+                    [
+                        rhtp,
+                        record(Planner::NaiveCapm, RunStatus::Ok, Some(&naive)),
+                    ],
+                    trails,
+                )
             })
         })
         .collect::<Vec<_>>()
         .into_iter()
-        .flatten()
-        .collect()
+        .fold(
+            (Vec::new(), Vec::new()),
+            |(mut records, mut trails), (pair, pair_trails)| {
+                records.extend(pair);
+                trails.extend(pair_trails);
+                (records, trails)
+            },
+        )
 }
 
 /// Mean and half-width of the 95% normal interval of one metric.
@@ -572,10 +681,11 @@ pub struct SummaryRow {
     pub replans: Estimate,
 }
 
-/// The sweep of an experiment: Fig. 5 (density) or Fig. 6 (radius).
+/// The sweep of an experiment: Fig. 5 (density), Fig. 6 (radius), or
+/// the camera-view study of [`crate::view`].
 ///
-/// Written (serde, [`std::fmt::Display`], the output files) as `density`
-/// or `radius`.
+/// Written (serde, [`std::fmt::Display`], the output files) as `density`,
+/// `radius` or `view`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Sweep {
@@ -583,6 +693,9 @@ pub enum Sweep {
     Density,
     /// Metrics against TROI radius.
     Radius,
+    /// Energy and planning time per metre of row against the camera's view
+    /// length, one line per density ([`crate::view`]).
+    View,
 }
 
 impl Sweep {
@@ -591,6 +704,7 @@ impl Sweep {
         match self {
             Sweep::Density => "density",
             Sweep::Radius => "radius",
+            Sweep::View => "view",
         }
     }
 
@@ -599,14 +713,18 @@ impl Sweep {
         match self {
             Sweep::Density => "weeds per square metre",
             Sweep::Radius => "TROI radius (m)",
+            Sweep::View => "camera view length (m)",
         }
     }
 
-    /// A record's sweep value, for [`summarise`].
-    pub fn value(self) -> fn(&RunRecord) -> f64 {
+    /// A record's sweep value, for [`summarise`]; `None` for the view
+    /// study, whose records are cycles of fields and are summarised per
+    /// metre of row by [`crate::view::summarise`].
+    pub fn value(self) -> Option<fn(&RunRecord) -> f64> {
         match self {
-            Sweep::Density => |record| record.density as f64,
-            Sweep::Radius => |record| record.radius,
+            Sweep::Density => Some(|record| record.density as f64),
+            Sweep::Radius => Some(|record| record.radius),
+            Sweep::View => None,
         }
     }
 }
@@ -813,21 +931,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
             ("replans", |row| row.replans),
             ("failed runs (%)", failed_share),
         ];
-        let (x_low, x_high) = rows
-            .iter()
-            .map(|row| row.x)
-            .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), x| {
-                (low.min(x), high.max(x))
-            });
-        // No rows (an experiment interrupted before its first complete
-        // run): empty panels over a unit range.
-        let (x_low, x_high) = if x_low <= x_high {
-            (x_low, x_high)
-        } else {
-            (0.0, 1.0)
-        };
-        let pad = ((x_high - x_low) * 0.08).max(0.01);
+        let x_range = padded_range(rows.iter().map(|row| row.x), 0.08, 0.01);
         for (index, (panel, (label, metric))) in panels.iter().zip(metrics).enumerate() {
             let is_failures = index == 4;
             let low = rows
@@ -856,7 +960,7 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
                 .margin(12)
                 .x_label_area_size(36)
                 .y_label_area_size(52)
-                .build_cartesian_2d((x_low - pad)..(x_high + pad), low..high)
+                .build_cartesian_2d(x_range.clone(), low..high)
                 .map_err(error)?;
             chart
                 .configure_mesh()
@@ -946,6 +1050,56 @@ pub fn plot_svg(rows: &[SummaryRow], sweep_label: &str, title: &str) -> Result<S
     Ok(svg)
 }
 
+/// The x range of a figure over the finite `values`: from the least to the
+/// greatest, widened on each side by `share` of the span (at least
+/// `least`); no values (an experiment interrupted before its first complete
+/// run) give empty panels over a unit range.
+pub fn padded_range(
+    values: impl Iterator<Item = f64>,
+    share: f64,
+    least: f64,
+) -> std::ops::Range<f64> {
+    let (low, high) = values
+        .filter(|value| value.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), value| {
+            (low.min(value), high.max(value))
+        });
+    let (low, high) = if low <= high { (low, high) } else { (0.0, 1.0) };
+    let pad = ((high - low) * share).max(least);
+    (low - pad)..(high + pad)
+}
+
+/// The legend rows of the marks of a point with failed runs (filled: all
+/// finished; hollow: some failed; a cross: all failed), `step` pixels
+/// apart from `y` down, at `left`; answers the `y` below them.
+///
+/// # Errors
+/// The drawing backend's.
+pub fn draw_marks_legend<Backend: DrawingBackend>(
+    area: &DrawingArea<Backend, plotters::coord::Shift>,
+    left: i32,
+    mut y: i32,
+    step: i32,
+    font: &FontDesc<'_>,
+) -> Result<i32, DrawingAreaErrorKind<Backend::ErrorType>> {
+    let marks: [(&str, u8); 3] = [
+        ("mean ± 95% interval, every run finished", 0),
+        ("mean of the finished runs only (some failed)", 1),
+        ("every run failed: no mean (on the x axis)", 2),
+    ];
+    for (text, mark) in marks {
+        let center = (left + 15, y + 8);
+        match mark {
+            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
+            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
+            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
+        y += step;
+    }
+    Ok(y)
+}
+
 /// The legend panel of [`plot_svg`]: planners with their failed runs, and
 /// what the marks mean.
 fn draw_plot_legend<Backend: DrawingBackend>(
@@ -975,21 +1129,7 @@ fn draw_plot_legend<Backend: DrawingBackend>(
         y += 28;
     }
     y += 8;
-    let marks: [(&str, u8); 3] = [
-        ("mean ± 95% interval, every run finished", 0),
-        ("mean of the finished runs only (some failed)", 1),
-        ("every run failed: no mean (on the x axis)", 2),
-    ];
-    for (text, mark) in marks {
-        let center = (left + 15, y + 8);
-        match mark {
-            0 => area.draw(&Circle::new(center, 4, BLACK.filled()))?,
-            1 => area.draw(&Circle::new(center, 5, BLACK.stroke_width(2)))?,
-            _ => area.draw(&Cross::new(center, 6, BLACK.stroke_width(2)))?,
-        }
-        area.draw(&Text::new(text, (left + 40, y), font.clone()))?;
-        y += 28;
-    }
+    let y = draw_marks_legend(area, left, y, 28, &font)?;
     area.draw(&Text::new(
         "failed: the scene could not be planned, a replan found",
         (left, y + 8),
