@@ -13,6 +13,7 @@ the ``covertour`` and ``rhtp`` commands print after ``error:``.
 
 from covertour._native import (
     CovertourError,
+    FieldError,
     Instance,
     PlanError,
     ReadError,
@@ -28,6 +29,7 @@ from covertour import rhtp
 
 __all__ = [
     "CovertourError",
+    "FieldError",
     "Instance",
     "PlanError",
     "ReadError",

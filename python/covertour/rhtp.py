@@ -13,6 +13,7 @@ the same defaults and the same one-line error messages.
 
 from covertour._native import (
     ExperimentResult,
+    FieldError,
     FieldResult,
     Plan,
     PlanError,
@@ -22,6 +23,7 @@ from covertour._native import (
     ShardError,
     experiment,
     field,
+    generate_field,
     merge,
     plan,
     plan_file,
@@ -29,6 +31,7 @@ from covertour._native import (
 
 __all__ = [
     "ExperimentResult",
+    "FieldError",
     "FieldResult",
     "Plan",
     "PlanError",
@@ -38,6 +41,7 @@ __all__ = [
     "ShardError",
     "experiment",
     "field",
+    "generate_field",
     "merge",
     "plan",
     "plan_file",

@@ -61,6 +61,12 @@ pyo3::create_exception!(
 );
 pyo3::create_exception!(
     covertour,
+    FieldError,
+    CovertourError,
+    "Parameters of a generated field that cannot be used."
+);
+pyo3::create_exception!(
+    covertour,
     ShardError,
     CovertourError,
     "Shards that do not make up one run, or a shard file that cannot be read."
@@ -156,6 +162,7 @@ fn _native(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("SolveError", py.get_type::<SolveError>())?;
     module.add("SceneError", py.get_type::<SceneError>())?;
     module.add("PlanError", py.get_type::<PlanError>())?;
+    module.add("FieldError", py.get_type::<FieldError>())?;
     module.add("ShardError", py.get_type::<ShardError>())?;
     solver_api::register(module)?;
     rhtp_api::register(module)?;

@@ -22,7 +22,9 @@ use rhtp::refinement::Refinement;
 use rhtp::shard::{ExperimentParameters, Merged, Shard, ShardFile, Study};
 
 use crate::convert::{to_py, Tree};
-use crate::{interruptible, one_line, raise, PlanError, SceneError, SettingsError, ShardError};
+use crate::{
+    interruptible, one_line, raise, FieldError, PlanError, SceneError, SettingsError, ShardError,
+};
 
 /// The default solver time limit of each plan of a field run, seconds: the
 /// `rhtp field --time-limit` default.
@@ -108,8 +110,8 @@ impl Scene {
 
     /// The file it was read from (`<memory>` for text and dicts).
     #[getter]
-    fn source(&self) -> PathBuf {
-        self.source.clone()
+    fn source(&self) -> String {
+        self.source.display().to_string()
     }
 
     /// The targets: dicts of `center` (x, y), `radius`, `covariance` and
@@ -520,6 +522,44 @@ fn plan_file(
     let scene = Scene::from_file(path)?;
     let planned = scene_with(&scene.inner, partition, coverage_model)?;
     plan_scene(py, planned, &scene.source, time_limit)
+}
+
+/// A generated field, as `rhtp generate-field` writes it: one row of
+/// `length` by `width` metres with a Poisson number of weeds (mean
+/// `density * length * width`) placed by `pattern` (`"thomas"`, the
+/// default, or `"uniform"`), and the default camera. The same arguments
+/// give the same scene on every machine. Raises `FieldError` for a
+/// parameter out of its domain.
+#[pyfunction]
+#[pyo3(signature = (length, density, *, width=1.0, pattern="thomas", seed=1))]
+fn generate_field(
+    length: f64,
+    density: f64,
+    width: f64,
+    pattern: &str,
+    seed: u64,
+) -> PyResult<Scene> {
+    let pattern = named(
+        "pattern",
+        pattern,
+        &[
+            ("uniform", rhtp::field::FieldPattern::Uniform),
+            ("thomas", rhtp::field::FieldPattern::Thomas),
+        ],
+    )?;
+    let spec = rhtp::field::FieldSpec {
+        length,
+        width,
+        density,
+        pattern,
+        seed,
+    };
+    let inner =
+        rhtp::field::generate_field(&spec).map_err(|error| raise::<FieldError>(None, &error))?;
+    Ok(Scene {
+        inner,
+        source: rhtp::scene::in_memory(),
+    })
 }
 
 /// A field run: RHTP against Naive-CAPM cycle by cycle on the same draws.
@@ -1013,6 +1053,7 @@ pub(crate) fn register(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<ExperimentResult>()?;
     module.add_function(wrap_pyfunction!(plan, module)?)?;
     module.add_function(wrap_pyfunction!(plan_file, module)?)?;
+    module.add_function(wrap_pyfunction!(generate_field, module)?)?;
     module.add_function(wrap_pyfunction!(field, module)?)?;
     module.add_function(wrap_pyfunction!(experiment, module)?)?;
     module.add_function(wrap_pyfunction!(merge, module)?)?;
