@@ -241,6 +241,34 @@ fn thread_pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
     pool.build().map_err(runtime)
 }
 
+/// Runs a study (a field or an experiment) on a pool of `threads`
+/// workers, interruptibly: its result, wall time and whether Ctrl-C
+/// stopped it.
+fn run_study<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    interrupt: &Interrupt,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<(T, f64, bool)> {
+    let pool = thread_pool(threads)?;
+    let clock = Instant::now();
+    let result = interruptible(py, interrupt, || pool.install(work))?;
+    Ok((result, clock.elapsed().as_secs_f64(), interrupt.is_raised()))
+}
+
+/// The text of a shard's file, as `--shard K/N --out DIR` writes it.
+fn shard_text<'py>(
+    py: Python<'py>,
+    shard: Shard,
+    study: Study,
+    interrupted: bool,
+    seconds: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let file = ShardFile::new(shard, study, interrupted, seconds);
+    let text = serde_json::to_string(&file).map_err(runtime)? + "\n";
+    Ok(text.into_pyobject(py)?.into_any())
+}
+
 /// A shard given as `"K/N"` or `(K, N)`.
 fn shard_of(shard: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Shard>> {
     let Some(shard) = shard.filter(|shard| !shard.is_none()) else {
@@ -682,22 +710,16 @@ fn field<'py>(
             .with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
         ..Default::default()
     };
-    let pool = thread_pool(threads)?;
-    let clock = Instant::now();
-    let run = interruptible(py, &interrupt, || {
-        pool.install(|| {
-            rhtp::field::run_shard(
-                &scene,
-                samples,
-                seed,
-                shard.unwrap_or(Shard::WHOLE),
-                &simulation,
-                &|| {},
-            )
-        })
+    let (run, seconds, interrupted) = run_study(py, threads, &interrupt, || {
+        rhtp::field::run_shard(
+            &scene,
+            samples,
+            seed,
+            shard.unwrap_or(Shard::WHOLE),
+            &simulation,
+            &|| {},
+        )
     })?;
-    let seconds = clock.elapsed().as_secs_f64();
-    let interrupted = interrupt.is_raised();
     match shard {
         Some(shard) => {
             let parameters = rhtp::shard::FieldParameters {
@@ -706,9 +728,8 @@ fn field<'py>(
                 seed,
                 time_limit,
             };
-            let file = ShardFile::new(shard, Study::field(parameters, &run), interrupted, seconds);
-            let text = serde_json::to_string(&file).map_err(runtime)? + "\n";
-            Ok(text.into_pyobject(py)?.into_any())
+            let study = Study::field(parameters, &run);
+            shard_text(py, shard, study, interrupted, seconds)
         }
         None => Ok(Bound::new(py, FieldResult::new(&scene, run, seconds, interrupted))?.into_any()),
     }
@@ -945,28 +966,20 @@ fn experiment<'py>(
                 .collect::<String>(),
         ),
     };
-    let pool = thread_pool(threads)?;
-    let clock = Instant::now();
-    let records = interruptible(py, &interrupt, || {
-        pool.install(|| {
-            rhtp::experiment::run_shard(
-                &scenes,
-                samples,
-                seed,
-                shard.unwrap_or(Shard::WHOLE),
-                &simulation,
-                &|| {},
-            )
-        })
+    let (records, seconds, interrupted) = run_study(py, threads, &interrupt, || {
+        rhtp::experiment::run_shard(
+            &scenes,
+            samples,
+            seed,
+            shard.unwrap_or(Shard::WHOLE),
+            &simulation,
+            &|| {},
+        )
     })?;
-    let seconds = clock.elapsed().as_secs_f64();
-    let interrupted = interrupt.is_raised();
     match shard {
         Some(shard) => {
             let study = Study::experiment(parameters, &records);
-            let file = ShardFile::new(shard, study, interrupted, seconds);
-            let text = serde_json::to_string(&file).map_err(runtime)? + "\n";
-            Ok(text.into_pyobject(py)?.into_any())
+            shard_text(py, shard, study, interrupted, seconds)
         }
         None => Ok(Bound::new(
             py,
