@@ -122,10 +122,9 @@ pub(crate) fn interruptible<T: Send>(
     std::thread::scope(|scope| {
         let (done, waiting) = (&done, &waiting);
         let worker = scope.spawn(move || {
-            let value = work();
-            done.store(true, Ordering::SeqCst);
-            waiting.unpark();
-            value
+            // Set on return and on a panic alike, so the wait below ends.
+            let _finished = Finished { done, waiting };
+            work()
         });
         let mut signal: Option<PyErr> = None;
         while !done.load(Ordering::SeqCst) {
@@ -150,6 +149,20 @@ pub(crate) fn interruptible<T: Send>(
             None => Ok(value),
         }
     })
+}
+
+/// Marks the work of [`interruptible`] finished when dropped (after it
+/// returned or while a panic unwinds) and wakes the waiting thread.
+struct Finished<'a> {
+    done: &'a AtomicBool,
+    waiting: &'a std::thread::Thread,
+}
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        self.done.store(true, Ordering::SeqCst);
+        self.waiting.unpark();
+    }
 }
 
 /// The native module.

@@ -172,3 +172,32 @@ print(calls)
     completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO, timeout=300)
     assert completed.returncode == 0, completed.stderr
     assert int(completed.stdout) >= 60 * 4 * 3
+
+
+def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
+    # The Fig. 5 experiment takes about 16 s; Ctrl-C one second in must
+    # stop it at the next check and raise KeyboardInterrupt.
+    script = """
+import sys, time
+from covertour import rhtp
+print("started", flush=True)
+clock = time.monotonic()
+try:
+    rhtp.experiment("density", samples=1000)
+except KeyboardInterrupt:
+    print(f"interrupted after {time.monotonic() - clock:.2f} s", flush=True)
+    sys.exit(0)
+sys.exit(3)
+"""
+    import signal
+    import time
+
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, cwd=REPO)
+    assert child.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    assert child.returncode == 0, err
+    seconds = float(out.split()[2])
+    assert seconds < 10.0, out
