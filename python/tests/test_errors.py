@@ -178,8 +178,11 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
     # The Fig. 5 experiment takes about 16 s; Ctrl-C one second in must
     # stop it at the next check and raise KeyboardInterrupt.
     script = """
-import sys, time
+import signal, sys, time
 from covertour import rhtp
+# as an interactive interpreter has it, even where the parent (a background
+# job of a non-interactive shell) ignores SIGINT
+signal.signal(signal.SIGINT, signal.default_int_handler)
 print("started", flush=True)
 clock = time.monotonic()
 try:
