@@ -718,6 +718,7 @@ fn field<'py>(
             shard.unwrap_or(Shard::WHOLE),
             &simulation,
             &|| {},
+            None,
         )
     })?;
     match shard {
@@ -749,7 +750,12 @@ pub struct ExperimentResult {
 
 impl ExperimentResult {
     fn summary_rows(&self) -> Vec<rhtp::experiment::SummaryRow> {
-        rhtp::experiment::summarise(&self.records, self.parameters.sweep.value())
+        // The bindings run the density and radius sweeps, which have a
+        // value per run (the view sweep, which has none, is the CLI's).
+        match self.parameters.sweep.value() {
+            Some(value) => rhtp::experiment::summarise(&self.records, value),
+            None => Vec::new(),
+        }
     }
 }
 
@@ -959,12 +965,8 @@ fn experiment<'py>(
         partition: scenes[0].scene.planning.refinement,
         coverage_model: scenes[0].scene.planning.coverage_model,
         scenes: scenes.len(),
-        scenes_fingerprint: rhtp::shard::fingerprint(
-            &scenes
-                .iter()
-                .map(|entry| entry.scene.to_toml())
-                .collect::<String>(),
-        ),
+        scenes_fingerprint: rhtp::shard::scenes_fingerprint(&scenes),
+        view: None,
     };
     let (records, seconds, interrupted) = run_study(py, threads, &interrupt, || {
         rhtp::experiment::run_shard(
