@@ -27,7 +27,7 @@
 //! - travel through a node: a route `first, u_1, ..., u_k, last` that
 //!   visits `v = u_i` travels at least the shortest walk from `first` to `v`
 //!   through at most `i - 1` optional nodes plus the shortest from `v` to
-//!   `last` through at most `k - i` ([`HopBounds`]; no triangle inequality
+//!   `last` through at most `k - i` (`HopBounds`; no triangle inequality
 //!   is assumed, so a region that "teleports" is accounted for). At the
 //!   start of each level `k` every optional node whose bound, minimised
 //!   over `i`, leaves no route below the threshold is dropped, and the level
