@@ -889,9 +889,7 @@ fn experiment_scenes(
     let mut scenes = Vec::with_capacity(files.len());
     for path in files {
         let scene = scene_with(&Scene::from_file(path)?.inner, partition, coverage_model)?;
-        let field = &scene.field;
-        let area = (field.max.x - field.min.x) * (field.max.y - field.min.y);
-        let density = (scene.targets.len() as f64 / area).round() as usize;
+        let density = rhtp::experiment::scene_density(&scene);
         scenes.push(ExperimentScene { scene, density });
     }
     if sweep == Sweep::Radius {
@@ -905,18 +903,7 @@ fn experiment_scenes(
                 folder.display()
             )));
         }
-        scenes = Vec::new();
-        for radius in rhtp::experiment::RADIUS_SWEEP {
-            for entry in &base {
-                let mut scene = entry.scene.clone();
-                scene.name = format!("{}-r{:.2}", scene.name, radius);
-                for target in &mut scene.targets {
-                    target.radius = radius;
-                    target.covariance = [[radius, 0.0], [0.0, radius]];
-                }
-                scenes.push(ExperimentScene { scene, density: 5 });
-            }
-        }
+        scenes = rhtp::experiment::radius_sweep(&base);
     }
     Ok(scenes)
 }

@@ -46,6 +46,33 @@ pub const PATCH_SPREAD: f64 = 0.10;
 pub const DENSITY_SWEEP_RADIUS: f64 = 0.20;
 /// TROI radii of the radius sweep, metres.
 pub const RADIUS_SWEEP: [f64; 4] = [0.15, 0.20, 0.25, 0.30];
+
+/// A scene's weed density, weeds per square metre of its field, rounded
+/// (the density an experiment scene is filed under).
+pub fn scene_density(scene: &Scene) -> usize {
+    let field = &scene.field;
+    let area = (field.max.x - field.min.x) * (field.max.y - field.min.y);
+    (scene.targets.len() as f64 / area).round() as usize
+}
+
+/// The scenes of the Fig. 6 radius sweep: each of `base` (the density-5
+/// scenes) at every radius of [`RADIUS_SWEEP`], named `NAME-rR.RR`, with the
+/// paper's prior `r I` for each target.
+pub fn radius_sweep(base: &[ExperimentScene]) -> Vec<ExperimentScene> {
+    let mut scenes = Vec::with_capacity(RADIUS_SWEEP.len() * base.len());
+    for radius in RADIUS_SWEEP {
+        for entry in base {
+            let mut scene = entry.scene.clone();
+            scene.name = format!("{}-r{:.2}", scene.name, radius);
+            for target in &mut scene.targets {
+                target.radius = radius;
+                target.covariance = [[radius, 0.0], [0.0, radius]];
+            }
+            scenes.push(ExperimentScene { scene, density: 5 });
+        }
+    }
+    scenes
+}
 /// Raster resolution of the experiment scenes, metres: twice the planner's
 /// default, for speed (the convergence test bounds the difference).
 pub const EXPERIMENT_RESOLUTION: f64 = 0.02;

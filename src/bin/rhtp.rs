@@ -679,9 +679,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
     let mut scenes = Vec::new();
     for path in &files {
         let scene = load(path, options.partition, options.coverage_model)?;
-        let area =
-            (scene.field.max.x - scene.field.min.x) * (scene.field.max.y - scene.field.min.y);
-        let density = (scene.targets.len() as f64 / area).round() as usize;
+        let density = experiment::scene_density(&scene);
         scenes.push(ExperimentScene { scene, density });
     }
     if options.sweep == SweepArg::Radius {
@@ -694,18 +692,7 @@ fn run_experiment(options: ExperimentOptions) -> Result<()> {
             "{}: no density-5 scenes for the radius sweep",
             folder.display()
         );
-        scenes = Vec::new();
-        for radius in experiment::RADIUS_SWEEP {
-            for entry in &base {
-                let mut scene = entry.scene.clone();
-                scene.name = format!("{}-r{:.2}", scene.name, radius);
-                for target in &mut scene.targets {
-                    target.radius = radius;
-                    target.covariance = [[radius, 0.0], [0.0, radius]];
-                }
-                scenes.push(ExperimentScene { scene, density: 5 });
-            }
-        }
+        scenes = experiment::radius_sweep(&base);
     }
     let solver = settings(options.time_limit)?;
     let simulation = rhtp::simulate::SimulationSettings {
