@@ -64,6 +64,7 @@
 use crate::limits::StopCheck;
 use crate::model::{Demand, Instance, RouteKind, COVERAGE_TOLERANCE};
 use crate::solution::Status;
+use crate::walk_bound::{WalkBound, WalkHost};
 
 /// The enumeration looks at its [`StopCheck`] once per this many units of
 /// work (a unit costs well under a microsecond, the check some
@@ -95,6 +96,15 @@ const NEEDED_COVERAGE: f64 = 1.0 - COVERAGE_TOLERANCE - PRUNING_SLACK;
 /// are (bounding the work of one test; the bound stays valid, only weaker).
 const MAX_SKIPPED_IN_BOUND: usize = 64;
 
+/// The work a level with walk bounds is first walked with, before its
+/// Lagrangian bound is computed: most levels finish well within it.
+const FIRST_WALK_WORK: u64 = 200_000;
+
+/// A walk of the Lagrangian ascent that is not a feasible route is
+/// repaired into one (a greedy completion and a local search) once per this
+/// many walks.
+const WALK_REPAIR_INTERVAL: u64 = 8;
+
 /// What an enumeration found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Enumeration {
@@ -117,6 +127,11 @@ pub struct Enumeration {
     /// travel into the required nodes). At most the best objective found
     /// minus the tolerance.
     pub bound: f64,
+    /// Whether it stopped at a level whose routes would have more nodes
+    /// than the enumeration takes
+    /// ([`Settings::enumeration_route_nodes`](crate::Settings::enumeration_route_nodes)),
+    /// which no bound excluded: a larger budget would not help.
+    pub too_deep: bool,
 }
 
 /// The cheapest edge into `node` from `first` or one of `inner` other than
@@ -299,6 +314,18 @@ struct Walker<'a> {
     /// Per node: the least travel of a route of the current level through
     /// it ([`HopBounds::through`]; 0 without `hops`).
     through: Vec<f64>,
+    /// The Lagrangian bounds of the levels ([`WalkBound`]), when `hops`
+    /// applies and there are targets to relax.
+    walk_bound: Option<WalkBound>,
+    /// Per level (number of optional nodes): the best lower bound known on
+    /// its routes that meet the targets (`-inf` before the level is
+    /// prepared).
+    level_lower: Vec<f64>,
+    /// The work of a level's first walk ([`FIRST_WALK_WORK`]).
+    first_walk_work: u64,
+    /// Walks offered by the ascent that were not routes (for
+    /// [`WALK_REPAIR_INTERVAL`]).
+    offers: u64,
     /// Nodes a branch of the cover branching excludes from its subtree
     /// (see [`Walker::walk`]).
     forbidden: Vec<bool>,
@@ -345,6 +372,49 @@ struct Walker<'a> {
     used_buffer: Vec<bool>,
 }
 
+impl WalkHost for Walker<'_> {
+    fn spend(&mut self) -> bool {
+        Walker::spend(self);
+        !self.out_of_work()
+    }
+
+    fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64> {
+        let (first, last) = match self.instance.route() {
+            RouteKind::Path { start, end } => (start, Some(end)),
+            RouteKind::DepotTour { depot } => (depot, None),
+            RouteKind::FreeTour => return None,
+        };
+        let mut sequence = Vec::with_capacity(walk.len() + 2);
+        sequence.push(first);
+        sequence.extend_from_slice(walk);
+        sequence.extend(last);
+        let mut candidate = None;
+        if self.instance.check_route(&sequence).is_ok() {
+            candidate = Some(sequence);
+        } else {
+            self.offers += 1;
+            if self.offers % WALK_REPAIR_INTERVAL == 1 {
+                // Repair: the walk's nodes first, then the nodes of the best
+                // Lagrangian weight, greedily, improved by local search.
+                let mut priority: Vec<f64> = weights.iter().map(|weight| -weight).collect();
+                for &node in walk {
+                    priority[node] = f64::INFINITY;
+                }
+                candidate = crate::heur::round_relaxation(self.instance, &priority)
+                    .map(|route| crate::heur::local_search(self.instance, route));
+            }
+        }
+        let route = candidate?;
+        let objective = self.instance.objective_of(&route);
+        if objective >= self.threshold {
+            return None;
+        }
+        self.threshold = objective;
+        self.best = Some((route, objective));
+        Some(objective)
+    }
+}
+
 impl Walker<'_> {
     /// Whether the work budget is spent or a limit was seen.
     fn out_of_work(&self) -> bool {
@@ -361,17 +431,48 @@ impl Walker<'_> {
     /// The enumeration's result so far; `level` is the first level
     /// (number of optional nodes) not completed, if any.
     fn result(&self, level: Option<usize>) -> Enumeration {
+        self.result_at(level, false)
+    }
+
+    /// The least a route of `size` optional nodes costs by the cheapest
+    /// costs and the required nodes' entering edges, raised to the level's
+    /// Lagrangian bound where one was computed (infinite past the last
+    /// level).
+    fn level_bound(&self, size: usize) -> f64 {
+        if size >= self.cheapest_costs.len() {
+            return f64::INFINITY;
+        }
+        let nodes = self.required_count + size;
+        let travel = if nodes >= 2 {
+            self.instance.travel_weight() * self.required_bound
+        } else {
+            0.0
+        };
+        let cheapest = self.fixed_cost + self.cheapest_costs[size] + travel;
+        let lagrangian = self
+            .level_lower
+            .get(size)
+            .copied()
+            .unwrap_or(f64::NEG_INFINITY);
+        cheapest.max(lagrangian)
+    }
+
+    /// [`Walker::result`]; `too_deep` when the level stopped at needs more
+    /// route nodes than the enumeration takes. The bound is the least over
+    /// the levels not completed: the stopped one and every later one (the
+    /// cheapest-cost bound grows with the level, so the next level's
+    /// stands for all later ones that were not prepared).
+    fn result_at(&self, level: Option<usize>, too_deep: bool) -> Enumeration {
         let mut bound = self.threshold;
         if let Some(size) = level {
-            if size < self.cheapest_costs.len() {
-                let nodes = self.required_count + size;
-                let travel = if nodes >= 2 {
-                    self.instance.travel_weight() * self.required_bound
-                } else {
-                    0.0
-                };
-                bound = bound.min(self.fixed_cost + self.cheapest_costs[size] + travel);
+            let mut later = size + 1;
+            while later < self.level_lower.len() && self.level_lower[later].is_finite() {
+                bound = bound.min(self.level_bound(later));
+                later += 1;
             }
+            bound = bound
+                .min(self.level_bound(size))
+                .min(self.level_bound(later));
         }
         Enumeration {
             improved: self.best.clone(),
@@ -380,6 +481,7 @@ impl Walker<'_> {
             routes: self.routes,
             stopped: self.stop.reached(),
             bound,
+            too_deep,
         }
     }
 
@@ -389,7 +491,7 @@ impl Walker<'_> {
     /// below the threshold (`optional`, `ranked`). Returns false when no
     /// route of the level can beat the threshold: an unmet target (or
     /// exactly-one target) none of whose nodes is kept.
-    fn prepare_level(&mut self, size: usize) -> bool {
+    fn prepare_level(&mut self, size: usize, tighten: bool) -> bool {
         let Some(mut hops) = self.hops.take() else {
             return true;
         };
@@ -398,7 +500,7 @@ impl Walker<'_> {
         while size > 0 && hops.depth() < size && !self.out_of_work() {
             hops.deepen(self.instance, &all_optional, allowance, || self.spend());
         }
-        let possible = if size == 0 || hops.depth() < size {
+        let mut possible = if size == 0 || hops.depth() < size {
             // Level 0 travels the ends' own edge; an unfinished deepening
             // (out of work) leaves the level unbounded, and the walk stops.
             self.through.fill(0.0);
@@ -419,8 +521,36 @@ impl Walker<'_> {
                         .any(|&(node, _)| self.through[node] <= allowance)
             })
         };
+        let mut route_bounds = None;
+        if tighten && possible && size > 0 && hops.depth() >= size {
+            if let Some(mut relaxed) = self.walk_bound.take() {
+                let threshold = self.threshold;
+                let through = &self.through;
+                let candidates: Vec<usize> = all_optional
+                    .iter()
+                    .copied()
+                    .filter(|&node| through[node] <= allowance)
+                    .collect();
+                let found = relaxed.level(self.instance, size, threshold, &candidates, self);
+                self.walk_bound = Some(relaxed);
+                if self.level_lower.len() <= size {
+                    self.level_lower.resize(size + 1, f64::NEG_INFINITY);
+                }
+                self.level_lower[size] = self.level_lower[size].max(found.lower);
+                if found.lower >= self.threshold {
+                    possible = false;
+                }
+                route_bounds = found.through;
+            }
+        }
         let through = &self.through;
-        let kept = |node: usize| through[node] <= allowance;
+        let threshold = self.threshold;
+        let kept = |node: usize| {
+            through[node] <= allowance
+                && route_bounds
+                    .as_ref()
+                    .is_none_or(|bounds: &Vec<f64>| bounds[node] < threshold)
+        };
         self.optional.clear();
         self.optional
             .extend(all_optional.iter().copied().filter(|&node| kept(node)));
@@ -431,6 +561,27 @@ impl Walker<'_> {
         self.all_optional = all_optional;
         self.hops = Some(hops);
         possible
+    }
+
+    /// Visits the subsets of level `size`. With walk bounds, the level is
+    /// first walked within [`FIRST_WALK_WORK`] units; if that is not enough
+    /// it is tightened by its Lagrangian bound ([`WalkBound`]), which may
+    /// exclude it or drop nodes, and walked again with the rest of the
+    /// budget (the subsets already visited are cheap to visit again).
+    fn walk_level(&mut self, size: usize) {
+        if self.walk_bound.is_none() || size == 0 {
+            self.walk(0, size, 0.0, 0.0);
+            return;
+        }
+        let total = self.work_left;
+        let slice = total.min(self.first_walk_work);
+        self.work_left = slice;
+        self.walk(0, size, 0.0, 0.0);
+        let slice_spent = self.work_left == 0;
+        self.work_left = total - (slice - self.work_left);
+        if slice_spent && !self.out_of_work() && self.prepare_level(size, true) {
+            self.walk(0, size, 0.0, 0.0);
+        }
     }
 
     /// Whether `remaining` more nodes could still cover every probability
@@ -1062,6 +1213,29 @@ pub fn enumerate_routes_within(
     max_route_nodes: usize,
     stop: StopCheck,
 ) -> Option<Enumeration> {
+    enumerate_with(
+        instance,
+        incumbent,
+        tolerance,
+        budget,
+        max_route_nodes,
+        stop,
+        FIRST_WALK_WORK,
+    )
+}
+
+/// [`enumerate_routes_within`] with the work of a level's first walk
+/// before its Lagrangian bound as a parameter (the tests set it to 0, so
+/// that every level is tightened).
+fn enumerate_with(
+    instance: &Instance,
+    incumbent: f64,
+    tolerance: f64,
+    budget: u64,
+    max_route_nodes: usize,
+    stop: StopCheck,
+    first_walk_work: u64,
+) -> Option<Enumeration> {
     let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
         return None;
@@ -1102,9 +1276,19 @@ pub fn enumerate_routes_within(
             routes: 0,
             stopped: None,
             bound: cutoff,
+            too_deep: false,
         });
     };
-    if required.len() + first_limit > max_route_nodes {
+    // Without the walk bounds no level can be excluded but by enumerating
+    // it, so an incumbent that leaves routes longer than the enumeration
+    // takes makes it inapplicable.
+    let walk_bounds_apply = required.iter().all(|&node| match instance.route() {
+        RouteKind::Path { start, end } => node == start || node == end,
+        RouteKind::DepotTour { depot } => node == depot,
+        RouteKind::FreeTour => false,
+    }) && !matches!(instance.route(), RouteKind::FreeTour)
+        && !instance.targets().is_empty();
+    if required.len() + first_limit > max_route_nodes && !walk_bounds_apply {
         return None;
     }
 
@@ -1226,6 +1410,10 @@ pub fn enumerate_routes_within(
         ranked,
         hops,
         through: vec![0.0; count],
+        walk_bound: None,
+        level_lower: Vec::new(),
+        offers: 0,
+        first_walk_work,
         forbidden: vec![false; count],
         ends,
         coverage: vec![0.0; instance.targets().len()],
@@ -1257,19 +1445,48 @@ pub fn enumerate_routes_within(
     for target in 0..instance.targets().len() {
         walker.coverage[target] = walker.base_coverage(target);
     }
+    if let Some(hops) = &walker.hops {
+        let needs: Vec<(usize, f64)> = (0..instance.targets().len())
+            .filter_map(|target| {
+                if walker.best_sums[target].is_empty() {
+                    (walker.members[target] == 0).then_some((target, 1.0))
+                } else {
+                    let need = NEEDED_COVERAGE - walker.coverage[target];
+                    (need > 0.0).then_some((target, need.min(1.0)))
+                }
+            })
+            .collect();
+        if !needs.is_empty() {
+            walker.walk_bound = Some(WalkBound::new(
+                instance,
+                hops.first,
+                hops.last,
+                &walker.all_optional,
+                fixed_cost,
+                &needs,
+            ));
+        }
+    }
     let mut size = 0;
     while let Some(limit) = max_size(fixed_cost, &walker.cheapest_costs, walker.threshold) {
         if size > limit || size > walker.all_optional.len() {
             break;
         }
         if walker.required_count + size > max_route_nodes {
-            return Some(walker.result(Some(size)));
+            // Too long to enumerate: only a bound that excludes the level
+            // lets the enumeration go on.
+            if walker.walk_bound.is_some() && !walker.prepare_level(size, true) {
+                size += 1;
+                continue;
+            }
+            let too_deep = !walker.out_of_work();
+            return Some(walker.result_at(Some(size), too_deep));
         }
         if walker.stop.check().is_some() {
             return Some(walker.result(Some(size)));
         }
-        if walker.prepare_level(size) {
-            walker.walk(0, size, 0.0, 0.0);
+        if walker.prepare_level(size, false) {
+            walker.walk_level(size);
         }
         if walker.out_of_work() {
             return Some(walker.result(Some(size)));
@@ -1322,9 +1539,81 @@ mod tests {
         assert!(improvements > 300, "only {improvements} improvements");
     }
 
-    /// A route-node limit is honoured: no route found has more nodes, a
-    /// proof under the limit is the reference optimum, and the limit
-    /// actually withholds proofs that the default gives (not vacuous).
+    /// With every level tightened by its Lagrangian bound before it is
+    /// walked (and levels too long to enumerate excluded by it), proofs
+    /// are still the reference optimum, routes found are legal, and the
+    /// bound never exceeds the optimum; on paths and depot tours with no
+    /// required inner node, where the walk bounds apply (not vacuous).
+    #[test]
+    fn tightened_levels_agree_with_the_reference() {
+        let mut applicable = 0;
+        let mut proofs = 0;
+        for seed in 0..3000u64 {
+            let count = 3 + (seed % 7) as usize;
+            let instance = random_instance(count, (seed % 2) as u8, seed);
+            let ends: Vec<usize> = match instance.route() {
+                RouteKind::Path { start, end } => vec![start, end],
+                RouteKind::DepotTour { depot } => vec![depot],
+                RouteKind::FreeTour => continue,
+            };
+            let inner_required =
+                (0..count).any(|node| instance.is_required(node) && !ends.contains(&node));
+            if inner_required || instance.targets().is_empty() {
+                continue;
+            }
+            let reference = solve_exact(&instance, &ExactLimits::default()).unwrap();
+            let Some(optimum) = reference.objective else {
+                continue;
+            };
+            applicable += 1;
+            let incumbent = optimum + (seed % 5) as f64 * 3.0 + 0.5;
+            let limit = if seed % 3 == 0 {
+                3
+            } else {
+                MAX_ENUMERATED_ROUTE_NODES
+            };
+            let Some(found) = enumerate_with(
+                &instance,
+                incumbent,
+                1e-9,
+                5_000_000,
+                limit,
+                StopCheck::never(),
+                0,
+            ) else {
+                continue;
+            };
+            let best = found.improved.as_ref().map_or(incumbent, |entry| entry.1);
+            if let Some((route, objective)) = &found.improved {
+                assert_eq!(instance.check_route(route), Ok(()), "seed {seed}");
+                assert!(*objective >= optimum - 1e-9, "seed {seed}");
+            }
+            assert!(
+                found.bound <= optimum + 1e-6,
+                "seed {seed}: bound {} above the optimum {optimum}",
+                found.bound
+            );
+            if found.proven {
+                proofs += 1;
+                assert!(
+                    (best - optimum).abs() <= 1e-6,
+                    "seed {seed}: proved {best}, optimum {optimum}"
+                );
+            }
+        }
+        assert!(applicable > 300, "only {applicable} applicable instances");
+        assert!(
+            proofs > applicable / 2,
+            "only {proofs} proofs of {applicable}"
+        );
+    }
+
+    /// A route-node limit is honoured: a proof under the limit is the
+    /// reference optimum, every route found is legal and better than the
+    /// incumbent (the Lagrangian ascent's repaired walks may be longer than
+    /// the limit: it bounds what is enumerated, not what is found), and the
+    /// limit actually withholds proofs that the default gives (not
+    /// vacuous).
     #[test]
     fn the_route_node_limit_is_honoured() {
         let mut withheld = 0;
@@ -1346,8 +1635,17 @@ mod tests {
             );
             let full = enumerate_routes(&instance, incumbent, 1e-9, 5_000_000);
             if let Some(found) = &limited {
-                if let Some((route, _)) = &found.improved {
-                    assert!(route.len() <= limit, "seed {seed}: {route:?}");
+                if let Some((route, objective)) = &found.improved {
+                    assert_eq!(
+                        instance.check_route(route),
+                        Ok(()),
+                        "seed {seed}: {route:?}"
+                    );
+                    assert!(*objective < incumbent, "seed {seed}");
+                    assert!(
+                        (instance.objective_of(route) - objective).abs() <= 1e-9,
+                        "seed {seed}"
+                    );
                 }
                 if found.proven {
                     let best = found.improved.as_ref().map_or(incumbent, |entry| entry.1);

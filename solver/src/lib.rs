@@ -85,6 +85,7 @@ pub mod solution;
 pub mod solver;
 #[cfg(test)]
 pub(crate) mod test_support;
+pub mod walk_bound;
 
 /// The README's code blocks, compiled and run as doctests.
 #[cfg(doctest)]

@@ -100,6 +100,7 @@ impl Search<'_> {
         };
         self.stats.timings.enumeration += started.elapsed().as_secs_f64();
         self.stats.enumerated_subsets += found.subsets;
+        self.enumeration_bound = self.enumeration_bound.max(found.bound);
         if let Some((route, _)) = found.improved {
             self.offer(route, "enumeration");
         }
@@ -111,7 +112,11 @@ impl Search<'_> {
                 match (found.proven, found.stopped) {
                     (true, _) => "the incumbent is optimal".to_string(),
                     (false, Some(status)) => format!("stopped by the {status}, no proof"),
-                    (false, None) => "budget spent, no proof".to_string(),
+                    (false, None) if found.too_deep => format!(
+                        "routes longer than {} nodes not excluded, no proof; bound {:.9}",
+                        self.settings.enumeration_route_nodes, found.bound
+                    ),
+                    (false, None) => format!("budget spent, no proof; bound {:.9}", found.bound),
                 }
             )
         });
@@ -124,6 +129,7 @@ impl Search<'_> {
                 self.limit_hit = Some(status);
                 EnumerationEnd::Stopped(status, found.bound.min(self.upper()))
             }
+            None if found.too_deep => EnumerationEnd::NotApplicable,
             None => {
                 self.enumeration_retry = Some(EnumerationRetry {
                     at_seconds: 2.0 * self.elapsed(),

@@ -184,6 +184,10 @@ pub(crate) struct Search<'a> {
     /// Whether a retried enumeration proved the incumbent optimal (the
     /// tree search then ends).
     enumeration_proved: bool,
+    /// The best lower bound the enumeration's completed levels and level
+    /// bounds prove ([`crate::enumerate::Enumeration::bound`]), for the
+    /// tree's global bound.
+    enumeration_bound: f64,
 }
 
 impl<'a> Search<'a> {
@@ -220,6 +224,7 @@ impl<'a> Search<'a> {
             stop,
             enumeration_retry: None,
             enumeration_proved: false,
+            enumeration_bound: f64::NEG_INFINITY,
         }
     }
 

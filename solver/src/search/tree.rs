@@ -196,8 +196,14 @@ impl Search<'_> {
             if self.enumeration_proved {
                 return (Status::Optimal, self.upper());
             }
-            open.retain(|node| !self.prunes(node.bound, formulation.integral_objective));
-            let global_bound = open.lowest_bound();
+            let proven_elsewhere = self.enumeration_bound;
+            open.retain(|node| {
+                !self.prunes(
+                    node.bound.max(proven_elsewhere),
+                    formulation.integral_objective,
+                )
+            });
+            let global_bound = open.lowest_bound().max(proven_elsewhere);
             if let Some(end) = self.tree_end(&open, global_bound, model.rows.len()) {
                 return end;
             }

@@ -1,0 +1,651 @@
+//! Lagrangian bounds on the routes of one enumeration level: the routes
+//! from a path's start to its end (or from a tour's depot back to it) that
+//! visit exactly `k` optional nodes.
+//!
+//! Every route of the level that covers the targets costs at least
+//!
+//! `L(lambda) = fixed + sum_i lambda_i r_i + min over walks W of
+//!   sum_{v in W} (c_v - sum_i lambda_i a_iv) + gamma * travel(W)
+//!   + sum_{consecutive u, v in W} kappa(u, v)`
+//!
+//! for any multipliers `lambda >= 0`, where `r_i` is what target `i` still
+//! needs (normalised, at most 1), `a_iv` the normalised coefficients of the
+//! optional nodes, and `kappa(u, v) = sum_i lambda_i (a_iu + a_iv - 1)^+`.
+//! The walks run from the first to the last node through exactly `k`
+//! optional nodes, any two consecutive ones distinct, so every route of the
+//! level is one of them. The `kappa` term is what makes the bound strong on
+//! the regions of a partition, where many nodes cover the same target
+//! alone: along any sequence of nodes, the pairs of consecutive nodes that
+//! together over-cover a target sum to no more than the sequence's coverage
+//! of it beyond 1 (by induction along the sequence), so subtracting the
+//! coverage a route collects beyond its need never makes the bound exceed
+//! the route's cost. Without it a walk would collect one target's prize
+//! again at every step between two neighbouring regions that both cover it.
+//!
+//! The minimum over walks is a dynamic programme over the number of nodes
+//! walked (`O(k n^2)`, each row scanned from the smallest prefix value and
+//! stopped where no prefix can improve), and the multipliers follow a
+//! subgradient ascent with Polyak steps towards the threshold to beat. No
+//! triangle inequality is assumed: a region that "teleports" between two
+//! others is still an edge of the walk. With the best multipliers the same
+//! programme, run from both ends, bounds every route of the level through
+//! a given node, so nodes that cannot lie on a better route leave the
+//! level.
+
+use crate::model::{Demand, Instance};
+
+/// Relative margin (of the threshold's size, at least 1) taken off every
+/// walk bound before it is compared with a threshold: it covers the
+/// rounding of the programme's sums, so no better route is ever excluded.
+pub const WALK_BOUND_MARGIN: f64 = 1e-9;
+
+/// The most subgradient iterations spent on one level.
+pub const WALK_BOUND_ITERATIONS: usize = 300;
+
+/// Iterations without a better bound after which the step factor halves.
+const STALL_ITERATIONS: usize = 12;
+
+/// Every this many iterations the nodes whose bound reaches the threshold
+/// leave the level's walks.
+const FILTER_INTERVAL: usize = 20;
+
+/// The step factor at which the ascent stops.
+const SMALLEST_STEP: f64 = 1.0 / 256.0;
+
+/// What the ascent works for: its work accounting, and a taker for the
+/// walks that are routes.
+pub trait WalkHost {
+    /// Records one unit of work (a node of a programme row); false when the
+    /// work is to stop.
+    fn spend(&mut self) -> bool;
+
+    /// Offers the walk of an iteration (its optional nodes in order) and
+    /// the node weights `c_v - sum_i lambda_i a_iv` it was found with: if
+    /// the host makes a feasible route of it (or repairs it into one) that
+    /// beats the threshold, it keeps the route and returns its objective,
+    /// the new threshold.
+    fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64>;
+}
+
+/// What the ascent on one level found.
+#[derive(Debug, Clone)]
+pub struct LevelBound {
+    /// A lower bound on every route of the level that meets the targets.
+    pub lower: f64,
+    /// Per node, a lower bound on every such route through it; infinite
+    /// for nodes no walk may use, among them the nodes the ascent found
+    /// no route of the level below the threshold through. `None` when the
+    /// work ran out first.
+    pub through: Option<Vec<f64>>,
+}
+
+/// The relaxed problem of a path or depot tour: its ends, the optional
+/// nodes, and the targets still to meet.
+#[derive(Debug, Clone)]
+pub struct WalkBound {
+    first: usize,
+    last: usize,
+    travel_weight: f64,
+    /// The cost every route pays whatever it visits (required nodes).
+    fixed: f64,
+    /// The optional nodes, which walks may visit.
+    optional: Vec<usize>,
+    allowed: Vec<bool>,
+    /// The nodes the relaxation was built over (`allowed` is the subset the
+    /// current level's walks may use).
+    known: Vec<bool>,
+    costs: Vec<f64>,
+    /// Per relaxed target: what it still needs, and its optional nodes'
+    /// coefficients.
+    needs: Vec<f64>,
+    covers: Vec<Vec<(usize, f64)>>,
+    /// Per node: `(relaxed target, coefficient)`, by target.
+    node_terms: Vec<Vec<(usize, f64)>>,
+    /// The multipliers, kept from level to level (a warm start).
+    multipliers: Vec<f64>,
+    // Scratch of one evaluation.
+    weights: Vec<f64>,
+    pairs: Vec<Vec<(u32, f64)>>,
+    extra: Vec<f64>,
+    touched: Vec<usize>,
+    rows: Vec<Vec<f64>>,
+    predecessors: Vec<Vec<u32>>,
+    vias: Vec<(f64, usize)>,
+}
+
+impl WalkBound {
+    /// The relaxation of the routes from `first` to `last` (equal for a
+    /// depot tour) over the optional nodes `optional`, for the targets
+    /// given as `(target, need)`: a probability target's normalised
+    /// coverage still missing, or 1 for an exactly-one target none of whose
+    /// members is required. `fixed` is the cost of the required nodes.
+    pub fn new(
+        instance: &Instance,
+        first: usize,
+        last: usize,
+        optional: &[usize],
+        fixed: f64,
+        needs: &[(usize, f64)],
+    ) -> Self {
+        let count = instance.node_count();
+        let mut allowed = vec![false; count];
+        for &node in optional {
+            allowed[node] = true;
+        }
+        let mut covers = Vec::with_capacity(needs.len());
+        let mut node_terms: Vec<Vec<(usize, f64)>> = vec![Vec::new(); count];
+        for (relaxed, &(target, _)) in needs.iter().enumerate() {
+            let exactly_one = matches!(instance.targets()[target].demand, Demand::ExactlyOne);
+            let cover: Vec<(usize, f64)> = instance
+                .coverage_terms(target)
+                .iter()
+                .filter(|&&(node, _)| allowed[node])
+                .map(|&(node, coefficient)| {
+                    let coefficient = if exactly_one {
+                        1.0
+                    } else {
+                        coefficient.min(1.0)
+                    };
+                    (node, coefficient)
+                })
+                .filter(|&(_, coefficient)| coefficient > 0.0)
+                .collect();
+            for &(node, coefficient) in &cover {
+                node_terms[node].push((relaxed, coefficient));
+            }
+            covers.push(cover);
+        }
+        WalkBound {
+            first,
+            last,
+            travel_weight: instance.travel_weight(),
+            fixed,
+            optional: optional.to_vec(),
+            known: allowed.clone(),
+            allowed,
+            costs: instance.nodes().iter().map(|node| node.cost).collect(),
+            needs: needs.iter().map(|&(_, need)| need).collect(),
+            covers,
+            node_terms,
+            multipliers: vec![0.0; needs.len()],
+            weights: vec![0.0; count],
+            pairs: vec![Vec::new(); count],
+            extra: vec![0.0; count],
+            touched: Vec::new(),
+            rows: Vec::new(),
+            predecessors: Vec::new(),
+            vias: Vec::new(),
+        }
+    }
+
+    /// The margin below which a bound does not beat `threshold`.
+    pub fn margin(threshold: f64) -> f64 {
+        WALK_BOUND_MARGIN * threshold.abs().max(1.0)
+    }
+
+    /// The ascent on the routes with `size >= 1` optional nodes, towards
+    /// `threshold` (it stops once a bound reaches it). `spend` is called
+    /// once per node of every programme row and returns false when the
+    /// work is to stop; the bound found so far is then returned, without
+    /// node bounds. The returned bounds already have the margin taken off.
+    pub fn level(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        mut threshold: f64,
+        candidates: &[usize],
+        host: &mut dyn WalkHost,
+    ) -> LevelBound {
+        self.optional.clear();
+        self.allowed.fill(false);
+        for &node in candidates {
+            if self.known[node] {
+                self.optional.push(node);
+                self.allowed[node] = true;
+            }
+        }
+        let mut margin = Self::margin(threshold);
+        let mut best = f64::NEG_INFINITY;
+        let mut best_multipliers = self.multipliers.clone();
+        let mut step = 1.0;
+        let mut stalled = 0;
+        let mut subgradient = vec![0.0; self.needs.len()];
+        for iteration in 0..WALK_BOUND_ITERATIONS {
+            if iteration > 0 && iteration % FILTER_INTERVAL == 0 {
+                // Nodes that no better route of the level visits leave the
+                // walks (the bound stays valid, and the programme shrinks).
+                let Some(through) = self.through(instance, size, host) else {
+                    break;
+                };
+                let allowed = &mut self.allowed;
+                self.optional.retain(|&node| {
+                    let keep = through[node] - margin < threshold;
+                    allowed[node] = keep;
+                    keep
+                });
+            }
+            let Some((value, walk)) = self.evaluate(instance, size, host) else {
+                self.multipliers = best_multipliers;
+                return LevelBound {
+                    lower: best,
+                    through: None,
+                };
+            };
+            let value = value - margin;
+            if walk.len() == size {
+                if let Some(objective) = host.offer(&walk, &self.weights) {
+                    threshold = objective;
+                    margin = Self::margin(threshold);
+                }
+            }
+            if value > best {
+                best = value;
+                best_multipliers.clone_from(&self.multipliers);
+                stalled = 0;
+            } else {
+                stalled += 1;
+                if stalled >= STALL_ITERATIONS {
+                    step /= 2.0;
+                    stalled = 0;
+                }
+            }
+            if best >= threshold || step < SMALLEST_STEP {
+                break;
+            }
+            self.subgradient(&walk, &mut subgradient);
+            let norm: f64 = subgradient.iter().map(|value| value * value).sum();
+            if norm <= 0.0 || !value.is_finite() {
+                break;
+            }
+            let length = step * (threshold - value).max(margin) / norm;
+            for (multiplier, direction) in self.multipliers.iter_mut().zip(&subgradient) {
+                *multiplier = (*multiplier + length * direction).max(0.0);
+            }
+        }
+        self.multipliers = best_multipliers;
+        if best >= threshold {
+            return LevelBound {
+                lower: best,
+                through: None,
+            };
+        }
+        let through = self.through(instance, size, host).map(|mut through| {
+            for value in &mut through {
+                *value -= margin;
+            }
+            through
+        });
+        LevelBound {
+            lower: best,
+            through,
+        }
+    }
+
+    /// The constant part of `L`: the fixed cost and `sum_i lambda_i r_i`.
+    fn constant(&self) -> f64 {
+        self.fixed
+            + self
+                .multipliers
+                .iter()
+                .zip(&self.needs)
+                .map(|(multiplier, need)| multiplier * need)
+                .sum::<f64>()
+    }
+
+    /// Node weights `c_v - sum_i lambda_i a_iv` and, per node, the
+    /// non-zero `kappa(u, v)` of the current multipliers.
+    fn prepare(&mut self) {
+        for &node in &self.optional {
+            let prize: f64 = self.node_terms[node]
+                .iter()
+                .map(|&(relaxed, coefficient)| self.multipliers[relaxed] * coefficient)
+                .sum();
+            self.weights[node] = self.costs[node] - prize;
+        }
+        for &node in &self.optional {
+            self.touched.clear();
+            for &(relaxed, coefficient) in &self.node_terms[node] {
+                let multiplier = self.multipliers[relaxed];
+                if multiplier <= 0.0 {
+                    continue;
+                }
+                for &(other, other_coefficient) in &self.covers[relaxed] {
+                    let excess = coefficient + other_coefficient - 1.0;
+                    if other == node || excess <= 0.0 || !self.allowed[other] {
+                        continue;
+                    }
+                    if self.extra[other] == 0.0 {
+                        self.touched.push(other);
+                    }
+                    self.extra[other] += multiplier * excess;
+                }
+            }
+            let pairs = &mut self.pairs[node];
+            pairs.clear();
+            for &other in &self.touched {
+                pairs.push((other as u32, self.extra[other]));
+                self.extra[other] = 0.0;
+            }
+        }
+    }
+
+    /// The rows of the programme from `origin`: `rows[h][v]` is the least
+    /// `L`-cost (without the constant) of a walk from `origin` through
+    /// `h + 1` optional nodes ending at `v`, with the weight of `v`
+    /// included. Returns false when `spend` says stop.
+    fn run_rows(
+        &mut self,
+        instance: &Instance,
+        origin: usize,
+        size: usize,
+        host: &mut dyn WalkHost,
+    ) -> bool {
+        let count = instance.node_count();
+        let weight = self.travel_weight;
+        self.rows.resize_with(size, Vec::new);
+        self.predecessors.resize_with(size, Vec::new);
+        let first_row = &mut self.rows[0];
+        first_row.clear();
+        first_row.resize(count, f64::INFINITY);
+        for &node in &self.optional {
+            first_row[node] = weight * instance.distance(origin, node) + self.weights[node];
+        }
+        for hop in 1..size {
+            let (done, rest) = self.rows.split_at_mut(hop);
+            let previous = &done[hop - 1];
+            self.vias.clear();
+            self.vias.extend(
+                self.optional
+                    .iter()
+                    .filter(|&&node| previous[node].is_finite())
+                    .map(|&node| (previous[node], node)),
+            );
+            self.vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let row = &mut rest[0];
+            row.clear();
+            row.resize(count, f64::INFINITY);
+            let predecessors = &mut self.predecessors[hop];
+            predecessors.clear();
+            predecessors.resize(count, u32::MAX);
+            for &node in &self.optional {
+                if !host.spend() {
+                    return false;
+                }
+                for &(other, kappa) in &self.pairs[node] {
+                    self.extra[other as usize] = kappa;
+                }
+                let mut best = f64::INFINITY;
+                let mut from = u32::MAX;
+                for &(value, via) in &self.vias {
+                    if value >= best {
+                        break;
+                    }
+                    if via == node {
+                        continue;
+                    }
+                    let candidate = value + weight * instance.distance(via, node) + self.extra[via];
+                    if candidate < best {
+                        best = candidate;
+                        from = via as u32;
+                    }
+                }
+                for &(other, _) in &self.pairs[node] {
+                    self.extra[other as usize] = 0.0;
+                }
+                row[node] = best + self.weights[node];
+                predecessors[node] = from;
+            }
+        }
+        true
+    }
+
+    /// `L` at the current multipliers, with a walk attaining it (its
+    /// optional nodes in order); `None` when `spend` says stop.
+    fn evaluate(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        host: &mut dyn WalkHost,
+    ) -> Option<(f64, Vec<usize>)> {
+        self.prepare();
+        if !self.run_rows(instance, self.first, size, host) {
+            return None;
+        }
+        let weight = self.travel_weight;
+        let last_row = &self.rows[size - 1];
+        let mut best = f64::INFINITY;
+        let mut end = usize::MAX;
+        for &node in &self.optional {
+            let value = last_row[node] + weight * instance.distance(node, self.last);
+            if value < best {
+                best = value;
+                end = node;
+            }
+        }
+        if end == usize::MAX {
+            return Some((f64::INFINITY, Vec::new()));
+        }
+        let mut walk = vec![end];
+        for hop in (1..size).rev() {
+            let previous = self.predecessors[hop][walk[walk.len() - 1]];
+            walk.push(previous as usize);
+        }
+        walk.reverse();
+        Some((best + self.constant(), walk))
+    }
+
+    /// The subgradient of `L` at the walk: per target, its need less the
+    /// walk's coverage plus the over-coverage of its consecutive pairs.
+    fn subgradient(&self, walk: &[usize], subgradient: &mut [f64]) {
+        subgradient.copy_from_slice(&self.needs);
+        for &node in walk {
+            for &(relaxed, coefficient) in &self.node_terms[node] {
+                subgradient[relaxed] -= coefficient;
+            }
+        }
+        for pair in walk.windows(2) {
+            let (before, after) = (&self.node_terms[pair[0]], &self.node_terms[pair[1]]);
+            for &(relaxed, coefficient) in after {
+                if let Ok(index) = before.binary_search_by_key(&relaxed, |&(target, _)| target) {
+                    let excess = before[index].1 + coefficient - 1.0;
+                    if excess > 0.0 {
+                        subgradient[relaxed] += excess;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Per node, the bound on the level's routes through it at the current
+    /// multipliers (infinite for nodes no walk may use); `None` when
+    /// `spend` says stop.
+    fn through(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        host: &mut dyn WalkHost,
+    ) -> Option<Vec<f64>> {
+        self.prepare();
+        if !self.run_rows(instance, self.first, size, host) {
+            return None;
+        }
+        let from_first = std::mem::take(&mut self.rows);
+        let to_last = if self.last == self.first {
+            from_first.clone()
+        } else {
+            if !self.run_rows(instance, self.last, size, host) {
+                return None;
+            }
+            std::mem::take(&mut self.rows)
+        };
+        let constant = self.constant();
+        let mut through = vec![f64::INFINITY; instance.node_count()];
+        for &node in &self.optional {
+            through[node] = (0..size)
+                .map(|before| {
+                    from_first[before][node] + to_last[size - 1 - before][node] - self.weights[node]
+                })
+                .fold(f64::INFINITY, f64::min)
+                + constant;
+        }
+        self.rows = from_first;
+        Some(through)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::random_instance;
+    use crate::model::RouteKind;
+
+    /// A host that takes nothing and never runs out of work.
+    struct Unlimited;
+
+    impl WalkHost for Unlimited {
+        fn spend(&mut self) -> bool {
+            true
+        }
+
+        fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
+            None
+        }
+    }
+
+    /// Every ordered choice of `size` distinct nodes of `pool`.
+    fn arrangements(pool: &[usize], size: usize) -> Vec<Vec<usize>> {
+        if size == 0 {
+            return vec![Vec::new()];
+        }
+        let mut all = Vec::new();
+        for (index, &node) in pool.iter().enumerate() {
+            let mut rest = pool.to_vec();
+            rest.remove(index);
+            for mut tail in arrangements(&rest, size - 1) {
+                tail.insert(0, node);
+                all.push(tail);
+            }
+        }
+        all
+    }
+
+    /// On random paths and depot tours (non-metric distances, zero costs,
+    /// partial coverage, exactly-one targets), the level bound never
+    /// exceeds the cheapest feasible route of the level, and the bound
+    /// through a node never exceeds the cheapest feasible route of the
+    /// level through it, whatever threshold the ascent aims at; and the
+    /// bounds are not vacuous (they exceed the plain cost bound often).
+    #[test]
+    fn level_bounds_never_exceed_a_feasible_route() {
+        let mut compared = 0;
+        let mut raised = 0;
+        for seed in 0..400u64 {
+            let instance = random_instance(4 + (seed % 5) as usize, (seed % 2) as u8, seed);
+            let (first, last) = match instance.route() {
+                RouteKind::Path { start, end } => (start, end),
+                RouteKind::DepotTour { depot } => (depot, depot),
+                RouteKind::FreeTour => continue,
+            };
+            let count = instance.node_count();
+            let required: Vec<usize> = (0..count)
+                .filter(|&node| instance.is_required(node))
+                .collect();
+            if required.iter().any(|&node| node != first && node != last) {
+                continue;
+            }
+            let optional: Vec<usize> = (0..count)
+                .filter(|&node| !instance.is_required(node))
+                .collect();
+            let fixed: f64 = required
+                .iter()
+                .map(|&node| instance.nodes()[node].cost)
+                .sum();
+            let needs: Vec<(usize, f64)> = (0..instance.targets().len())
+                .filter_map(|target| match instance.targets()[target].demand {
+                    Demand::ExactlyOne => {
+                        let met = instance
+                            .coverage_terms(target)
+                            .iter()
+                            .any(|&(node, _)| instance.is_required(node));
+                        (!met).then_some((target, 1.0))
+                    }
+                    Demand::Probability(_) => {
+                        let base: f64 = instance
+                            .coverage_terms(target)
+                            .iter()
+                            .filter(|&&(node, _)| instance.is_required(node))
+                            .map(|&(_, coefficient)| coefficient)
+                            .sum();
+                        let need = 1.0 - crate::model::COVERAGE_TOLERANCE - 1e-9 - base;
+                        (need > 0.0).then_some((target, need.min(1.0)))
+                    }
+                })
+                .collect();
+            if needs.is_empty() {
+                continue;
+            }
+            let mut relaxed = WalkBound::new(&instance, first, last, &optional, fixed, &needs);
+            for size in 1..=optional.len().min(4) {
+                let mut cheapest = f64::INFINITY;
+                let mut cheapest_through = vec![f64::INFINITY; count];
+                for inner in arrangements(&optional, size) {
+                    let mut sequence = vec![first];
+                    sequence.extend(&inner);
+                    if first != last {
+                        sequence.push(last);
+                    }
+                    if instance.check_route(&sequence).is_err() {
+                        continue;
+                    }
+                    let objective = instance.objective_of(&sequence);
+                    cheapest = cheapest.min(objective);
+                    for &node in &inner {
+                        cheapest_through[node] = cheapest_through[node].min(objective);
+                    }
+                }
+                for aim in [cheapest, cheapest + 7.0, 1e3] {
+                    if !aim.is_finite() {
+                        continue;
+                    }
+                    let found = relaxed.level(&instance, size, aim, &optional, &mut Unlimited);
+                    assert!(
+                        found.lower <= cheapest + 1e-9,
+                        "seed {seed} level {size}: bound {} above the route {cheapest}",
+                        found.lower
+                    );
+                    if let Some(through) = &found.through {
+                        for &node in &optional {
+                            // A node left out of the walks (infinite) has no
+                            // route through it below the aim.
+                            let dropped = through[node].is_infinite();
+                            assert!(
+                                through[node] <= cheapest_through[node] + 1e-9
+                                    || (dropped && cheapest_through[node] >= aim - 1e-9),
+                                "seed {seed} level {size} node {node}: {} above {}",
+                                through[node],
+                                cheapest_through[node]
+                            );
+                        }
+                    }
+                    let plain: f64 = {
+                        let mut costs: Vec<f64> = optional
+                            .iter()
+                            .map(|&node| instance.nodes()[node].cost)
+                            .collect();
+                        costs.sort_by(f64::total_cmp);
+                        fixed + costs[..size].iter().sum::<f64>()
+                    };
+                    compared += 1;
+                    if found.lower > plain + 1e-6 {
+                        raised += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 500, "only {compared} comparisons");
+        assert!(
+            raised > compared / 4,
+            "the bound beat the plain cost bound {raised} of {compared} times"
+        );
+    }
+}
