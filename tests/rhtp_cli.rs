@@ -439,6 +439,92 @@ fn field_prints_json_and_writes_csv() {
     assert_eq!(centres, field_centres);
 }
 
+/// `generate-field --rows 3 --row-spacing 1.5` and `field` over the three
+/// rows: per-row sums in the JSON and in `summary.csv`, every weed flamed,
+/// bad row options and a weed between the rows one line each.
+#[test]
+fn field_runs_parallel_rows_one_after_the_other() {
+    let path = scratch("field-rows.rhtp");
+    let output = generate_field(
+        &[
+            "--length",
+            "2",
+            "--density",
+            "3",
+            "--rows",
+            "3",
+            "--row-spacing",
+            "1.5",
+            "--seed",
+            "6",
+        ],
+        &path,
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let scene = rhtp::Scene::from_file(&path).unwrap();
+    assert_eq!((scene.field.rows, scene.field.row_spacing), (3, 1.5));
+    let out = scratch("field-rows-out");
+    let output = succeeded(
+        rhtp()
+            .arg("field")
+            .arg(&path)
+            .args(["--samples", "2", "--threads", "2", "--json", "--out"])
+            .arg(&out),
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(summary["rows"], 3);
+    assert_eq!(summary["cycles"], 6);
+    assert_eq!(summary["unflamed"], 0);
+    assert_eq!(summary["targets"], scene.targets.len());
+    let per_row = summary["per_row"].as_array().unwrap();
+    assert_eq!(per_row.len(), 3);
+    let targets: u64 = per_row
+        .iter()
+        .map(|row| row["targets"].as_u64().unwrap())
+        .sum();
+    assert_eq!(targets as usize, scene.targets.len());
+    let summary_csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(
+        summary_csv.contains("\nrow-1,naive-capm,energy,"),
+        "{summary_csv}"
+    );
+    // The text output has a table of the rows.
+    let output = succeeded(rhtp().arg("field").arg(&path).args(["--samples", "1"]));
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.contains("6.000 m of row in 3 rows"), "{text}");
+    assert!(text.contains("| row | cycles | targets |"), "{text}");
+    // Bad row options.
+    for (args, part) in [
+        (&["--rows", "0"][..], "--rows 0"),
+        (
+            &["--rows", "2", "--row-spacing", "0.5"][..],
+            "--row-spacing 0.5",
+        ),
+    ] {
+        let mut all = vec!["--length", "2", "--density", "3"];
+        all.extend(args);
+        let output = generate_field(&all, &scratch("bad-rows.rhtp"));
+        assert!(!output.status.success());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(part), "{part:?} missing from: {stderr}");
+    }
+    // A weed between the rows.
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[targets]]\ncenter = [1.0, 1.2]\nradius = 0.2\n";
+    let between = scratch("field-rows-between.rhtp");
+    std::fs::write(&between, text).unwrap();
+    let file = between.to_string_lossy().to_string();
+    one_line_error(
+        &["field".as_ref(), between.as_os_str()],
+        &[&file, "center = [1.0, 1.2]", "weeds outside every row"],
+    );
+}
+
 #[test]
 fn field_on_a_row_without_weeds_walks_to_the_goal() {
     let path = scratch("field-empty.rhtp");

@@ -1195,7 +1195,12 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
     let all: Vec<Point> = paths
         .iter()
         .flat_map(|(_, poses, _)| poses.iter().copied())
-        .chain([field.min, field.max, scene.robot.start, scene.robot.goal])
+        .chain([
+            field.min,
+            field.row(field.rows - 1).max,
+            scene.robot.start,
+            scene.robot.goal,
+        ])
         .collect();
     let (x_low, x_high) = all
         .iter()
@@ -1333,20 +1338,27 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
                 .map_err(error)?;
             let inside = |point: &Point| point.x >= low && point.x <= high;
             chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [
-                        (field.min.x.max(low), field.min.y),
-                        (field.max.x.min(high), field.max.y),
-                    ],
-                    RGBColor(225, 240, 215).filled(),
-                )))
+                .draw_series((0..field.rows).map(|row| {
+                    let row = field.row(row);
+                    Rectangle::new(
+                        [
+                            (row.min.x.max(low), row.min.y),
+                            (row.max.x.min(high), row.max.y),
+                        ],
+                        RGBColor(225, 240, 215).filled(),
+                    )
+                }))
                 .map_err(error)?;
             for cycle in &field_run.cycles {
                 let edge = cycle.view_min.x;
                 if (low..=high).contains(&edge) {
                     chart
                         .draw_series(std::iter::once(PathElement::new(
-                            vec![(edge, y_low), (edge, y_high)],
+                            if field.rows == 1 {
+                                vec![(edge, y_low), (edge, y_high)]
+                            } else {
+                                vec![(edge, cycle.view_min.y), (edge, cycle.view_max.y)]
+                            },
                             BLACK.mix(0.4).stroke_width(1),
                         )))
                         .map_err(error)?;

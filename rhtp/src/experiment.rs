@@ -190,10 +190,7 @@ pub fn thomas_process<R: SceneRandom + ?Sized>(
 /// robot defaults.
 pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene {
     let mut rng = SceneBits(covertour::generate::Rng::new(mix(seed)));
-    let field = Field {
-        min: Point::new(0.0, 0.0),
-        max: Point::new(1.0, 1.0),
-    };
+    let field = Field::single(Point::new(0.0, 0.0), Point::new(1.0, 1.0));
     let targets = thomas_process(&mut rng, field, count)
         .into_iter()
         .map(|center| TargetRegion {

@@ -17,14 +17,30 @@
 //! [`Stream::Field`] of the seed, so a seed gives the same field on every
 //! machine.
 //!
-//! **Cycles** ([`cycles`]): the regenerative points lie on the field's
+//! **Parallel rows** ([`generate_rows`], `field.rows` and
+//! `field.row_spacing` of a scene): row `r` is the first row's rectangle
+//! shifted across by `r` times the spacing, and a generated field draws
+//! its rows one after the other on the same stream (its first row is the
+//! field of one row of the same seed). The rows are run back and forth,
+//! one after the other: row `r`'s pass runs between `robot.start` and
+//! `robot.goal` shifted across by its offset, from the start's end along
+//! `+x` for even `r` and from the goal's end along `-x` for odd `r` (the
+//! camera then looks along `-x`, its sideways offset mirrored). The last
+//! cycle of a row ends at the start of the next row's pass, so the turn
+//! across the headland is its last move: planned, travelled and costed by
+//! eq. (2) with that cycle (and counted in its row). Everything below is
+//! said of one row's pass along `+x`; a backward pass is its mirror image.
+//!
+//! **Cycles** ([`cycles`]): the regenerative points lie on the row's
 //! centre line `y = c`, one view length `V` apart, from the start's `x`:
 //! `R_k = (start.x + k V, c)`. At `R_k` the robot photographs view `k`,
 //! the rectangle `[a + k V, a + (k + 1) V) x [c + o_y - w/2, c + o_y + w/2]`
 //! with `a = start.x + o_x - V/2` (`o` the camera offset, `w` the view
 //! width). Cycle 0 starts at the scene's start, cycle `k > 0` at `R_k`;
 //! every cycle but the last ends at the next regenerative point, the last
-//! at the scene's goal. Validation makes the views tile the field along
+//! at the scene's goal (of a field of several rows: at the next row's
+//! start, or at the last row's end). Cycles are numbered on from one row
+//! to the next. Validation makes the views tile the field along
 //! `x` (the first reaches back to its start) and hold it across.
 //!
 //! **The edge of the view.** A TROI belongs to the one view that holds its
@@ -121,13 +137,47 @@ pub struct FieldSpec {
     pub seed: u64,
 }
 
-/// A generated field (see the module documentation).
+/// Most parallel rows of a generated field.
+pub const MAX_FIELD_ROWS: usize = 1_000;
+
+/// How many parallel rows a generated field has and how far apart they
+/// lie (see [`generate_rows`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowLayout {
+    /// Number of rows, 1 to [`MAX_FIELD_ROWS`].
+    pub rows: usize,
+    /// Distance across from one row to the next, metres, at least the
+    /// row's width (ignored with one row).
+    pub spacing: f64,
+}
+
+impl RowLayout {
+    /// One row.
+    pub const SINGLE: RowLayout = RowLayout {
+        rows: 1,
+        spacing: 0.0,
+    };
+}
+
+/// A generated field of one row (see the module documentation):
+/// [`generate_rows`] with [`RowLayout::SINGLE`].
 ///
 /// # Errors
-/// [`FieldError::InvalidParameter`] for a length, width or density outside
-/// its domain, [`FieldError::TooManyWeeds`] over [`MAX_FIELD_WEEDS`] on
-/// average.
+/// As [`generate_rows`].
 pub fn generate_field(spec: &FieldSpec) -> Result<Scene, FieldError> {
+    generate_rows(spec, RowLayout::SINGLE)
+}
+
+/// A generated field of `layout.rows` parallel rows (see the module
+/// documentation): each row is drawn in turn, as [`generate_field`] draws
+/// its one row, on the same stream, so the first row of a field of
+/// several is the field of one row of the same spec.
+///
+/// # Errors
+/// [`FieldError::InvalidParameter`] for a length, width, density, row
+/// count or row spacing outside its domain, [`FieldError::TooManyWeeds`]
+/// over [`MAX_FIELD_WEEDS`] on average (over all rows).
+pub fn generate_rows(spec: &FieldSpec, layout: RowLayout) -> Result<Scene, FieldError> {
     let invalid = |parameter: &'static str, value: f64, expected: String| {
         Err(FieldError::InvalidParameter {
             parameter,
@@ -156,52 +206,87 @@ pub fn generate_field(spec: &FieldSpec) -> Result<Scene, FieldError> {
             "a finite number of weeds per square metre >= 0".into(),
         );
     }
-    let mean = spec.density * spec.length * spec.width;
+    if !(1..=MAX_FIELD_ROWS).contains(&layout.rows) {
+        return invalid(
+            "rows",
+            layout.rows as f64,
+            format!("a number of rows in 1..={MAX_FIELD_ROWS}"),
+        );
+    }
+    let spacing = if layout.rows == 1 {
+        spec.width
+    } else {
+        layout.spacing
+    };
+    if !(spacing >= spec.width && spacing <= MAX_FIELD_WIDTH) {
+        return invalid(
+            "row-spacing",
+            spacing,
+            format!(
+                "a distance across rows of at least the row's width {} and at most {MAX_FIELD_WIDTH} metres",
+                spec.width
+            ),
+        );
+    }
+    let mean = spec.density * spec.length * spec.width * layout.rows as f64;
     if mean > MAX_FIELD_WEEDS as f64 {
         return Err(FieldError::TooManyWeeds {
             length: spec.length,
-            width: spec.width,
+            width: spec.width * layout.rows as f64,
             density: spec.density,
             mean,
             limit: MAX_FIELD_WEEDS,
         });
     }
     let field = Field {
-        min: Point::new(0.0, 0.0),
-        max: Point::new(spec.length, spec.width),
+        rows: layout.rows,
+        row_spacing: spacing,
+        ..Field::single(Point::new(0.0, 0.0), Point::new(spec.length, spec.width))
     };
+    let row_mean = spec.density * spec.length * spec.width;
     let mut rng = generator(Stream::Field, spec.seed);
-    // Arrivals of a unit-rate Poisson process in [0, mean].
-    let mut count = 0usize;
-    let mut time = -(1.0 - uniform(&mut rng)).ln();
-    while time <= mean {
-        count += 1;
-        time -= (1.0 - uniform(&mut rng)).ln();
+    let mut centers: Vec<Point> = Vec::new();
+    for row in 0..layout.rows {
+        let row_field = field.row(row);
+        let (low, high) = (row_field.min.y, row_field.max.y);
+        // Arrivals of a unit-rate Poisson process in [0, row_mean].
+        let mut count = 0usize;
+        let mut time = -(1.0 - uniform(&mut rng)).ln();
+        while time <= row_mean {
+            count += 1;
+            time -= (1.0 - uniform(&mut rng)).ln();
+        }
+        let mut row_centers = match spec.pattern {
+            FieldPattern::Uniform => (0..count)
+                .map(|_| loop {
+                    let point = Point::new(
+                        round_mm(spec.length * uniform(&mut rng)),
+                        round_mm(low + spec.width * uniform(&mut rng)),
+                    );
+                    if point.x <= spec.length && point.y >= low && point.y <= high {
+                        break point;
+                    }
+                })
+                .collect(),
+            FieldPattern::Thomas => thomas_process(&mut rng, row_field, count),
+        };
+        row_centers.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        centers.extend(row_centers);
     }
-    let mut centers = match spec.pattern {
-        FieldPattern::Uniform => (0..count)
-            .map(|_| loop {
-                let point = Point::new(
-                    round_mm(spec.length * uniform(&mut rng)),
-                    round_mm(spec.width * uniform(&mut rng)),
-                );
-                if point.x <= spec.length && point.y <= spec.width {
-                    break point;
-                }
-            })
-            .collect(),
-        FieldPattern::Thomas => thomas_process(&mut rng, field, count),
-    };
-    centers.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     let radius = DENSITY_SWEEP_RADIUS;
     let middle = 0.5 * spec.width;
+    let rows_name = if layout.rows == 1 {
+        String::new()
+    } else {
+        format!("-rows{}x{}", layout.rows, spacing)
+    };
     let camera = Camera {
         view_width: Camera::default().view_width.max(spec.width),
         ..Camera::default()
     };
     Ok(Scene {
         name: format!(
-            "field-{}-{}x{}-d{}-seed{}",
+            "field-{}-{}x{}{rows_name}-d{}-seed{}",
             spec.pattern.name(),
             spec.length,
             spec.width,
@@ -244,8 +329,10 @@ pub fn generate_field(spec: &FieldSpec) -> Result<Scene, FieldError> {
 /// and where the cycle starts and ends.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cycle {
-    /// Its index along the row.
+    /// Its index along the field (counting on from one row to the next).
     pub index: usize,
+    /// The row it runs along (0 for the first).
+    pub row: usize,
     /// Lower corner of the view.
     pub view_min: Point,
     /// Upper corner of the view.
@@ -264,16 +351,16 @@ pub struct Cycle {
 
 impl Cycle {
     /// The cycle's own scene: the field's parameters, the cycle's start,
-    /// goal and targets, the field rectangle cut to the view along the row,
+    /// goal and targets, its row's rectangle cut to the view along the row,
     /// no camera.
     pub fn scene(&self, field_scene: &Scene) -> Scene {
-        let field = &field_scene.field;
+        let field = field_scene.field.row(self.row);
         Scene {
             name: format!("{}/cycle-{}", field_scene.name, self.index),
-            field: Field {
-                min: Point::new(self.view_min.x.max(field.min.x), field.min.y),
-                max: Point::new(self.view_max.x.min(field.max.x), field.max.y),
-            },
+            field: Field::single(
+                Point::new(self.view_min.x.max(field.min.x), field.min.y),
+                Point::new(self.view_max.x.min(field.max.x), field.max.y),
+            ),
             robot: Robot {
                 start: self.start,
                 goal: self.goal,
@@ -290,13 +377,55 @@ impl Cycle {
     }
 }
 
-/// The cycles of a scene (see the module documentation); a scene without
-/// a camera is one cycle over its whole field.
+/// Where a pass along one row starts and ends, and which way it runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RowPass {
+    /// Where the pass starts: `robot.start` on the first row, the end of
+    /// the previous row's pass shifted across to this row after it.
+    start: Point,
+    /// Where it ends (the other end of the row, shifted likewise).
+    end: Point,
+    /// `1.0` along `+x` (even rows), `-1.0` along `-x` (odd rows).
+    direction: f64,
+}
+
+/// The pass along row `row` of a field: rows are run back and forth
+/// (boustrophedon), every row's ends being `robot.start` and `robot.goal`
+/// shifted across by the row's offset; even rows run from the start's end
+/// to the goal's, odd rows back.
+fn row_pass(scene: &Scene, row: usize) -> RowPass {
+    let shift = row as f64 * scene.field.row_spacing;
+    let shifted = |point: Point| {
+        if row == 0 {
+            point
+        } else {
+            Point::new(point.x, point.y + shift)
+        }
+    };
+    let (start, goal) = (shifted(scene.robot.start), shifted(scene.robot.goal));
+    if row.is_multiple_of(2) {
+        RowPass {
+            start,
+            end: goal,
+            direction: 1.0,
+        }
+    } else {
+        RowPass {
+            start: goal,
+            end: start,
+            direction: -1.0,
+        }
+    }
+}
+
+/// The cycles of a scene (see the module documentation), row after row;
+/// a scene without a camera is one cycle over its whole field.
 pub fn cycles(scene: &Scene) -> Vec<Cycle> {
     let field = &scene.field;
     let Some(camera) = scene.camera else {
         return vec![Cycle {
             index: 0,
+            row: 0,
             view_min: field.min,
             view_max: field.max,
             start: scene.robot.start,
@@ -305,45 +434,86 @@ pub fn cycles(scene: &Scene) -> Vec<Cycle> {
             row_length: field.max.x - field.min.x,
         }];
     };
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); field.rows];
+    for (index, target) in scene.targets.iter().enumerate() {
+        // Validation put every centre in a row.
+        if let Some(row) = field.row_of(target.center) {
+            members[row].push(index);
+        }
+    }
+    let mut cycles = Vec::new();
+    for (row, row_targets) in members.into_iter().enumerate() {
+        let next_start = (row + 1 < field.rows).then(|| row_pass(scene, row + 1).start);
+        row_cycles(scene, camera, row, &row_targets, next_start, &mut cycles);
+    }
+    cycles
+}
+
+/// Appends the cycles of row `row` (its targets `row_targets`) to
+/// `cycles`; its last cycle ends at `next_start`, the start of the next
+/// row's pass (the turn across the headland), or at the end of the row's
+/// pass after the last row.
+fn row_cycles(
+    scene: &Scene,
+    camera: Camera,
+    row: usize,
+    row_targets: &[usize],
+    next_start: Option<Point>,
+    cycles: &mut Vec<Cycle>,
+) {
+    let field = scene.field.row(row);
+    let pass = row_pass(scene, row);
+    let direction = pass.direction;
     let length = camera.view_length;
     let middle = 0.5 * (field.min.y + field.max.y);
-    let first = scene.robot.start.x + camera.offset[0] - 0.5 * length;
-    let count = (((field.max.x - first) / length).ceil() as usize).max(1);
-    let view_index = |x: f64| (((x - first) / length).floor().max(0.0) as usize).min(count - 1);
+    // The near edge of the first view, along the pass.
+    let first = if direction > 0.0 {
+        pass.start.x + camera.offset[0] - 0.5 * length
+    } else {
+        pass.start.x - camera.offset[0] + 0.5 * length
+    };
+    let far_end = if direction > 0.0 {
+        field.max.x
+    } else {
+        field.min.x
+    };
+    let count = (((direction * (far_end - first)) / length).ceil() as usize).max(1);
+    let view_index =
+        |x: f64| ((((direction * (x - first)) / length).floor().max(0.0)) as usize).min(count - 1);
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (index, target) in scene.targets.iter().enumerate() {
-        members[view_index(target.center.x)].push(index);
+    for &index in row_targets {
+        members[view_index(scene.targets[index].center.x)].push(index);
     }
-    let point = |index: usize| Point::new(scene.robot.start.x + index as f64 * length, middle);
+    let point =
+        |index: usize| Point::new(pass.start.x + direction * (index as f64 * length), middle);
+    let sideways = middle + direction * camera.offset[1];
     let (low, high) = (
-        middle + camera.offset[1] - 0.5 * camera.view_width,
-        middle + camera.offset[1] + 0.5 * camera.view_width,
+        sideways - 0.5 * camera.view_width,
+        sideways + 0.5 * camera.view_width,
     );
-    members
-        .into_iter()
-        .enumerate()
-        .map(|(index, targets)| {
+    for (index, targets) in members.into_iter().enumerate() {
+        let (left, right) = if direction > 0.0 {
             let left = first + index as f64 * length;
-            let right = left + length;
-            Cycle {
-                index,
-                view_min: Point::new(left, low),
-                view_max: Point::new(right, high),
-                start: if index == 0 {
-                    scene.robot.start
-                } else {
-                    point(index)
-                },
-                goal: if index + 1 == count {
-                    scene.robot.goal
-                } else {
-                    point(index + 1)
-                },
-                targets,
-                row_length: (right.min(field.max.x) - left.max(field.min.x)).max(0.0),
-            }
-        })
-        .collect()
+            (left, left + length)
+        } else {
+            let right = first - index as f64 * length;
+            (right - length, right)
+        };
+        cycles.push(Cycle {
+            index: cycles.len(),
+            row,
+            view_min: Point::new(left, low),
+            view_max: Point::new(right, high),
+            start: if index == 0 { pass.start } else { point(index) },
+            goal: if index + 1 == count {
+                next_start.unwrap_or(pass.end)
+            } else {
+                point(index + 1)
+            },
+            targets,
+            row_length: (right.min(field.max.x) - left.max(field.min.x)).max(0.0),
+        });
+    }
 }
 
 /// One planner's run of one cycle on one draw.
@@ -577,6 +747,24 @@ pub struct CycleSummary {
     pub naive: Totals,
 }
 
+/// One row's means over the samples: the sums over its cycles (the last
+/// one's turn across the headland to the next row included).
+#[derive(Debug, Clone, Serialize)]
+pub struct RowSummary {
+    /// The row's index (0 for the first).
+    pub row: usize,
+    /// Its cycles.
+    pub cycles: usize,
+    /// Its targets.
+    pub targets: usize,
+    /// Its length of row, metres.
+    pub row_length: f64,
+    /// RHTP's metrics.
+    pub rhtp: Totals,
+    /// Naive-CAPM's metrics.
+    pub naive: Totals,
+}
+
 /// The summary of a field run: the object `rhtp field --json` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct FieldSummary {
@@ -588,6 +776,8 @@ pub struct FieldSummary {
     pub targets: usize,
     /// Cycles per pass.
     pub cycles: usize,
+    /// Parallel rows of the field.
+    pub rows: usize,
     /// Complete samples.
     pub samples: usize,
     /// Samples asked for.
@@ -608,6 +798,8 @@ pub struct FieldSummary {
     pub rhtp: PlannerSummary,
     /// Naive-CAPM in full.
     pub naive: PlannerSummary,
+    /// Every row, in the order they are run.
+    pub per_row: Vec<RowSummary>,
     /// Every cycle.
     pub per_cycle: Vec<CycleSummary>,
 }
@@ -713,6 +905,31 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
     for run in &field_run.runs {
         by_cycle[run.cycle][usize::from(run.planner == Planner::NaiveCapm)].push(run);
     }
+    let rows = cycles.iter().map(|cycle| cycle.row + 1).max().unwrap_or(1);
+    let per_row = (0..rows)
+        .map(|row| {
+            let row_cycles: Vec<&Cycle> = cycles.iter().filter(|cycle| cycle.row == row).collect();
+            let of = |planner: Planner| {
+                let runs: Vec<&CycleRun> = row_cycles
+                    .iter()
+                    .flat_map(|cycle| {
+                        by_cycle[cycle.index][usize::from(planner == Planner::NaiveCapm)]
+                            .iter()
+                            .copied()
+                    })
+                    .collect();
+                totals(&runs, &field_run.samples)
+            };
+            RowSummary {
+                row,
+                cycles: row_cycles.len(),
+                targets: row_cycles.iter().map(|cycle| cycle.targets.len()).sum(),
+                row_length: row_cycles.iter().map(|cycle| cycle.row_length).sum(),
+                rhtp: of(Planner::Rhtp),
+                naive: of(Planner::NaiveCapm),
+            }
+        })
+        .collect();
     let per_cycle = cycles
         .iter()
         .map(|cycle| {
@@ -736,6 +953,7 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
         row_length: cycles.iter().map(|cycle| cycle.row_length).sum(),
         targets: scene.targets.len(),
         cycles: cycles.len(),
+        rows,
         samples: field_run.samples.len(),
         samples_requested: field_run.samples_requested,
         unflamed: rhtp.unflamed,
@@ -745,6 +963,7 @@ pub fn summarise(scene: &Scene, field_run: &FieldRun) -> FieldSummary {
         naive_energy_per_target: naive.energy_per_target.mean,
         rhtp,
         naive,
+        per_row,
         per_cycle,
     }
 }
@@ -805,7 +1024,8 @@ pub fn runs_csv(field_run: &FieldRun) -> String {
 
 /// The summary as CSV: one line per (scope, planner, metric) with mean and
 /// 95% half-width; scope `field` is a whole pass or a long-run average,
-/// `cycle-K` one cycle's means.
+/// `row-R` one row's means (only in a field of several rows), `cycle-K` one
+/// cycle's means.
 pub fn summary_csv(summary: &FieldSummary) -> String {
     let mut lines: Vec<[String; 5]> = Vec::new();
     let mut line = |scope: &str, planner: Planner, metric: &str, estimate: Estimate| {
@@ -850,6 +1070,13 @@ pub fn summary_csv(summary: &FieldSummary) -> String {
             "energy_per_metre",
             planner_summary.energy_per_metre,
         );
+    }
+    if summary.rows > 1 {
+        for row in &summary.per_row {
+            let scope = format!("row-{}", row.row);
+            totals_lines(&mut line, &scope, Planner::Rhtp, &row.rhtp);
+            totals_lines(&mut line, &scope, Planner::NaiveCapm, &row.naive);
+        }
     }
     for cycle in &summary.per_cycle {
         let scope = format!("cycle-{}", cycle.cycle);

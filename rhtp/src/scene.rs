@@ -130,6 +130,8 @@ struct CameraFile {
 struct FieldFile {
     min: [f64; 2],
     max: [f64; 2],
+    rows: Option<usize>,
+    row_spacing: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -225,13 +227,66 @@ pub struct TargetRegion {
     pub label: Option<String>,
 }
 
-/// The field rectangle `W^g` (where the targets are).
+/// Most parallel rows of one field (`field.rows`).
+pub const MAX_ROWS: usize = 10_000;
+
+/// The field `W^g` (where the targets are): one row, the rectangle
+/// `[min, max]`, or several parallel rows along `x`, that rectangle and its
+/// copies shifted across (`+y`) by `row_spacing`, `2 row_spacing`, ...
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Field {
-    /// Lower corner.
+    /// Lower corner of the first row.
     pub min: Point,
-    /// Upper corner.
+    /// Upper corner of the first row.
     pub max: Point,
+    /// Number of parallel rows (`field.rows`, default 1, at most
+    /// [`MAX_ROWS`]).
+    pub rows: usize,
+    /// Distance across (`y`) from one row to the next, metres
+    /// (`field.row_spacing`, needed with more than one row; at least the
+    /// row's width, so that rows do not overlap). With one row it is the
+    /// row's width and means nothing.
+    pub row_spacing: f64,
+}
+
+impl Field {
+    /// One row `[min, max]`.
+    pub fn single(min: Point, max: Point) -> Field {
+        Field {
+            min,
+            max,
+            rows: 1,
+            row_spacing: max.y - min.y,
+        }
+    }
+
+    /// Row `row` (from 0) alone, as a field of one row.
+    pub fn row(&self, row: usize) -> Field {
+        let shift = row as f64 * self.row_spacing;
+        Field::single(
+            Point::new(self.min.x, self.min.y + shift),
+            Point::new(self.max.x, self.max.y + shift),
+        )
+    }
+
+    /// The first row that holds `point` (edges included), if any.
+    pub fn row_of(&self, point: Point) -> Option<usize> {
+        if point.x < self.min.x || point.x > self.max.x {
+            return None;
+        }
+        let height = point.y - self.min.y;
+        if height < 0.0 {
+            return None;
+        }
+        let row = ((height / self.row_spacing).floor() as usize).min(self.rows - 1);
+        // The rows beside it too: the row below's top edge holds the point
+        // when rows touch, and the quotient may round either way.
+        let (below, above) = (row.saturating_sub(1), (row + 1).min(self.rows - 1));
+        (below..=above).find(|&candidate| {
+            let rectangle = self.row(candidate);
+            point.y >= rectangle.min.y && point.y <= rectangle.max.y
+        })
+    }
 }
 
 /// Default length of the camera's view along the row, metres: the paper's
@@ -357,6 +412,48 @@ impl Checker<'_> {
             ));
         }
         Ok((low, high))
+    }
+
+    /// `field.rows` and `field.row_spacing` about the first row `[min,
+    /// max]`.
+    fn rows(&self, field_file: &FieldFile, min: Point, max: Point) -> Result<Field, SceneError> {
+        let rows = field_file.rows.unwrap_or(1);
+        if !(1..=MAX_ROWS).contains(&rows) {
+            return Err(self.invalid(
+                "field.rows",
+                rows,
+                &format!("a number of parallel rows in 1..={MAX_ROWS}"),
+            ));
+        }
+        let width = max.y - min.y;
+        let row_spacing = match (field_file.row_spacing, rows) {
+            (None, 1) => width,
+            (None, _) => {
+                return Err(self.invalid(
+                    "field.row_spacing",
+                    "missing",
+                    &format!("the distance across from one row to the next, metres, beside field.rows = {rows}"),
+                ))
+            }
+            (Some(spacing), _) => spacing,
+        };
+        let last_top = max.y + (rows - 1) as f64 * row_spacing;
+        if !(row_spacing.is_finite() && row_spacing >= width && last_top <= MAX_COORDINATE) {
+            return Err(self.invalid(
+                "field.row_spacing",
+                display_number(row_spacing),
+                &format!(
+                    "a finite distance of at least the row's width {} (rows must not overlap), the last row within {MAX_COORDINATE} m",
+                    display_number(width)
+                ),
+            ));
+        }
+        Ok(Field {
+            min,
+            max,
+            rows,
+            row_spacing,
+        })
     }
 
     /// The `[robot]` table: start, goal, reach annulus and base area. The
@@ -500,13 +597,39 @@ impl Checker<'_> {
                 ),
             ));
         }
-        let cycles = ((field.max.x - first_low) / view_length).ceil();
+        // Rows after the first are run back and forth: the odd ones from
+        // robot.goal's end (shifted to the row) towards the start, the
+        // camera looking ahead along -x.
+        let reverse_high = robot.goal.x - offset_point.x + 0.5 * view_length;
+        if field.rows > 1
+            && (reverse_high < field.max.x || reverse_high - view_length >= field.max.x)
+        {
+            return Err(self.invalid(
+                "camera.offset",
+                format!("{offset:?}"),
+                &format!(
+                    "a camera whose first photo of the second row, taken at robot.goal's end of it (the rows are run back and forth), holds the end of the field x = {}: it spans x = {}..{}{}",
+                    display_number(field.max.x),
+                    display_number(reverse_high - view_length),
+                    display_number(reverse_high),
+                    if reverse_high < field.max.x {
+                        " (weeds after it would never be photographed)"
+                    } else {
+                        " (the camera looks outside the field)"
+                    }
+                ),
+            ));
+        }
+        let forward_cycles = ((field.max.x - first_low) / view_length).ceil();
+        let reverse_cycles = ((reverse_high - field.min.x) / view_length).ceil();
+        let cycles = forward_cycles * field.rows.div_ceil(2) as f64
+            + reverse_cycles * (field.rows / 2) as f64;
         if cycles > MAX_CYCLES as f64 {
             return Err(self.invalid(
                 "camera.view_length",
                 display_number(view_length),
                 &format!(
-                    "a view long enough for at most {MAX_CYCLES} cycles along the field (it needs {cycles})"
+                    "a view long enough for at most {MAX_CYCLES} cycles along the field's rows (it needs {cycles})"
                 ),
             ));
         }
@@ -634,15 +757,24 @@ impl Checker<'_> {
         let mut targets = Vec::with_capacity(target_files.len());
         for (index, target) in target_files.into_iter().enumerate() {
             let center = self.point(&format!("targets[{index}].center"), target.center)?;
-            if center.x < field.min.x
-                || center.x > field.max.x
-                || center.y < field.min.y
-                || center.y > field.max.y
-            {
+            if field.row_of(center).is_none() {
+                let expected = if field.rows == 1 {
+                    "a point inside the field".to_string()
+                } else {
+                    format!(
+                        "a point inside one of the field's {} rows: x in {}..{}, y in {}..{} plus a multiple of field.row_spacing = {} (weeds outside every row)",
+                        field.rows,
+                        display_number(field.min.x),
+                        display_number(field.max.x),
+                        display_number(field.min.y),
+                        display_number(field.max.y),
+                        display_number(field.row_spacing)
+                    )
+                };
                 return Err(self.invalid(
                     &format!("targets[{index}].center"),
                     format!("{:?}", target.center),
-                    "a point inside the field",
+                    &expected,
                 ));
             }
             let radius = self.positive(&format!("targets[{index}].radius"), target.radius)?;
@@ -852,12 +984,19 @@ impl Scene {
         let check = Checker { file };
         let (min, max) =
             check.rectangle("field.min", "field.max", parsed.field.min, parsed.field.max)?;
-        let field = Field { min, max };
+        let field = check.rows(&parsed.field, min, max)?;
         let robot_file = parsed.robot;
         let mut robot = check.robot(&robot_file, &field)?;
         let planning = check.planning(parsed.planning, &robot)?;
         let camera = match parsed.camera {
             Some(camera_file) => Some(check.camera(&camera_file, &field, &robot)?),
+            None if field.rows > 1 => {
+                return Err(check.invalid(
+                    "field.rows",
+                    field.rows,
+                    "1 in a scene without a [camera] table (parallel rows are run one camera view at a time, row after row)",
+                ))
+            }
             None => None,
         };
         let targets = check.targets(parsed.targets, &field)?;
@@ -910,10 +1049,17 @@ impl Scene {
         let pair = |point: Point| format!("[{}, {}]", point.x, point.y);
         text.push_str(&format!("name = {:?}\n\n[field]\n", self.name));
         text.push_str(&format!(
-            "min = {}\nmax = {}\n\n[robot]\n",
+            "min = {}\nmax = {}\n",
             pair(self.field.min),
             pair(self.field.max)
         ));
+        if self.field.rows > 1 {
+            text.push_str(&format!(
+                "rows = {}\nrow_spacing = {}\n",
+                self.field.rows, self.field.row_spacing
+            ));
+        }
+        text.push_str("\n[robot]\n");
         text.push_str(&format!(
             "start = {}\ngoal = {}\nreach_min = {}\nreach_max = {}\n",
             pair(self.robot.start),
