@@ -183,6 +183,51 @@ fn merged_field_shards_are_the_unsharded_run() {
     }
 }
 
+/// A field of two parallel rows splits and merges as one of a single row:
+/// its per-row sums (`per_row`, the `row-R` lines of `summary.csv`) too.
+#[test]
+fn merged_shards_of_parallel_rows_are_the_unsharded_run() {
+    let folder = scratch("field-rows");
+    let scene = folder.join("rows.rhtp");
+    ok(&[
+        "generate-field",
+        "--length",
+        "2",
+        "--density",
+        "2",
+        "--rows",
+        "2",
+        "--seed",
+        "3",
+        "-o",
+        path(&scene),
+    ]);
+    let run = ["field", path(&scene), "--samples", "2", "--seed", "4"];
+    let whole = folder.join("whole");
+    let mut args = run.to_vec();
+    args.extend(["--threads", "2", "--json", "--out", path(&whole)]);
+    let mut whole_json: serde_json::Value = serde_json::from_slice(&ok(&args).stdout).unwrap();
+    assert_eq!(whole_json["rows"], 2);
+    assert_eq!(whole_json["cycles"], 4);
+    let shards = folder.join("shards");
+    let files = run_shards(&run, 3, &shards);
+    let merged = shards.join("merged");
+    let output = merge(&files, &["--json", "--out", path(&merged)]);
+    let mut merged_json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    without_timing(&mut merged_json);
+    without_timing(&mut whole_json);
+    assert_eq!(merged_json, whole_json);
+    let no_timing = |csv: String| -> String {
+        csv.lines()
+            .filter(|line| !line.contains(",plan_seconds,"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let summary = no_timing(text(&merged.join("summary.csv")));
+    assert!(summary.contains("\nrow-1,rhtp,energy,"), "{summary}");
+    assert_eq!(summary, no_timing(text(&whole.join("summary.csv"))));
+}
+
 /// Copies the named shipped experiment scenes into `folder`/scenes.
 fn some_scenes(folder: &Path, names: &[&str]) -> PathBuf {
     let scenes = folder.join("scenes");
