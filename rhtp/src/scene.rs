@@ -579,22 +579,38 @@ impl Checker<'_> {
                 ),
             ));
         }
-        let first_low = robot.start.x + offset_point.x - 0.5 * view_length;
-        if first_low > field.min.x || first_low + view_length <= field.min.x {
-            return Err(self.invalid(
+        // The first photo of a pass must hold the field's edge where the
+        // pass starts: `edge` of the field at `edge_x`, the photo spanning
+        // `low..high`; `skipped` names the weeds it would leave out, `None`
+        // when it looks outside the field.
+        let photo_error = |photo: &str,
+                           edge: &str,
+                           edge_x: f64,
+                           (low, high): (f64, f64),
+                           skipped: Option<&str>| {
+            self.invalid(
                 "camera.offset",
                 format!("{offset:?}"),
                 &format!(
-                    "a camera whose first photo, taken at robot.start, holds the start of the field x = {}: it spans x = {}..{}{}",
-                    display_number(field.min.x),
-                    display_number(first_low),
-                    display_number(first_low + view_length),
-                    if first_low > field.min.x {
-                        " (weeds before it would never be photographed)"
-                    } else {
-                        " (the camera looks outside the field)"
+                    "a camera whose first photo{photo} holds the {edge} of the field x = {}: it spans x = {}..{}{}",
+                    display_number(edge_x),
+                    display_number(low),
+                    display_number(high),
+                    match skipped {
+                        Some(side) => format!(" (weeds {side} it would never be photographed)"),
+                        None => " (the camera looks outside the field)".to_string(),
                     }
                 ),
+            )
+        };
+        let first_low = robot.start.x + offset_point.x - 0.5 * view_length;
+        if first_low > field.min.x || first_low + view_length <= field.min.x {
+            return Err(photo_error(
+                ", taken at robot.start,",
+                "start",
+                field.min.x,
+                (first_low, first_low + view_length),
+                (first_low > field.min.x).then_some("before"),
             ));
         }
         // Rows after the first are run back and forth: the odd ones from
@@ -604,20 +620,12 @@ impl Checker<'_> {
         if field.rows > 1
             && (reverse_high < field.max.x || reverse_high - view_length >= field.max.x)
         {
-            return Err(self.invalid(
-                "camera.offset",
-                format!("{offset:?}"),
-                &format!(
-                    "a camera whose first photo of the second row, taken at robot.goal's end of it (the rows are run back and forth), holds the end of the field x = {}: it spans x = {}..{}{}",
-                    display_number(field.max.x),
-                    display_number(reverse_high - view_length),
-                    display_number(reverse_high),
-                    if reverse_high < field.max.x {
-                        " (weeds after it would never be photographed)"
-                    } else {
-                        " (the camera looks outside the field)"
-                    }
-                ),
+            return Err(photo_error(
+                " of the second row, taken at robot.goal's end of it (the rows are run back and forth),",
+                "end",
+                field.max.x,
+                (reverse_high - view_length, reverse_high),
+                (reverse_high < field.max.x).then_some("after"),
             ));
         }
         let forward_cycles = ((field.max.x - first_low) / view_length).ceil();

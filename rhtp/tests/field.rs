@@ -9,32 +9,14 @@ use rhtp::field::{cycles, generate_field, run, summarise, FieldPattern, FieldRun
 use rhtp::scene::Scene;
 use rhtp::simulate::SimulationSettings;
 
-fn spec(length: f64, density: f64, pattern: FieldPattern, seed: u64) -> FieldSpec {
-    FieldSpec {
-        length,
-        width: 1.0,
-        density,
-        pattern,
-        seed,
-    }
-}
+use common::field_spec as spec;
 
-/// The generated scene, written and read back as `rhtp generate-field`
-/// does (so that every test runs on a valid scene file).
+/// The generated scene, written and read back.
 fn field(spec: &FieldSpec) -> Scene {
-    let scene = generate_field(spec).unwrap();
-    let again = Scene::from_toml(&scene.to_toml(), Path::new("field.rhtp")).unwrap();
-    assert_eq!(again, scene, "a generated field must round-trip");
-    again
+    common::round_trip(generate_field(spec).unwrap())
 }
 
-fn run_in_pool(scene: &Scene, samples: usize, seed: u64, threads: usize) -> FieldRun {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| run(scene, samples, seed, &SimulationSettings::default(), &|| {}))
-}
+use common::run_in_pool;
 
 #[test]
 fn generated_fields_are_seeded_and_valid() {
@@ -302,19 +284,9 @@ fn every_weed_of_a_field_is_flamed_exactly_once() {
     for (pattern, seed) in [(FieldPattern::Uniform, 1), (FieldPattern::Thomas, 5)] {
         let scene = field(&spec(4.0, 2.0, pattern, seed));
         let field_run = run_in_pool(&scene, 2, 7, 2);
-        let mut planned: Vec<usize> = field_run
-            .cycles
-            .iter()
-            .flat_map(|cycle| cycle.targets.iter().copied())
-            .collect();
-        planned.sort_unstable();
-        assert_eq!(planned, (0..scene.targets.len()).collect::<Vec<_>>());
+        common::assert_each_weed_in_one_cycle_and_flamed(&scene, &field_run);
         assert_eq!(field_run.samples, vec![0, 1]);
         assert_eq!(field_run.runs.len(), 2 * 2 * field_run.cycles.len());
-        for cycle_run in &field_run.runs {
-            assert_eq!(cycle_run.status, rhtp::experiment::RunStatus::Ok);
-            assert_eq!(cycle_run.outcome.unflamed, 0, "{cycle_run:?}");
-        }
         let summary = summarise(&scene, &field_run);
         assert_eq!(summary.unflamed, 0);
         assert_eq!(summary.targets, scene.targets.len());

@@ -8,11 +8,10 @@ use common::{assert_names, error_of};
 use std::path::Path;
 
 use rhtp::field::{
-    cycles, generate_field, generate_rows, run, summarise, summary_csv, FieldPattern, FieldSpec,
+    cycles, generate_field, generate_rows, summarise, summary_csv, FieldPattern, FieldSpec,
     RowLayout,
 };
 use rhtp::scene::Scene;
-use rhtp::simulate::SimulationSettings;
 use rhtp::Point;
 
 /// Three rows 4 m long and 1 m wide, 1.5 m apart (gaps of 0.5 m).
@@ -31,22 +30,11 @@ center = [1.0, 0.5]
 radius = 0.2
 "#;
 
-fn spec(length: f64, density: f64, pattern: FieldPattern, seed: u64) -> FieldSpec {
-    FieldSpec {
-        length,
-        width: 1.0,
-        density,
-        pattern,
-        seed,
-    }
-}
+use common::field_spec as spec;
 
 /// A generated field of several rows, written and read back.
 fn rows_field(spec: &FieldSpec, layout: RowLayout) -> Scene {
-    let scene = generate_rows(spec, layout).unwrap();
-    let again = Scene::from_toml(&scene.to_toml(), Path::new("rows.rhtp")).unwrap();
-    assert_eq!(again, scene, "a generated field must round-trip");
-    again
+    common::round_trip(generate_rows(spec, layout).unwrap())
 }
 
 #[test]
@@ -290,22 +278,8 @@ fn every_weed_of_several_rows_is_flamed_exactly_once() {
                 spacing: 2.0,
             },
         );
-        let field_run = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap()
-            .install(|| run(&scene, 2, 5, &SimulationSettings::default(), &|| {}));
-        let mut planned: Vec<usize> = field_run
-            .cycles
-            .iter()
-            .flat_map(|cycle| cycle.targets.iter().copied())
-            .collect();
-        planned.sort_unstable();
-        assert_eq!(planned, (0..scene.targets.len()).collect::<Vec<_>>());
-        for cycle_run in &field_run.runs {
-            assert_eq!(cycle_run.status, rhtp::experiment::RunStatus::Ok);
-            assert_eq!(cycle_run.outcome.unflamed, 0, "{cycle_run:?}");
-        }
+        let field_run = common::run_in_pool(&scene, 2, 5, 2);
+        common::assert_each_weed_in_one_cycle_and_flamed(&scene, &field_run);
         let summary = summarise(&scene, &field_run);
         assert_eq!(summary.unflamed, 0);
         assert_eq!((summary.rows, summary.per_row.len()), (3, 3));

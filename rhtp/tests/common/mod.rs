@@ -39,3 +39,65 @@ pub fn assert_names(message: &str, parts: &[&str]) {
         assert!(message.contains(part), "{part:?} missing from: {message}");
     }
 }
+
+/// A field spec of a row 1 m wide.
+pub fn field_spec(
+    length: f64,
+    density: f64,
+    pattern: rhtp::field::FieldPattern,
+    seed: u64,
+) -> rhtp::field::FieldSpec {
+    rhtp::field::FieldSpec {
+        length,
+        width: 1.0,
+        density,
+        pattern,
+        seed,
+    }
+}
+
+/// A generated scene written and read back as `rhtp generate-field` does
+/// (so that a test runs on a valid scene file); it must read back equal.
+pub fn round_trip(scene: Scene) -> Scene {
+    let again = Scene::from_toml(&scene.to_toml(), Path::new("field.rhtp")).unwrap();
+    assert_eq!(again, scene, "a generated field must round-trip");
+    again
+}
+
+/// A whole field run on a pool of `threads` threads, default settings.
+pub fn run_in_pool(
+    scene: &Scene,
+    samples: usize,
+    seed: u64,
+    threads: usize,
+) -> rhtp::field::FieldRun {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| {
+            rhtp::field::run(
+                scene,
+                samples,
+                seed,
+                &rhtp::simulate::SimulationSettings::default(),
+                &|| {},
+            )
+        })
+}
+
+/// Asserts that every weed of `scene` is planned in exactly one cycle of
+/// the run and that every run ended `ok` with no weed left unflamed.
+pub fn assert_each_weed_in_one_cycle_and_flamed(scene: &Scene, field_run: &rhtp::field::FieldRun) {
+    let mut planned: Vec<usize> = field_run
+        .cycles
+        .iter()
+        .flat_map(|cycle| cycle.targets.iter().copied())
+        .collect();
+    planned.sort_unstable();
+    assert_eq!(planned, (0..scene.targets.len()).collect::<Vec<_>>());
+    for cycle_run in &field_run.runs {
+        assert_eq!(cycle_run.status, rhtp::experiment::RunStatus::Ok);
+        assert_eq!(cycle_run.outcome.unflamed, 0, "{cycle_run:?}");
+    }
+}
