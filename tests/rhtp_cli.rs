@@ -492,11 +492,25 @@ fn field_runs_parallel_rows_one_after_the_other() {
         summary_csv.contains("\nrow-1,naive-capm,energy,"),
         "{summary_csv}"
     );
-    // The text output has a table of the rows.
-    let output = succeeded(rhtp().arg("field").arg(&path).args(["--samples", "1"]));
+    // The text output has a table of the rows; the strip draws every row
+    // (the rows' green rectangles, three in each panel).
+    let svg = scratch("field-rows.svg");
+    let output = succeeded(
+        rhtp()
+            .arg("field")
+            .arg(&path)
+            .args(["--samples", "1", "--svg"])
+            .arg(&svg),
+    );
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(text.contains("6.000 m of row in 3 rows"), "{text}");
     assert!(text.contains("| row | cycles | targets |"), "{text}");
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    let rows_drawn = drawing.matches("fill=\"#E1F0D7\"").count();
+    assert!(
+        rows_drawn >= 3 && rows_drawn.is_multiple_of(3),
+        "{rows_drawn} row rectangles"
+    );
     // Bad row options.
     for (args, part) in [
         (&["--rows", "0"][..], "--rows 0"),
