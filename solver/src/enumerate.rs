@@ -100,6 +100,10 @@ const MAX_SKIPPED_IN_BOUND: usize = 64;
 /// Lagrangian bound is computed: most levels finish well within it.
 const FIRST_WALK_WORK: u64 = 200_000;
 
+/// Subgradient iterations of the short ascents that bound the levels
+/// after one whose routes are visited ([`WalkBound::bound_only`]).
+const BOUND_PASS_ITERATIONS: usize = 20;
+
 /// A walk of the Lagrangian ascent that is not a feasible route is
 /// repaired into one (a greedy completion and a local search) once per this
 /// many walks.
@@ -378,33 +382,39 @@ impl WalkHost for Walker<'_> {
         !self.out_of_work()
     }
 
-    fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64> {
-        let (first, last) = match self.instance.route() {
-            RouteKind::Path { start, end } => (start, Some(end)),
-            RouteKind::DepotTour { depot } => (depot, None),
-            RouteKind::FreeTour => return None,
-        };
-        let mut sequence = Vec::with_capacity(walk.len() + 2);
-        sequence.push(first);
-        sequence.extend_from_slice(walk);
-        sequence.extend(last);
-        let mut candidate = None;
-        if self.instance.check_route(&sequence).is_ok() {
-            candidate = Some(sequence);
-        } else {
-            self.offers += 1;
-            if self.offers % WALK_REPAIR_INTERVAL == 1 {
-                // Repair: the walk's nodes first, then the nodes of the best
-                // Lagrangian weight, greedily, improved by local search.
-                let mut priority: Vec<f64> = weights.iter().map(|weight| -weight).collect();
-                for &node in walk {
-                    priority[node] = f64::INFINITY;
-                }
-                candidate = crate::heur::round_relaxation(self.instance, &priority)
-                    .map(|route| crate::heur::local_search(self.instance, route));
-            }
+    fn poll(&mut self) -> bool {
+        self.stop.poll();
+        !self.out_of_work()
+    }
+
+    fn take(&mut self, walk: &[usize]) -> Option<f64> {
+        let sequence = self.route_of(walk)?;
+        self.routes += 1;
+        let objective = self.instance.objective_of(&sequence);
+        if objective >= self.threshold || self.instance.check_route(&sequence).is_err() {
+            return None;
         }
-        let route = candidate?;
+        self.threshold = objective;
+        self.best = Some((sequence, objective));
+        Some(objective)
+    }
+
+    fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64> {
+        if let Some(objective) = self.take(walk) {
+            return Some(objective);
+        }
+        self.offers += 1;
+        if self.offers % WALK_REPAIR_INTERVAL != 1 {
+            return None;
+        }
+        // Repair: the walk's nodes first, then the nodes of the best
+        // Lagrangian weight, greedily, improved by local search.
+        let mut priority: Vec<f64> = weights.iter().map(|weight| -weight).collect();
+        for &node in walk {
+            priority[node] = f64::INFINITY;
+        }
+        let route = crate::heur::round_relaxation(self.instance, &priority)
+            .map(|route| crate::heur::local_search(self.instance, route))?;
         let objective = self.instance.objective_of(&route);
         if objective >= self.threshold {
             return None;
@@ -416,6 +426,21 @@ impl WalkHost for Walker<'_> {
 }
 
 impl Walker<'_> {
+    /// The route through the optional nodes `walk` in order, between the
+    /// path's ends or from the depot (`None` for a free tour).
+    fn route_of(&self, walk: &[usize]) -> Option<Vec<usize>> {
+        let (first, last) = match self.instance.route() {
+            RouteKind::Path { start, end } => (start, Some(end)),
+            RouteKind::DepotTour { depot } => (depot, None),
+            RouteKind::FreeTour => return None,
+        };
+        let mut sequence = Vec::with_capacity(walk.len() + 2);
+        sequence.push(first);
+        sequence.extend_from_slice(walk);
+        sequence.extend(last);
+        Some(sequence)
+    }
+
     /// Whether the work budget is spent or a limit was seen.
     fn out_of_work(&self) -> bool {
         self.work_left == 0 || self.stop.reached().is_some()
@@ -492,6 +517,15 @@ impl Walker<'_> {
     /// route of the level can beat the threshold: an unmet target (or
     /// exactly-one target) none of whose nodes is kept.
     fn prepare_level(&mut self, size: usize, tighten: bool) -> bool {
+        // A bound found earlier (a short ascent while an earlier level was
+        // visited) may already exclude the level.
+        if self
+            .level_lower
+            .get(size)
+            .is_some_and(|&lower| lower >= self.threshold)
+        {
+            return false;
+        }
         let Some(mut hops) = self.hops.take() else {
             return true;
         };
@@ -580,7 +614,37 @@ impl Walker<'_> {
         let slice_spent = self.work_left == 0;
         self.work_left = total - (slice - self.work_left);
         if slice_spent && !self.out_of_work() && self.prepare_level(size, true) {
-            self.walk(0, size, 0.0, 0.0);
+            // The level's routes that may beat the threshold, in the order
+            // of the Lagrangian walks (their bound, exact on the prefix,
+            // prunes far more than the cover branching).
+            if let Some(mut relaxed) = self.walk_bound.take() {
+                // The later levels' bounds first (short ascents), so that
+                // the bound a stopped enumeration reports covers them.
+                let mut later = size + 1;
+                while later < self.cheapest_costs.len()
+                    && self.fixed_cost + self.cheapest_costs[later] < self.threshold
+                    && !self.out_of_work()
+                {
+                    let threshold = self.threshold;
+                    let lower = relaxed.bound_only(
+                        self.instance,
+                        later,
+                        threshold,
+                        self,
+                        BOUND_PASS_ITERATIONS,
+                    );
+                    if self.level_lower.len() <= later {
+                        self.level_lower.resize(later + 1, f64::NEG_INFINITY);
+                    }
+                    self.level_lower[later] = self.level_lower[later].max(lower);
+                    later += 1;
+                }
+                let threshold = self.threshold;
+                relaxed.enumerate_walks(self.instance, size, threshold, self);
+                self.walk_bound = Some(relaxed);
+            } else {
+                self.walk(0, size, 0.0, 0.0);
+            }
         }
     }
 

@@ -40,7 +40,7 @@ use crate::model::{Demand, Instance};
 pub const WALK_BOUND_MARGIN: f64 = 1e-9;
 
 /// The most subgradient iterations spent on one level.
-pub const WALK_BOUND_ITERATIONS: usize = 300;
+pub const WALK_BOUND_ITERATIONS: usize = 100;
 
 /// Iterations without a better bound after which the step factor halves.
 const STALL_ITERATIONS: usize = 12;
@@ -50,14 +50,18 @@ const STALL_ITERATIONS: usize = 12;
 const FILTER_INTERVAL: usize = 20;
 
 /// The step factor at which the ascent stops.
-const SMALLEST_STEP: f64 = 1.0 / 256.0;
+const SMALLEST_STEP: f64 = 1.0 / 32.0;
 
 /// What the ascent works for: its work accounting, and a taker for the
 /// walks that are routes.
 pub trait WalkHost {
-    /// Records one unit of work (a node of a programme row); false when the
+    /// Records one unit of work (a row of the programme); false when the
     /// work is to stop.
     fn spend(&mut self) -> bool;
+
+    /// Looks at the limits (once per node of a row, without spending
+    /// work); false when the work is to stop.
+    fn poll(&mut self) -> bool;
 
     /// Offers the walk of an iteration (its optional nodes in order) and
     /// the node weights `c_v - sum_i lambda_i a_iv` it was found with: if
@@ -65,6 +69,11 @@ pub trait WalkHost {
     /// beats the threshold, it keeps the route and returns its objective,
     /// the new threshold.
     fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64>;
+
+    /// Takes the route through the walk's optional nodes (in order) if it
+    /// is feasible and beats the threshold, returning its objective, the
+    /// new threshold (no repair).
+    fn take(&mut self, walk: &[usize]) -> Option<f64>;
 }
 
 /// What the ascent on one level found.
@@ -107,7 +116,9 @@ pub struct WalkBound {
     weights: Vec<f64>,
     pairs: Vec<Vec<(u32, f64)>>,
     extra: Vec<f64>,
-    touched: Vec<usize>,
+    /// Per node: the terms of `kappa` with the other nodes of the level
+    /// ([`WalkBound::link`]).
+    links: Vec<Vec<(u32, u32, f64)>>,
     rows: Vec<Vec<f64>>,
     predecessors: Vec<Vec<u32>>,
     vias: Vec<(f64, usize)>,
@@ -171,7 +182,7 @@ impl WalkBound {
             weights: vec![0.0; count],
             pairs: vec![Vec::new(); count],
             extra: vec![0.0; count],
-            touched: Vec::new(),
+            links: vec![Vec::new(); count],
             rows: Vec::new(),
             predecessors: Vec::new(),
             vias: Vec::new(),
@@ -183,18 +194,62 @@ impl WalkBound {
         WALK_BOUND_MARGIN * threshold.abs().max(1.0)
     }
 
-    /// The ascent on the routes with `size >= 1` optional nodes, towards
-    /// `threshold` (it stops once a bound reaches it). `spend` is called
-    /// once per node of every programme row and returns false when the
-    /// work is to stop; the bound found so far is then returned, without
-    /// node bounds. The returned bounds already have the margin taken off.
+    /// The ascent on the routes with `size >= 1` optional nodes of
+    /// `candidates`, towards `threshold` (it stops once a bound reaches
+    /// it). When the host says stop, the bound found so far is returned,
+    /// without node bounds. The returned bounds already have the margin taken off.
     pub fn level(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        threshold: f64,
+        candidates: &[usize],
+        host: &mut dyn WalkHost,
+    ) -> LevelBound {
+        self.ascend(
+            instance,
+            size,
+            threshold,
+            candidates,
+            host,
+            WALK_BOUND_ITERATIONS,
+        )
+    }
+
+    /// A bound on the routes of level `size` from a short ascent of at
+    /// most `iterations` (margin taken off), leaving the multipliers and
+    /// nodes of the last [`WalkBound::level`] as they were, so that
+    /// [`WalkBound::enumerate_walks`] still uses them.
+    pub fn bound_only(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        threshold: f64,
+        host: &mut dyn WalkHost,
+        iterations: usize,
+    ) -> f64 {
+        let saved = (
+            self.multipliers.clone(),
+            self.optional.clone(),
+            self.allowed.clone(),
+        );
+        let candidates: Vec<usize> = (0..self.known.len())
+            .filter(|&node| self.known[node])
+            .collect();
+        let found = self.ascend(instance, size, threshold, &candidates, host, iterations);
+        (self.multipliers, self.optional, self.allowed) = saved;
+        self.link();
+        found.lower
+    }
+
+    fn ascend(
         &mut self,
         instance: &Instance,
         size: usize,
         mut threshold: f64,
         candidates: &[usize],
         host: &mut dyn WalkHost,
+        iterations: usize,
     ) -> LevelBound {
         self.optional.clear();
         self.allowed.fill(false);
@@ -204,13 +259,14 @@ impl WalkBound {
                 self.allowed[node] = true;
             }
         }
+        self.link();
         let mut margin = Self::margin(threshold);
         let mut best = f64::NEG_INFINITY;
         let mut best_multipliers = self.multipliers.clone();
         let mut step = 1.0;
         let mut stalled = 0;
         let mut subgradient = vec![0.0; self.needs.len()];
-        for iteration in 0..WALK_BOUND_ITERATIONS {
+        for iteration in 0..iterations {
             if iteration > 0 && iteration % FILTER_INTERVAL == 0 {
                 // Nodes that no better route of the level visits leave the
                 // walks (the bound stays valid, and the programme shrinks).
@@ -303,29 +359,42 @@ impl WalkBound {
             self.weights[node] = self.costs[node] - prize;
         }
         for &node in &self.optional {
-            self.touched.clear();
-            for &(relaxed, coefficient) in &self.node_terms[node] {
-                let multiplier = self.multipliers[relaxed];
-                if multiplier <= 0.0 {
-                    continue;
-                }
-                for &(other, other_coefficient) in &self.covers[relaxed] {
-                    let excess = coefficient + other_coefficient - 1.0;
-                    if other == node || excess <= 0.0 || !self.allowed[other] {
-                        continue;
-                    }
-                    if self.extra[other] == 0.0 {
-                        self.touched.push(other);
-                    }
-                    self.extra[other] += multiplier * excess;
-                }
-            }
             let pairs = &mut self.pairs[node];
             pairs.clear();
-            for &other in &self.touched {
-                pairs.push((other as u32, self.extra[other]));
-                self.extra[other] = 0.0;
+            let links = &self.links[node];
+            let mut index = 0;
+            while index < links.len() {
+                let other = links[index].0;
+                let mut kappa = 0.0;
+                while index < links.len() && links[index].0 == other {
+                    let (_, relaxed, excess) = links[index];
+                    kappa += self.multipliers[relaxed as usize] * excess;
+                    index += 1;
+                }
+                if kappa > 0.0 {
+                    pairs.push((other, kappa));
+                }
             }
+        }
+    }
+
+    /// Per allowed node, the allowed nodes that over-cover a target with
+    /// it, `(other, relaxed target, a_iu + a_iv - 1)` by other node: the
+    /// terms of `kappa`, listed once per level so that each evaluation
+    /// only weighs them.
+    fn link(&mut self) {
+        for &node in &self.optional {
+            let links = &mut self.links[node];
+            links.clear();
+            for &(relaxed, coefficient) in &self.node_terms[node] {
+                for &(other, other_coefficient) in &self.covers[relaxed] {
+                    let excess = coefficient + other_coefficient - 1.0;
+                    if other != node && excess > 0.0 && self.allowed[other] {
+                        links.push((other as u32, relaxed as u32, excess));
+                    }
+                }
+            }
+            links.sort_unstable_by_key(|&(other, relaxed, _)| (other, relaxed));
         }
     }
 
@@ -367,8 +436,11 @@ impl WalkBound {
             let predecessors = &mut self.predecessors[hop];
             predecessors.clear();
             predecessors.resize(count, u32::MAX);
+            if !host.spend() {
+                return false;
+            }
             for &node in &self.optional {
-                if !host.spend() {
+                if !host.poll() {
                     return false;
                 }
                 for &(other, kappa) in &self.pairs[node] {
@@ -456,6 +528,65 @@ impl WalkBound {
         }
     }
 
+    /// Visits every route of the level that may beat `threshold`, at the
+    /// multipliers of the last [`WalkBound::level`], depth first from the
+    /// first node: a prefix `P` ending at `v` is extended by `u` only while
+    /// `fixed + sum_i lambda_i r_i + Phi(P) + gamma d(v, u) + G(u)` stays
+    /// below the threshold, where `Phi(P)` is the prefix's cost less its
+    /// prizes capped at each target's need (exact for the prefix), and
+    /// `G(u)` the programme's least completion from `u` to the last node
+    /// (a relaxation of every suffix). Complete walks go to
+    /// [`WalkHost::take`], whose objectives lower the threshold. Returns
+    /// whether every such route was visited (false when the host said
+    /// stop).
+    pub fn enumerate_walks(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        threshold: f64,
+        host: &mut dyn WalkHost,
+    ) -> bool {
+        if size == 0 {
+            return true;
+        }
+        self.prepare();
+        if !self.run_rows(instance, self.last, size, host) {
+            return false;
+        }
+        let completions = std::mem::take(&mut self.rows);
+        let orders: Vec<Vec<usize>> = completions
+            .iter()
+            .map(|completion| {
+                let mut order: Vec<usize> = self
+                    .optional
+                    .iter()
+                    .copied()
+                    .filter(|&node| completion[node].is_finite())
+                    .collect();
+                order.sort_by(|&a, &b| completion[a].total_cmp(&completion[b]));
+                order
+            })
+            .collect();
+        let mut search = WalkSearch {
+            relaxed: self,
+            instance,
+            completions: &completions,
+            orders: &orders,
+            size,
+            threshold,
+            prefix: Vec::with_capacity(size),
+            in_prefix: vec![false; instance.node_count()],
+            coverage: vec![0.0; 0],
+            saved: Vec::new(),
+        };
+        search.coverage = vec![0.0; search.relaxed.needs.len()];
+        let constant = search.relaxed.constant();
+        let first = search.relaxed.first;
+        let done = search.extend(first, constant, host);
+        self.rows = completions;
+        done
+    }
+
     /// Per node, the bound on the level's routes through it at the current
     /// multipliers (infinite for nodes no walk may use); `None` when
     /// `spend` says stop.
@@ -493,6 +624,98 @@ impl WalkBound {
     }
 }
 
+/// The depth-first search of [`WalkBound::enumerate_walks`].
+struct WalkSearch<'a> {
+    relaxed: &'a WalkBound,
+    instance: &'a Instance,
+    /// `completions[m - 1][u]`: the least relaxed cost of a walk from `u`
+    /// through `m` optional nodes (`u` first) to the last node.
+    completions: &'a [Vec<f64>],
+    /// Per number of nodes still to add, the optional nodes by increasing
+    /// completion.
+    orders: &'a [Vec<usize>],
+    size: usize,
+    threshold: f64,
+    prefix: Vec<usize>,
+    in_prefix: Vec<bool>,
+    /// Per relaxed target: the prefix's coverage.
+    coverage: Vec<f64>,
+    /// The coverages that the nodes of the prefix replaced.
+    saved: Vec<f64>,
+}
+
+impl WalkSearch<'_> {
+    /// Extends the prefix, which ends at `at` and whose bound so far (the
+    /// constant plus `Phi`) is `bound`; false when the host said stop.
+    fn extend(&mut self, at: usize, bound: f64, host: &mut dyn WalkHost) -> bool {
+        let remaining = self.size - self.prefix.len();
+        if remaining == 0 {
+            // A walk short of a need (which is below the exact demand) is
+            // not feasible: only the others go to the host's exact check.
+            let relaxed = self.relaxed;
+            if self
+                .coverage
+                .iter()
+                .zip(&relaxed.needs)
+                .any(|(coverage, need)| coverage < need)
+            {
+                return true;
+            }
+            if let Some(objective) = host.take(&self.prefix) {
+                self.threshold = objective;
+            }
+            return true;
+        }
+        if !host.spend() {
+            return false;
+        }
+        let relaxed = self.relaxed;
+        let weight = relaxed.travel_weight;
+        let completion = &self.completions[remaining - 1];
+        // By increasing completion: once the bound without the step
+        // reaches the threshold, no later node can pass.
+        let order = &self.orders[remaining - 1][..];
+        for &next in order {
+            let margin = WalkBound::margin(self.threshold);
+            if bound + completion[next] - margin >= self.threshold {
+                break;
+            }
+            if self.in_prefix[next] {
+                continue;
+            }
+            let step = weight * self.instance.distance(at, next);
+            if bound + step + completion[next] - margin >= self.threshold {
+                continue;
+            }
+            // The prefix's capped prize grows by what `next` adds below
+            // each need.
+            let mut gained = 0.0;
+            for &(target, coefficient) in &relaxed.node_terms[next] {
+                let need = relaxed.needs[target];
+                let before = self.coverage[target];
+                let after = before + coefficient;
+                gained += relaxed.multipliers[target] * (after.min(need) - before.min(need));
+                self.saved.push(before);
+                self.coverage[target] = after;
+            }
+            self.prefix.push(next);
+            self.in_prefix[next] = true;
+            let next_bound = bound + relaxed.costs[next] + step - gained;
+            let going = self.extend(next, next_bound, host);
+            self.in_prefix[next] = false;
+            self.prefix.pop();
+            // Restored exactly (no drift from subtracting).
+            for &(target, _) in relaxed.node_terms[next].iter().rev() {
+                self.coverage[target] = self.saved.pop().unwrap_or(0.0);
+            }
+            if !going {
+                return false;
+            }
+        }
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -507,7 +730,15 @@ mod tests {
             true
         }
 
+        fn poll(&mut self) -> bool {
+            true
+        }
+
         fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
+            None
+        }
+
+        fn take(&mut self, _walk: &[usize]) -> Option<f64> {
             None
         }
     }

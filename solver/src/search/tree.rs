@@ -240,7 +240,10 @@ impl Search<'_> {
                     let mut node = node;
                     node.open.bound = node.open.bound.max(reached);
                     open.push(node);
-                    let lower = open.lowest_bound().min(self.upper());
+                    let lower = open
+                        .lowest_bound()
+                        .max(self.enumeration_bound)
+                        .min(self.upper());
                     return (self.limit_hit.unwrap_or(Status::TimeLimit), lower);
                 }
             }
