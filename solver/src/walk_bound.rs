@@ -76,6 +76,28 @@ pub trait WalkHost {
     fn take(&mut self, walk: &[usize]) -> Option<f64>;
 }
 
+/// A host for work that must finish (restoring a level's links): it
+/// never stops and takes nothing.
+struct NeverStop;
+
+impl WalkHost for NeverStop {
+    fn spend(&mut self) -> bool {
+        true
+    }
+
+    fn poll(&mut self) -> bool {
+        true
+    }
+
+    fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
+        None
+    }
+
+    fn take(&mut self, _walk: &[usize]) -> Option<f64> {
+        None
+    }
+}
+
 /// What the ascent on one level found.
 #[derive(Debug, Clone)]
 pub struct LevelBound {
@@ -238,7 +260,9 @@ impl WalkBound {
             .collect();
         let found = self.ascend(instance, size, threshold, &candidates, host, iterations);
         (self.multipliers, self.optional, self.allowed) = saved;
-        self.link();
+        // The level's own links again, always completed: the walks of the
+        // level read them.
+        self.link(&mut NeverStop);
         found.lower
     }
 
@@ -259,7 +283,12 @@ impl WalkBound {
                 self.allowed[node] = true;
             }
         }
-        self.link();
+        if !self.link(host) {
+            return LevelBound {
+                lower: f64::NEG_INFINITY,
+                through: None,
+            };
+        }
         let mut margin = Self::margin(threshold);
         let mut best = f64::NEG_INFINITY;
         let mut best_multipliers = self.multipliers.clone();
@@ -382,8 +411,11 @@ impl WalkBound {
     /// it, `(other, relaxed target, a_iu + a_iv - 1)` by other node: the
     /// terms of `kappa`, listed once per level so that each evaluation
     /// only weighs them.
-    fn link(&mut self) {
+    fn link(&mut self, host: &mut dyn WalkHost) -> bool {
         for &node in &self.optional {
+            if !host.poll() {
+                return false;
+            }
             let links = &mut self.links[node];
             links.clear();
             for &(relaxed, coefficient) in &self.node_terms[node] {
@@ -396,6 +428,7 @@ impl WalkBound {
             }
             links.sort_unstable_by_key(|&(other, relaxed, _)| (other, relaxed));
         }
+        true
     }
 
     /// The rows of the programme from `origin`: `rows[h][v]` is the least
@@ -722,27 +755,6 @@ mod tests {
     use crate::generate::random_instance;
     use crate::model::RouteKind;
 
-    /// A host that takes nothing and never runs out of work.
-    struct Unlimited;
-
-    impl WalkHost for Unlimited {
-        fn spend(&mut self) -> bool {
-            true
-        }
-
-        fn poll(&mut self) -> bool {
-            true
-        }
-
-        fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
-            None
-        }
-
-        fn take(&mut self, _walk: &[usize]) -> Option<f64> {
-            None
-        }
-    }
-
     /// Every ordered choice of `size` distinct nodes of `pool`.
     fn arrangements(pool: &[usize], size: usize) -> Vec<Vec<usize>> {
         if size == 0 {
@@ -838,7 +850,7 @@ mod tests {
                     if !aim.is_finite() {
                         continue;
                     }
-                    let found = relaxed.level(&instance, size, aim, &optional, &mut Unlimited);
+                    let found = relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
                     assert!(
                         found.lower <= cheapest + 1e-9,
                         "seed {seed} level {size}: bound {} above the route {cheapest}",
