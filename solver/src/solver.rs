@@ -7,7 +7,9 @@ use crate::cuts::separators::{
     BlossomSeparator, CoverageSeparator, EdgeNodeSeparator, NodeClusterSeparator, SubtourSeparator,
 };
 use crate::error::SolveError;
-use crate::heur::plugins::{GreedyCoverHeuristic, RelaxationRoundingHeuristic};
+use crate::heur::plugins::{
+    GreedyCoverHeuristic, IteratedTourHeuristic, RelaxationRoundingHeuristic,
+};
 use crate::model::Instance;
 use crate::nodesel::NodeSelector;
 use crate::plugin::{Observer, PluginStats, PrimalHeuristic, Schedule, Separator};
@@ -83,6 +85,7 @@ impl PluginSet {
             Box::new(RelaxationRoundingHeuristic {
                 frequency: settings.heuristic_frequency,
             }),
+            Box::new(IteratedTourHeuristic::default()),
         ];
         heuristics.extend(extra_heuristics);
         let mut separators = registered(separators, |plugin| {

@@ -126,7 +126,7 @@ proptest! {
 fn injected_failures_are_exercised() {
     let mut proved_through_failures = 0;
     let mut stopped_by_limit = 0;
-    for seed in 0..40u64 {
+    for seed in 0..80u64 {
         let instance = random_instance(7, (seed % 3) as u8, seed);
         let reference = solve_exact(&instance, &ExactLimits::default()).unwrap();
         if reference.status != Status::Optimal {

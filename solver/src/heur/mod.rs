@@ -9,6 +9,7 @@
 //! [`Instance::check_route`]: crate::model::Instance::check_route
 
 mod cover;
+mod iterated;
 mod local;
 pub mod plugins;
 mod route;
@@ -16,6 +17,9 @@ mod route;
 mod tests;
 
 pub use cover::{greedy_cover, round_relaxation};
+pub use iterated::{
+    iterated_tour_search, ITERATED_MIN_NODES, ITERATED_NEIGHBOURS, KICK_SEGMENT_LENGTH,
+};
 pub use local::local_search;
 pub use route::{improve_route, route_through};
 

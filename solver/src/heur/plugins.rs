@@ -4,8 +4,11 @@
 //! |---|---|---|
 //! | `greedy-cover` | before the search | [`greedy_cover`], then [`local_search`] |
 //! | `relaxation-rounding` | after a node's cut loop (the root, then every [`crate::Settings::heuristic_frequency`]-th node) | [`round_relaxation`] of the node columns, then [`local_search`] |
+//! | `iterated-tour` | whenever the incumbent of a closed tour changed | [`iterated_tour_search`] of its order, then [`local_search`] |
 
-use super::{greedy_cover, local_search, round_relaxation};
+use super::iterated::ITERATED_MIN_NODES;
+use super::route::is_closed;
+use super::{greedy_cover, iterated_tour_search, local_search, round_relaxation};
 use crate::plugin::{
     HeuristicContext, HeuristicResult, HeuristicTiming, PrimalHeuristic, Schedule,
 };
@@ -58,6 +61,62 @@ impl PrimalHeuristic for RelaxationRoundingHeuristic {
         Schedule {
             frequency: Some(u32::try_from(self.frequency).unwrap_or(u32::MAX)),
             ..Schedule::EVERY_NODE
+        }
+    }
+}
+
+/// Kicks per tour node of [`IteratedTourHeuristic`] (its default effort):
+/// about 0.1 s on a 442-node tour.
+pub const DEFAULT_KICKS_PER_NODE: usize = 20;
+
+/// Iterated local search on the order of the incumbent of a closed tour
+/// ([`iterated_tour_search`], 2-opt and Or-opt with double-bridge kicks),
+/// then [`local_search`] (which re-chooses the members of exactly-one
+/// clusters); runs at every scheduled call at which the incumbent is not
+/// one it has already worked on, on tours of at least
+/// [`ITERATED_MIN_NODES`] nodes.
+#[derive(Debug)]
+pub struct IteratedTourHeuristic {
+    /// Kicks per node of the tour ([`DEFAULT_KICKS_PER_NODE`]).
+    pub kicks_per_node: usize,
+    /// The incumbent objectives already worked on.
+    tried: Vec<f64>,
+}
+
+impl Default for IteratedTourHeuristic {
+    fn default() -> Self {
+        IteratedTourHeuristic {
+            kicks_per_node: DEFAULT_KICKS_PER_NODE,
+            tried: Vec::new(),
+        }
+    }
+}
+
+impl PrimalHeuristic for IteratedTourHeuristic {
+    fn name(&self) -> &str {
+        "iterated-tour"
+    }
+
+    fn run(&mut self, context: &HeuristicContext<'_>) -> HeuristicResult {
+        let instance = context.instance;
+        let Some((route, objective)) = context.incumbent else {
+            return HeuristicResult::DidNotRun;
+        };
+        if !is_closed(instance)
+            || route.len() < ITERATED_MIN_NODES
+            || self.tried.contains(&objective)
+        {
+            return HeuristicResult::DidNotRun;
+        }
+        self.tried.push(objective);
+        let seed = 0x9e37_79b9_7f4a_7c15 ^ self.tried.len() as u64;
+        let kicks = self.kicks_per_node.saturating_mul(route.len());
+        let ordered = iterated_tour_search(instance, route, kicks, seed);
+        let improved = local_search(instance, ordered);
+        if instance.objective_of(&improved) < objective {
+            HeuristicResult::Found(vec![improved])
+        } else {
+            HeuristicResult::NothingFound
         }
     }
 }

@@ -208,3 +208,61 @@ fn free_tour_with_nothing_to_do_is_the_cheapest_node() {
     assert_eq!(greedy_cover(&instance), Some(vec![1]));
     assert_eq!(round_relaxation(&instance, &[1.0, 0.0]), Some(vec![1]));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// The iterated tour search returns the same nodes of a closed tour,
+    /// starting where the input started, and never a longer tour.
+    #[test]
+    fn iterated_tour_search_keeps_nodes_and_never_lengthens(
+        instance in instance_strategy(1, 40),
+        seed in any::<u64>(),
+        kicks in 0usize..300,
+    ) {
+        let closed = !matches!(instance.route(), RouteKind::Path { .. });
+        prop_assume!(closed);
+        let route = shuffled_route(&instance, seed);
+        let before = instance.route_travel(&route);
+        let improved = iterated_tour_search(&instance, &route, kicks, seed);
+        prop_assert_eq!(sorted(&improved), sorted(&route));
+        prop_assert_eq!(improved[0], route[0]);
+        let after = instance.route_travel(&improved);
+        prop_assert!(after <= before + 1e-9, "{after} > {before}");
+    }
+}
+
+/// On a 200-node random Euclidean tour the kicks find a shorter tour than
+/// 2-opt and Or-opt alone, from the same start.
+#[test]
+fn kicks_beat_plain_local_search_on_a_random_tour() {
+    let mut rng = Rng::new(7);
+    let nodes: Vec<Node> = (0..200)
+        .map(|_| Node {
+            cost: 0.0,
+            position: Some((rng.below(1000) as f64, rng.below(1000) as f64)),
+            label: None,
+            mandatory: true,
+        })
+        .collect();
+    let instance = Instance::new(
+        "random-200",
+        RouteKind::DepotTour { depot: 0 },
+        nodes,
+        Distances::Euclidean,
+        1.0,
+        Vec::new(),
+    )
+    .expect("valid instance");
+    let mut plain: Vec<usize> = (0..200).collect();
+    improve_route(&instance, &mut plain);
+    let kicked = iterated_tour_search(&instance, &plain, 4000, 1);
+    let (plain_travel, kicked_travel) = (
+        instance.route_travel(&plain),
+        instance.route_travel(&kicked),
+    );
+    assert!(
+        kicked_travel < plain_travel * 0.99,
+        "{kicked_travel} vs {plain_travel}"
+    );
+}
