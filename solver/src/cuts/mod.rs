@@ -6,6 +6,7 @@
 
 pub mod blossom;
 pub mod coverage_connectivity;
+pub mod global_cut;
 pub mod maxflow;
 pub mod pool;
 pub mod separators;
@@ -111,6 +112,15 @@ pub fn separate_subtours_until(
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let mut found = component_cuts(formulation, values, limit, stop);
     if fractional && found.len() < limit && stop.check().is_none() {
+        // One global minimum cut first: when it reaches every threshold no
+        // maximum flow below can find a violated cut; when its light
+        // phase cuts give violated cuts, they are this round's.
+        if phase_cuts(formulation, values, limit, &mut found) == PhaseCuts::NoneViolated {
+            return found;
+        }
+        if found.len() >= limit {
+            return found;
+        }
         // Vertex `count` is a super source for the virtual and set roots,
         // vertex `count + 1` a super sink standing for a whole cluster.
         let support = support_network(formulation, values, 2);
@@ -122,6 +132,153 @@ pub fn separate_subtours_until(
         other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
+}
+
+/// What [`phase_cuts`] learned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PhaseCuts {
+    /// The global minimum cut reaches every threshold of the minimum-cut
+    /// separation: no minimum cut is violated.
+    NoneViolated,
+    /// Some cut may be violated; the violated phase cuts were added.
+    Candidates,
+}
+
+/// The largest right-hand side a minimum cut of the separation below is
+/// compared with: `2 phi_k` for a sink `k` (a free tour's
+/// `2 (phi_k + phi_l - 1)` is smaller) and `2 phi(C)` for an exactly-one
+/// cluster `C`.
+fn largest_threshold(formulation: &Formulation, values: &[f64]) -> f64 {
+    let nodes = values[..formulation.node_count]
+        .iter()
+        .fold(0.0f64, |largest, &value| largest.max(value));
+    let clusters = formulation
+        .clusters
+        .iter()
+        .map(|members| members.iter().map(|&node| values[node]).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    2.0 * nodes.max(clusters)
+}
+
+/// The global minimum cut of the support graph (with the virtual root's
+/// vertex and edges when the route is a path): every minimum cut that
+/// [`minimum_cuts`], [`cluster_cuts`] and [`other_root_cuts`] compute is at
+/// least as heavy, so when it reaches [`largest_threshold`] (less the
+/// tolerance they use) none of them can find a violated cut. Otherwise
+/// the cuts of its phases lighter than the threshold become subtour cuts
+/// of the side without the root, anchored at its strongest node, and are
+/// added to `found` when violated.
+fn phase_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+) -> PhaseCuts {
+    let count = formulation.node_count;
+    let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+    let mut active = vec![false; count + 1];
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let value = values[formulation.edge_column(edge)];
+        if value > SUPPORT_EPSILON {
+            edges.push((first, second, value));
+            active[first] = true;
+            active[second] = true;
+        }
+    }
+    for (node, flag) in active.iter_mut().enumerate().take(count) {
+        *flag |= values[node] > SUPPORT_EPSILON;
+    }
+    if let Root::Set(members) = &formulation.root {
+        for &member in members {
+            active[member] = true;
+        }
+    }
+    // A cluster without support is a source of [`other_root_cuts`] that
+    // the graph below does not see (at an LP point of the exactly-one rows
+    // every cluster has a member with value).
+    if formulation
+        .clusters
+        .iter()
+        .any(|members| members.iter().all(|&member| !active[member]))
+    {
+        return PhaseCuts::Candidates;
+    }
+    let virtual_root = match formulation.root {
+        Root::Virtual { start, end } => {
+            edges.push((count, start, 1.0));
+            edges.push((count, end, 1.0));
+            active[count] = true;
+            active[start] = true;
+            active[end] = true;
+            true
+        }
+        _ => false,
+    };
+    // Only vertices with support or value and the root take part (an
+    // isolated vertex without value would make every cut light); renumber
+    // them.
+    let mut local = vec![usize::MAX; count + 1];
+    let mut original = Vec::new();
+    for (vertex, &flag) in active.iter().enumerate() {
+        if flag {
+            local[vertex] = original.len();
+            original.push(vertex);
+        }
+    }
+    let renumbered: Vec<(usize, usize, f64)> = edges
+        .iter()
+        .map(|&(a, b, weight)| (local[a], local[b], weight))
+        .collect();
+    let threshold = largest_threshold(formulation, values);
+    let cut = global_cut::global_minimum_cut(original.len(), &renumbered, threshold);
+    if cut.value >= threshold - CUT_VIOLATION_TOLERANCE {
+        return PhaseCuts::NoneViolated;
+    }
+    let all: Vec<usize> = (0..count).collect();
+    let strongest_node = strongest(&all, values);
+    for (side, _) in cut.light {
+        if found.len() >= limit {
+            break;
+        }
+        let mut inside = vec![false; count + 1];
+        for &vertex in &side {
+            inside[original[vertex]] = true;
+        }
+        // The side without the root: the virtual root's vertex, the root
+        // set, or (free tours) the strongest node.
+        let root_inside = |flags: &[bool]| match &formulation.root {
+            Root::Virtual { .. } => flags[count],
+            Root::Set(members) => members.iter().any(|&member| flags[member]),
+            Root::Free => strongest_node.is_some_and(|node| flags[node]),
+        };
+        if root_inside(&inside) {
+            for (flag, &has_support) in inside.iter_mut().zip(&active) {
+                *flag = has_support && !*flag;
+            }
+            if virtual_root {
+                inside[count] = false;
+            }
+            if root_inside(&inside) {
+                continue;
+            }
+        }
+        let set: Vec<usize> = (0..count).filter(|&node| inside[node]).collect();
+        let Some(strong) = strongest(&set, values) else {
+            continue;
+        };
+        let partner = match formulation.root {
+            Root::Free => strongest_node,
+            _ => None,
+        };
+        let anchor = formulation.anchor_set(&set, strong);
+        let cut = SubtourCut {
+            set,
+            anchor,
+            partner,
+        };
+        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
+    }
+    PhaseCuts::Candidates
 }
 
 fn is_root_node(formulation: &Formulation, node: usize) -> bool {
@@ -554,5 +711,62 @@ fn other_root_cuts(
             found,
             stop,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{random_instance, Rng};
+    use proptest::prelude::*;
+
+    /// Everything the maximum-flow stage finds at `values`.
+    fn flow_stage_cuts(formulation: &Formulation, values: &[f64]) -> usize {
+        let mut stop = StopCheck::never();
+        let support = support_network(formulation, values, 2);
+        let mut found = minimum_cuts(formulation, values, &support, usize::MAX, &mut stop);
+        other_root_cuts(
+            formulation,
+            values,
+            &support,
+            usize::MAX,
+            &mut found,
+            &mut stop,
+        );
+        found.len()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// The global minimum cut only skips the maximum flows when they
+        /// would find nothing: at random points (values in quarters, many
+        /// of them 0 or 1) of random instances of every kind.
+        #[test]
+        fn a_skipped_flow_stage_would_have_found_nothing(
+            count in 3usize..=9,
+            kind in 0u8..3,
+            seed in any::<u64>(),
+        ) {
+            let instance = random_instance(count, kind, seed);
+            let formulation = Formulation::new(&instance);
+            let mut rng = Rng::new(seed ^ 0xc0ffee);
+            let columns = formulation.node_count + formulation.edges.len();
+            for _ in 0..8 {
+                let values: Vec<f64> = (0..columns)
+                    .map(|_| [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0][rng.below(7)])
+                    .collect();
+                let mut found = Vec::new();
+                if phase_cuts(&formulation, &values, usize::MAX, &mut found)
+                    == PhaseCuts::NoneViolated
+                {
+                    prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
+                } else {
+                    for (_, row, _) in &found {
+                        prop_assert!(row.violation(&values) > CUT_VIOLATION_TOLERANCE);
+                    }
+                }
+            }
+        }
     }
 }
