@@ -1,6 +1,5 @@
 //! The global minimum cut of an undirected graph with non-negative
-//! weights, by the maximum-adjacency phases of Stoer and Wagner, with the
-//! light cuts met on the way.
+//! weights, by the maximum-adjacency phases of Stoer and Wagner.
 //!
 //! Each phase orders the current (merged) vertices by maximum adjacency;
 //! the weight joining the last vertex to all the others is a cut (the
@@ -8,10 +7,9 @@
 //! minimum cut. The last two vertices are then merged. With a binary heap
 //! a phase costs `O(E log E)`, the whole run `O(V E log E)`.
 //!
-//! The separation of subtour cuts uses it twice: its value bounds every
-//! minimum cut from below (when it reaches every threshold no subtour cut
-//! is violated and the maximum flows can be skipped), and the cuts of the
-//! phases lighter than a threshold are candidate violated cuts.
+//! The separation of subtour cuts uses its value as a lower bound on every
+//! minimum cut: when it reaches every threshold no subtour cut is violated
+//! and the maximum flows are skipped.
 //!
 //! # References
 //! - M. Stoer, F. Wagner. A simple min-cut algorithm. Journal of the ACM
@@ -19,17 +17,6 @@
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
-
-/// The result of [`global_minimum_cut`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct GlobalCut {
-    /// The weight of a global minimum cut (`f64::INFINITY` for fewer than
-    /// two vertices).
-    pub value: f64,
-    /// The cuts of the phases lighter than the caller's bound: one side
-    /// (vertex indices of the input, sorted) and the cut's weight.
-    pub light: Vec<(Vec<usize>, f64)>,
-}
 
 /// A heap entry: a key and its vertex, ordered by key (then vertex, for a
 /// deterministic order).
@@ -50,17 +37,13 @@ impl Ord for Keyed {
     }
 }
 
-/// The global minimum cut of the graph on `vertices` vertices with the
-/// weighted undirected `edges` (parallel edges add up, loops are ignored),
-/// and every cut of a phase whose weight is below `light_below`.
+/// The weight of a global minimum cut of the graph on `vertices` vertices
+/// with the weighted undirected `edges` (parallel edges add up, loops are
+/// ignored); `f64::INFINITY` for fewer than two vertices.
 ///
 /// # Complexity
-/// `O(V E log E)` time, `O(V + E)` memory besides the light cuts.
-pub fn global_minimum_cut(
-    vertices: usize,
-    edges: &[(usize, usize, f64)],
-    light_below: f64,
-) -> GlobalCut {
+/// `O(V E log E)` time, `O(V + E)` memory.
+pub fn global_minimum_cut(vertices: usize, edges: &[(usize, usize, f64)]) -> f64 {
     let mut adjacent: Vec<HashMap<usize, f64>> = vec![HashMap::new(); vertices];
     for &(a, b, weight) in edges {
         if a != b {
@@ -68,10 +51,8 @@ pub fn global_minimum_cut(
             *adjacent[b].entry(a).or_insert(0.0) += weight;
         }
     }
-    let mut members: Vec<Vec<usize>> = (0..vertices).map(|vertex| vec![vertex]).collect();
     let mut alive: Vec<usize> = (0..vertices).collect();
     let mut best = f64::INFINITY;
-    let mut light = Vec::new();
     let mut key = vec![0.0f64; vertices];
     let mut added = vec![false; vertices];
     let mut heap = BinaryHeap::new();
@@ -103,11 +84,6 @@ pub fn global_minimum_cut(
             break;
         };
         best = best.min(last_key);
-        if last_key < light_below {
-            let mut side = members[last].clone();
-            side.sort_unstable();
-            light.push((side, last_key));
-        }
         // Merge `last` into `previous`.
         let moved = std::mem::take(&mut adjacent[last]);
         for (next, weight) in moved {
@@ -118,11 +94,9 @@ pub fn global_minimum_cut(
             *adjacent[previous].entry(next).or_insert(0.0) += weight;
             *adjacent[next].entry(previous).or_insert(0.0) += weight;
         }
-        let gone = std::mem::take(&mut members[last]);
-        members[previous].extend(gone);
         alive.retain(|&vertex| vertex != last);
     }
-    GlobalCut { value: best, light }
+    best
 }
 
 #[cfg(test)]
@@ -140,24 +114,18 @@ mod tests {
             (3, 5, 1.0),
             (2, 3, 0.5),
         ];
-        let cut = global_minimum_cut(6, &edges, 0.75);
-        assert!((cut.value - 0.5).abs() < 1e-12);
-        assert!(cut
-            .light
-            .iter()
-            .any(|(side, _)| side == &vec![0, 1, 2] || side == &vec![3, 4, 5]));
+        assert!((global_minimum_cut(6, &edges) - 0.5).abs() < 1e-12);
     }
 
     #[test]
     fn disconnected_graph_has_a_zero_cut() {
-        let cut = global_minimum_cut(3, &[(0, 1, 2.0)], 1.0);
-        assert_eq!(cut.value, 0.0);
+        assert_eq!(global_minimum_cut(3, &[(0, 1, 2.0)]), 0.0);
+        assert_eq!(global_minimum_cut(1, &[]), f64::INFINITY);
     }
 
     proptest::proptest! {
         /// The value equals the brute-force minimum over every proper
-        /// vertex subset, and every light cut is a proper subset whose
-        /// weight is the reported one.
+        /// vertex subset.
         #[test]
         fn value_equals_the_brute_force_minimum_cut(
             vertices in 2usize..=7,
@@ -177,14 +145,8 @@ mod tests {
             for mask in 1u32..(1 << vertices) - 1 {
                 best = best.min(weight_of(&|vertex| (mask >> vertex) & 1 == 1));
             }
-            let cut = global_minimum_cut(vertices, &list, f64::INFINITY);
-            proptest::prop_assert!((cut.value - best).abs() < 1e-9, "{} vs {best}", cut.value);
-            proptest::prop_assert_eq!(cut.light.len(), vertices - 1);
-            for (side, weight) in &cut.light {
-                proptest::prop_assert!(!side.is_empty() && side.len() < vertices);
-                let actual = weight_of(&|vertex| side.contains(&vertex));
-                proptest::prop_assert!((actual - weight).abs() < 1e-9);
-            }
+            let value = global_minimum_cut(vertices, &list);
+            proptest::prop_assert!((value - best).abs() < 1e-9, "{value} vs {best}");
         }
     }
 }

@@ -113,12 +113,8 @@ pub fn separate_subtours_until(
     let mut found = component_cuts(formulation, values, limit, stop);
     if fractional && found.len() < limit && stop.check().is_none() {
         // One global minimum cut first: when it reaches every threshold no
-        // maximum flow below can find a violated cut; when its light
-        // phase cuts give violated cuts, they are this round's.
-        if phase_cuts(formulation, values, limit, &mut found) == PhaseCuts::NoneViolated {
-            return found;
-        }
-        if found.len() >= limit {
+        // maximum flow below can find a violated cut.
+        if !flows_may_find_cuts(formulation, values) {
             return found;
         }
         // Vertex `count` is a super source for the virtual and set roots,
@@ -132,16 +128,6 @@ pub fn separate_subtours_until(
         other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
-}
-
-/// What [`phase_cuts`] learned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum PhaseCuts {
-    /// The global minimum cut reaches every threshold of the minimum-cut
-    /// separation: no minimum cut is violated.
-    NoneViolated,
-    /// Some cut may be violated; the violated phase cuts were added.
-    Candidates,
 }
 
 /// The largest right-hand side a minimum cut of the separation below is
@@ -160,20 +146,14 @@ fn largest_threshold(formulation: &Formulation, values: &[f64]) -> f64 {
     2.0 * nodes.max(clusters)
 }
 
-/// The global minimum cut of the support graph (with the virtual root's
-/// vertex and edges when the route is a path): every minimum cut that
-/// [`minimum_cuts`], [`cluster_cuts`] and [`other_root_cuts`] compute is at
-/// least as heavy, so when it reaches [`largest_threshold`] (less the
-/// tolerance they use) none of them can find a violated cut. Otherwise
-/// the cuts of its phases lighter than the threshold become subtour cuts
-/// of the side without the root, anchored at its strongest node, and are
-/// added to `found` when violated.
-fn phase_cuts(
-    formulation: &Formulation,
-    values: &[f64],
-    limit: usize,
-    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
-) -> PhaseCuts {
+/// Whether the maximum flows of [`minimum_cuts`], [`cluster_cuts`] and
+/// [`other_root_cuts`] may find a violated cut at `values`: false when the
+/// global minimum cut of the support graph (with the virtual root's vertex
+/// and edges when the route is a path) reaches [`largest_threshold`] less
+/// the tolerance they use, since every cut they compute is at least as
+/// heavy. The flows then find exactly the cuts they found before; they
+/// only run less often.
+fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
     let count = formulation.node_count;
     let mut edges: Vec<(usize, usize, f64)> = Vec::new();
     let mut active = vec![false; count + 1];
@@ -188,10 +168,20 @@ fn phase_cuts(
     for (node, flag) in active.iter_mut().enumerate().take(count) {
         *flag |= values[node] > SUPPORT_EPSILON;
     }
-    if let Root::Set(members) = &formulation.root {
-        for &member in members {
-            active[member] = true;
+    match &formulation.root {
+        Root::Virtual { start, end } => {
+            edges.push((count, *start, 1.0));
+            edges.push((count, *end, 1.0));
+            active[count] = true;
+            active[*start] = true;
+            active[*end] = true;
         }
+        Root::Set(members) => {
+            for &member in members {
+                active[member] = true;
+            }
+        }
+        Root::Free => {}
     }
     // A cluster without support is a source of [`other_root_cuts`] that
     // the graph below does not see (at an LP point of the exactly-one rows
@@ -201,28 +191,17 @@ fn phase_cuts(
         .iter()
         .any(|members| members.iter().all(|&member| !active[member]))
     {
-        return PhaseCuts::Candidates;
+        return true;
     }
-    let virtual_root = match formulation.root {
-        Root::Virtual { start, end } => {
-            edges.push((count, start, 1.0));
-            edges.push((count, end, 1.0));
-            active[count] = true;
-            active[start] = true;
-            active[end] = true;
-            true
-        }
-        _ => false,
-    };
     // Only vertices with support or value and the root take part (an
-    // isolated vertex without value would make every cut light); renumber
+    // isolated vertex without value would make every cut weightless); renumber
     // them.
     let mut local = vec![usize::MAX; count + 1];
-    let mut original = Vec::new();
+    let mut kept = 0;
     for (vertex, &flag) in active.iter().enumerate() {
         if flag {
-            local[vertex] = original.len();
-            original.push(vertex);
+            local[vertex] = kept;
+            kept += 1;
         }
     }
     let renumbered: Vec<(usize, usize, f64)> = edges
@@ -230,55 +209,7 @@ fn phase_cuts(
         .map(|&(a, b, weight)| (local[a], local[b], weight))
         .collect();
     let threshold = largest_threshold(formulation, values);
-    let cut = global_cut::global_minimum_cut(original.len(), &renumbered, threshold);
-    if cut.value >= threshold - CUT_VIOLATION_TOLERANCE {
-        return PhaseCuts::NoneViolated;
-    }
-    let all: Vec<usize> = (0..count).collect();
-    let strongest_node = strongest(&all, values);
-    for (side, _) in cut.light {
-        if found.len() >= limit {
-            break;
-        }
-        let mut inside = vec![false; count + 1];
-        for &vertex in &side {
-            inside[original[vertex]] = true;
-        }
-        // The side without the root: the virtual root's vertex, the root
-        // set, or (free tours) the strongest node.
-        let root_inside = |flags: &[bool]| match &formulation.root {
-            Root::Virtual { .. } => flags[count],
-            Root::Set(members) => members.iter().any(|&member| flags[member]),
-            Root::Free => strongest_node.is_some_and(|node| flags[node]),
-        };
-        if root_inside(&inside) {
-            for (flag, &has_support) in inside.iter_mut().zip(&active) {
-                *flag = has_support && !*flag;
-            }
-            if virtual_root {
-                inside[count] = false;
-            }
-            if root_inside(&inside) {
-                continue;
-            }
-        }
-        let set: Vec<usize> = (0..count).filter(|&node| inside[node]).collect();
-        let Some(strong) = strongest(&set, values) else {
-            continue;
-        };
-        let partner = match formulation.root {
-            Root::Free => strongest_node,
-            _ => None,
-        };
-        let anchor = formulation.anchor_set(&set, strong);
-        let cut = SubtourCut {
-            set,
-            anchor,
-            partner,
-        };
-        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
-    }
-    PhaseCuts::Candidates
+    global_cut::global_minimum_cut(kept, &renumbered) < threshold - CUT_VIOLATION_TOLERANCE
 }
 
 fn is_root_node(formulation: &Formulation, node: usize) -> bool {
@@ -756,15 +687,8 @@ mod tests {
                 let values: Vec<f64> = (0..columns)
                     .map(|_| [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0][rng.below(7)])
                     .collect();
-                let mut found = Vec::new();
-                if phase_cuts(&formulation, &values, usize::MAX, &mut found)
-                    == PhaseCuts::NoneViolated
-                {
+                if !flows_may_find_cuts(&formulation, &values) {
                     prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
-                } else {
-                    for (_, row, _) in &found {
-                        prop_assert!(row.violation(&values) > CUT_VIOLATION_TOLERANCE);
-                    }
                 }
             }
         }
