@@ -6,6 +6,7 @@
 
 pub mod blossom;
 pub mod coverage_connectivity;
+pub mod global_cut;
 pub mod maxflow;
 pub mod pool;
 pub mod separators;
@@ -111,6 +112,11 @@ pub fn separate_subtours_until(
 ) -> Vec<(SubtourCut, LpRow, CutOrigin)> {
     let mut found = component_cuts(formulation, values, limit, stop);
     if fractional && found.len() < limit && stop.check().is_none() {
+        // One global minimum cut first: when it reaches every threshold no
+        // maximum flow below can find a violated cut.
+        if !flows_may_find_cuts(formulation, values) {
+            return found;
+        }
         // Vertex `count` is a super source for the virtual and set roots,
         // vertex `count + 1` a super sink standing for a whole cluster.
         let support = support_network(formulation, values, 2);
@@ -122,6 +128,88 @@ pub fn separate_subtours_until(
         other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
+}
+
+/// The largest right-hand side a minimum cut of the separation below is
+/// compared with: `2 phi_k` for a sink `k` (a free tour's
+/// `2 (phi_k + phi_l - 1)` is smaller) and `2 phi(C)` for an exactly-one
+/// cluster `C`.
+fn largest_threshold(formulation: &Formulation, values: &[f64]) -> f64 {
+    let nodes = values[..formulation.node_count]
+        .iter()
+        .fold(0.0f64, |largest, &value| largest.max(value));
+    let clusters = formulation
+        .clusters
+        .iter()
+        .map(|members| members.iter().map(|&node| values[node]).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    2.0 * nodes.max(clusters)
+}
+
+/// Whether the maximum flows of [`minimum_cuts`], [`cluster_cuts`] and
+/// [`other_root_cuts`] may find a violated cut at `values`: false when the
+/// global minimum cut of the support graph (with the virtual root's vertex
+/// and edges when the route is a path) reaches [`largest_threshold`] less
+/// the tolerance they use, since every cut they compute is at least as
+/// heavy. The flows then find exactly the cuts they found before; they
+/// only run less often.
+fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
+    let count = formulation.node_count;
+    let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+    let mut active = vec![false; count + 1];
+    for (edge, &(first, second)) in formulation.edges.iter().enumerate() {
+        let value = values[formulation.edge_column(edge)];
+        if value > SUPPORT_EPSILON {
+            edges.push((first, second, value));
+            active[first] = true;
+            active[second] = true;
+        }
+    }
+    for (node, flag) in active.iter_mut().enumerate().take(count) {
+        *flag |= values[node] > SUPPORT_EPSILON;
+    }
+    match &formulation.root {
+        Root::Virtual { start, end } => {
+            edges.push((count, *start, 1.0));
+            edges.push((count, *end, 1.0));
+            active[count] = true;
+            active[*start] = true;
+            active[*end] = true;
+        }
+        Root::Set(members) => {
+            for &member in members {
+                active[member] = true;
+            }
+        }
+        Root::Free => {}
+    }
+    // A cluster without support is a source of [`other_root_cuts`] that
+    // the graph below does not see (at an LP point of the exactly-one rows
+    // every cluster has a member with value).
+    if formulation
+        .clusters
+        .iter()
+        .any(|members| members.iter().all(|&member| !active[member]))
+    {
+        return true;
+    }
+    // Only vertices with support or value and the root take part (an
+    // isolated vertex without value would make every cut weightless); renumber
+    // them.
+    let mut local = vec![usize::MAX; count + 1];
+    let mut kept = 0;
+    for (vertex, &flag) in active.iter().enumerate() {
+        if flag {
+            local[vertex] = kept;
+            kept += 1;
+        }
+    }
+    let renumbered: Vec<(usize, usize, f64)> = edges
+        .iter()
+        .map(|&(a, b, weight)| (local[a], local[b], weight))
+        .collect();
+    let threshold = largest_threshold(formulation, values);
+    global_cut::global_minimum_cut(kept, &renumbered) < threshold - CUT_VIOLATION_TOLERANCE
 }
 
 fn is_root_node(formulation: &Formulation, node: usize) -> bool {
@@ -554,5 +642,55 @@ fn other_root_cuts(
             found,
             stop,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{random_instance, Rng};
+    use proptest::prelude::*;
+
+    /// Everything the maximum-flow stage finds at `values`.
+    fn flow_stage_cuts(formulation: &Formulation, values: &[f64]) -> usize {
+        let mut stop = StopCheck::never();
+        let support = support_network(formulation, values, 2);
+        let mut found = minimum_cuts(formulation, values, &support, usize::MAX, &mut stop);
+        other_root_cuts(
+            formulation,
+            values,
+            &support,
+            usize::MAX,
+            &mut found,
+            &mut stop,
+        );
+        found.len()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// The global minimum cut only skips the maximum flows when they
+        /// would find nothing: at random points (values in quarters, many
+        /// of them 0 or 1) of random instances of every kind.
+        #[test]
+        fn a_skipped_flow_stage_would_have_found_nothing(
+            count in 3usize..=9,
+            kind in 0u8..3,
+            seed in any::<u64>(),
+        ) {
+            let instance = random_instance(count, kind, seed);
+            let formulation = Formulation::new(&instance);
+            let mut rng = Rng::new(seed ^ 0xc0ffee);
+            let columns = formulation.node_count + formulation.edges.len();
+            for _ in 0..8 {
+                let values: Vec<f64> = (0..columns)
+                    .map(|_| [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0][rng.below(7)])
+                    .collect();
+                if !flows_may_find_cuts(&formulation, &values) {
+                    prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
+                }
+            }
+        }
     }
 }
