@@ -34,6 +34,15 @@
 //!   is skipped altogether when some unmet target has no node left; within
 //!   the level the largest bound of the chosen nodes is part of the cost
 //!   test (a path or a depot tour with no required node inside);
+//! - walk bounds (paths and depot tours with no required inner node): a
+//!   level that its first 200,000 units of work do not finish gets a
+//!   Lagrangian bound over walks ([`crate::walk_bound`]); a level it lifts
+//!   past the threshold is skipped (even one longer than the enumeration
+//!   takes), nodes it shows on no better route leave the level, its walks
+//!   are repaired into incumbents, and the level's routes below the
+//!   threshold are then visited depth first along the walks; the later
+//!   levels get short ascents first, for the bound a stopped enumeration
+//!   reports;
 //! - packing: every feasible completion holds a candidate of each unmet
 //!   target (and end), so unmet targets whose available candidates are
 //!   pairwise disjoint need a node each; more of them than nodes still to
@@ -1267,8 +1276,10 @@ pub fn enumerate_routes_until(
 /// (looked at every [`STOP_CHECK_WORK`] units of work and at each level;
 /// [`Enumeration::stopped`] then names it, and the result is no proof), on
 /// routes of at most `max_route_nodes` nodes (clamped to
-/// [`ROUTE_NODES_CEILING`]): `None` when a better route may have more, and
-/// a result without proof when a level would exceed it.
+/// [`ROUTE_NODES_CEILING`]): `None` when a better route may have more and
+/// no walk bound applies, and a result without proof
+/// ([`Enumeration::too_deep`]) when a level would exceed it and its walk
+/// bound does not exclude it.
 pub fn enumerate_routes_within(
     instance: &Instance,
     incumbent: f64,
