@@ -202,13 +202,15 @@ fn plan_has_a_documented_default_time_limit() {
 
 #[test]
 fn plan_at_its_time_limit_reports_status_bound_and_gap() {
-    // A generated 4 m Thomas row of 20 weeds (703 regions at 2 cm): 5 stops
-    // and more, far from proven in one second. (200 weeds in 1 m x 1 m at
-    // 5 cm, used before, is now proven in half a second.)
-    let path = scratch("thomas-row-4m.rhtp");
+    // A generated 8 m Thomas row of 37 weeds (2,122 regions at 2 cm): 10
+    // stops and more, far from proven in one second (a 6 m row is not
+    // proven in 60 s). The 4 m row used before is now proven within the
+    // second by the enumeration's walk bounds, and 200 weeds in 1 m x 1 m
+    // at 5 cm in half a second.
+    let path = scratch("thomas-row-8m.rhtp");
     succeeded(
         rhtp()
-            .args(["generate-field", "--length", "4", "--density", "5"])
+            .args(["generate-field", "--length", "8", "--density", "5"])
             .args(["--seed", "1", "-o", path.to_str().unwrap()]),
     );
     let output = succeeded(rhtp().arg("plan").arg(&path).args(["--time-limit", "1"]));
