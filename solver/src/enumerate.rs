@@ -403,9 +403,7 @@ impl WalkHost for Walker<'_> {
         if objective >= self.threshold || self.instance.check_route(&sequence).is_err() {
             return None;
         }
-        self.threshold = objective;
-        self.best = Some((sequence, objective));
-        Some(objective)
+        self.record(sequence, objective)
     }
 
     fn offer(&mut self, walk: &[usize], weights: &[f64]) -> Option<f64> {
@@ -425,6 +423,14 @@ impl WalkHost for Walker<'_> {
         let route = crate::heur::round_relaxation(self.instance, &priority)
             .map(|route| crate::heur::local_search(self.instance, route))?;
         let objective = self.instance.objective_of(&route);
+        self.record(route, objective)
+    }
+}
+
+impl Walker<'_> {
+    /// Keeps a legal route of objective `objective` as the best if it beats
+    /// the threshold, which it then becomes (returned).
+    fn record(&mut self, route: Vec<usize>, objective: f64) -> Option<f64> {
         if objective >= self.threshold {
             return None;
         }
@@ -432,9 +438,15 @@ impl WalkHost for Walker<'_> {
         self.best = Some((route, objective));
         Some(objective)
     }
-}
 
-impl Walker<'_> {
+    /// Raises the known lower bound of level `size` to `lower`.
+    fn raise_level_lower(&mut self, size: usize, lower: f64) {
+        if self.level_lower.len() <= size {
+            self.level_lower.resize(size + 1, f64::NEG_INFINITY);
+        }
+        self.level_lower[size] = self.level_lower[size].max(lower);
+    }
+
     /// The route through the optional nodes `walk` in order, between the
     /// path's ends or from the depot (`None` for a free tour).
     fn route_of(&self, walk: &[usize]) -> Option<Vec<usize>> {
@@ -576,10 +588,7 @@ impl Walker<'_> {
                     .collect();
                 let found = relaxed.level(self.instance, size, threshold, &candidates, self);
                 self.walk_bound = Some(relaxed);
-                if self.level_lower.len() <= size {
-                    self.level_lower.resize(size + 1, f64::NEG_INFINITY);
-                }
-                self.level_lower[size] = self.level_lower[size].max(found.lower);
+                self.raise_level_lower(size, found.lower);
                 if found.lower >= self.threshold {
                     possible = false;
                 }
@@ -642,10 +651,7 @@ impl Walker<'_> {
                         self,
                         BOUND_PASS_ITERATIONS,
                     );
-                    if self.level_lower.len() <= later {
-                        self.level_lower.resize(later + 1, f64::NEG_INFINITY);
-                    }
-                    self.level_lower[later] = self.level_lower[later].max(lower);
+                    self.raise_level_lower(later, lower);
                     later += 1;
                 }
                 let threshold = self.threshold;
@@ -1354,15 +1360,22 @@ fn enumerate_with(
             too_deep: false,
         });
     };
-    // Without the walk bounds no level can be excluded but by enumerating
-    // it, so an incumbent that leaves routes longer than the enumeration
-    // takes makes it inapplicable.
-    let walk_bounds_apply = required.iter().all(|&node| match instance.route() {
-        RouteKind::Path { start, end } => node == start || node == end,
-        RouteKind::DepotTour { depot } => node == depot,
-        RouteKind::FreeTour => false,
-    }) && !matches!(instance.route(), RouteKind::FreeTour)
-        && !instance.targets().is_empty();
+    let ends: Vec<usize> = match instance.route() {
+        RouteKind::Path { start, end } => vec![start, end],
+        RouteKind::DepotTour { depot } => vec![depot],
+        RouteKind::FreeTour => Vec::new(),
+    };
+    let required_inner: Vec<usize> = required
+        .iter()
+        .copied()
+        .filter(|node| !ends.contains(node))
+        .collect();
+    // The walk bounds (and the hop bounds) need fixed ends and no required
+    // node between them. Without them no level can be excluded but by
+    // enumerating it, so an incumbent that leaves routes longer than the
+    // enumeration takes makes it inapplicable.
+    let walk_bounds_apply =
+        !ends.is_empty() && required_inner.is_empty() && !instance.targets().is_empty();
     if required.len() + first_limit > max_route_nodes && !walk_bounds_apply {
         return None;
     }
@@ -1375,16 +1388,6 @@ fn enumerate_with(
                 .fold(f64::INFINITY, f64::min)
         })
         .map(|value| if value.is_finite() { value } else { 0.0 })
-        .collect();
-    let ends: Vec<usize> = match instance.route() {
-        RouteKind::Path { start, end } => vec![start, end],
-        RouteKind::DepotTour { depot } => vec![depot],
-        RouteKind::FreeTour => Vec::new(),
-    };
-    let required_inner: Vec<usize> = required
-        .iter()
-        .copied()
-        .filter(|node| !ends.contains(node))
         .collect();
     // Every route node but the first is entered by its own edge; the ends of
     // a path and the depot count through their own cheapest edge where they

@@ -609,10 +609,9 @@ impl WalkBound {
             threshold,
             prefix: Vec::with_capacity(size),
             in_prefix: vec![false; instance.node_count()],
-            coverage: vec![0.0; 0],
+            coverage: vec![0.0; self.needs.len()],
             saved: Vec::new(),
         };
-        search.coverage = vec![0.0; search.relaxed.needs.len()];
         let constant = search.relaxed.constant();
         let first = search.relaxed.first;
         let done = search.extend(first, constant, host);
@@ -708,8 +707,10 @@ impl WalkSearch<'_> {
         // By increasing completion: once the bound without the step
         // reaches the threshold, no later node can pass.
         let order = &self.orders[remaining - 1][..];
+        // The threshold only changes inside a recursion: the margin is
+        // recomputed after each.
+        let mut margin = WalkBound::margin(self.threshold);
         for &next in order {
-            let margin = WalkBound::margin(self.threshold);
             if bound + completion[next] - margin >= self.threshold {
                 break;
             }
@@ -735,6 +736,7 @@ impl WalkSearch<'_> {
             self.in_prefix[next] = true;
             let next_bound = bound + relaxed.costs[next] + step - gained;
             let going = self.extend(next, next_bound, host);
+            margin = WalkBound::margin(self.threshold);
             self.in_prefix[next] = false;
             self.prefix.pop();
             // Restored exactly (no drift from subtracting).
