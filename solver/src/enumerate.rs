@@ -141,9 +141,10 @@ pub struct Enumeration {
     /// minus the tolerance.
     pub bound: f64,
     /// Whether it stopped at a level whose routes would have more nodes
-    /// than the enumeration takes
-    /// ([`Settings::enumeration_route_nodes`](crate::Settings::enumeration_route_nodes)),
-    /// which no bound excluded: a larger budget would not help.
+    /// than the enumeration takes by subsets
+    /// ([`Settings::enumeration_route_nodes`](crate::Settings::enumeration_route_nodes))
+    /// and no walk bound applies (a path or depot tour with targets and no
+    /// required inner node): a larger budget would not help.
     pub too_deep: bool,
 }
 
@@ -631,36 +632,43 @@ impl Walker<'_> {
         self.walk(0, size, 0.0, 0.0);
         let slice_spent = self.work_left == 0;
         self.work_left = total - (slice - self.work_left);
-        if slice_spent && !self.out_of_work() && self.prepare_level(size, true) {
-            // The level's routes that may beat the threshold, in the order
-            // of the Lagrangian walks (their bound, exact on the prefix,
-            // prunes far more than the cover branching).
-            if let Some(mut relaxed) = self.walk_bound.take() {
-                // The later levels' bounds first (short ascents), so that
-                // the bound a stopped enumeration reports covers them.
-                let mut later = size + 1;
-                while later < self.cheapest_costs.len()
-                    && self.fixed_cost + self.cheapest_costs[later] < self.threshold
-                    && !self.out_of_work()
-                {
-                    let threshold = self.threshold;
-                    let lower = relaxed.bound_only(
-                        self.instance,
-                        later,
-                        threshold,
-                        self,
-                        BOUND_PASS_ITERATIONS,
-                    );
-                    self.raise_level_lower(later, lower);
-                    later += 1;
-                }
-                let threshold = self.threshold;
-                relaxed.enumerate_walks(self.instance, size, threshold, self);
-                self.walk_bound = Some(relaxed);
-            } else {
-                self.walk(0, size, 0.0, 0.0);
-            }
+        let prepared = slice_spent && !self.out_of_work() && self.prepare_level(size, true);
+        if prepared {
+            self.walk_tightened(size);
         }
+    }
+
+    /// Visits the routes of level `size`, tightened by
+    /// [`Walker::prepare_level`], that may beat the threshold, in the order
+    /// of the Lagrangian walks (their bound, exact on the prefix, prunes far
+    /// more than the cover branching), after short ascents on the later
+    /// levels, so that the bound a stopped enumeration reports covers them.
+    fn walk_tightened(&mut self, size: usize) {
+        let Some(mut relaxed) = self.walk_bound.take() else {
+            self.walk(0, size, 0.0, 0.0);
+            return;
+        };
+        let mut later = size + 1;
+        while later < self.cheapest_costs.len()
+            && self.fixed_cost + self.cheapest_costs[later] < self.threshold
+            && !self.out_of_work()
+        {
+            let threshold = self.threshold;
+            if self.level_bound(later) < threshold {
+                let lower = relaxed.bound_only(
+                    self.instance,
+                    later,
+                    threshold,
+                    self,
+                    BOUND_PASS_ITERATIONS,
+                );
+                self.raise_level_lower(later, lower);
+            }
+            later += 1;
+        }
+        let threshold = self.threshold;
+        relaxed.enumerate_walks(self.instance, size, threshold, self);
+        self.walk_bound = Some(relaxed);
     }
 
     /// Whether `remaining` more nodes could still cover every probability
@@ -1281,11 +1289,13 @@ pub fn enumerate_routes_until(
 /// [`enumerate_routes`] that also stops when a limit of `stop` is reached
 /// (looked at every [`STOP_CHECK_WORK`] units of work and at each level;
 /// [`Enumeration::stopped`] then names it, and the result is no proof), on
-/// routes of at most `max_route_nodes` nodes (clamped to
+/// subsets of routes of at most `max_route_nodes` nodes (clamped to
 /// [`ROUTE_NODES_CEILING`]): `None` when a better route may have more and
 /// no walk bound applies, and a result without proof
-/// ([`Enumeration::too_deep`]) when a level would exceed it and its walk
-/// bound does not exclude it.
+/// ([`Enumeration::too_deep`]) when a level would exceed it without one.
+/// With walk bounds, the longer levels are excluded by their Lagrangian
+/// bound or visited as walks ([`WalkBound::enumerate_walks`]), whatever
+/// their length.
 pub fn enumerate_routes_within(
     instance: &Instance,
     incumbent: f64,
@@ -1551,14 +1561,20 @@ fn enumerate_with(
             break;
         }
         if walker.required_count + size > max_route_nodes {
-            // Too long to enumerate: only a bound that excludes the level
-            // lets the enumeration go on.
-            if walker.walk_bound.is_some() && !walker.prepare_level(size, true) {
-                size += 1;
-                continue;
+            // Too long to enumerate by subsets: only the walk bounds, which
+            // exclude the level or visit its better routes as walks, let
+            // the enumeration go on.
+            if walker.walk_bound.is_none() {
+                return Some(walker.result_at(Some(size), !walker.out_of_work()));
             }
-            let too_deep = !walker.out_of_work();
-            return Some(walker.result_at(Some(size), too_deep));
+            if walker.prepare_level(size, true) {
+                walker.walk_tightened(size);
+            }
+            if walker.out_of_work() {
+                return Some(walker.result(Some(size)));
+            }
+            size += 1;
+            continue;
         }
         if walker.stop.check().is_some() {
             return Some(walker.result(Some(size)));

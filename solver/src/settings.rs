@@ -178,12 +178,14 @@ pub struct Settings {
     /// `docs/design.md`). Default: 15,000,000 (about a second).
     #[serde(default = "default_enumeration_budget")]
     pub enumeration_budget: u64,
-    /// The enumeration runs only when a better route has at most this many
+    /// The enumeration visits subsets only of routes with at most this many
     /// nodes (required and optional), 1 to
-    /// [`crate::enumerate::ROUTE_NODES_CEILING`]. Raise it for coverage
-    /// instances whose good routes stop often (the exported RHTP rows need
-    /// 5 to 9 stops); a generalized TSP of more clusters than this is left
-    /// to the branch-and-cut. Default:
+    /// [`crate::enumerate::ROUTE_NODES_CEILING`]; a generalized TSP of more
+    /// clusters than this is left to the branch-and-cut. Paths and depot
+    /// tours with probability targets and no required inner node go on past
+    /// it with the Lagrangian walk bounds ([`crate::walk_bound`]), which
+    /// exclude the longer levels or visit their better routes as walks, so
+    /// the exported RHTP rows need no change here. Default:
     /// [`crate::enumerate::MAX_ENUMERATED_ROUTE_NODES`] (10).
     #[serde(default = "default_enumeration_route_nodes")]
     pub enumeration_route_nodes: usize,

@@ -45,9 +45,13 @@ pub const WALK_BOUND_ITERATIONS: usize = 100;
 /// Iterations without a better bound after which the step factor halves.
 const STALL_ITERATIONS: usize = 12;
 
-/// Every this many iterations the nodes whose bound reaches the threshold
-/// leave the level's walks.
-const FILTER_INTERVAL: usize = 20;
+/// The first iteration at which the nodes and the consecutive pairs whose
+/// bound reaches the threshold leave the level's walks; the filter runs
+/// again every [`FILTER_INTERVAL`] iterations after it.
+const FIRST_FILTER: usize = 2;
+
+/// Iterations between two filters of the level's nodes and pairs.
+const FILTER_INTERVAL: usize = 4;
 
 /// The step factor at which the ascent stops.
 const SMALLEST_STEP: f64 = 1.0 / 32.0;
@@ -76,10 +80,11 @@ pub trait WalkHost {
     fn take(&mut self, walk: &[usize]) -> Option<f64>;
 }
 
-/// A host for work that must finish (restoring a level's links): it
-/// never stops and takes nothing.
+/// A host that never stops and takes nothing (the tests' host).
+#[cfg(test)]
 struct NeverStop;
 
+#[cfg(test)]
 impl WalkHost for NeverStop {
     fn spend(&mut self) -> bool {
         true
@@ -134,6 +139,9 @@ pub struct WalkBound {
     node_terms: Vec<Vec<(usize, f64)>>,
     /// The multipliers, kept from level to level (a warm start).
     multipliers: Vec<f64>,
+    /// The level of the last [`WalkBound::bound_only`] and its best
+    /// multipliers: the warm start of a pass on the next level.
+    last_pass: Option<(usize, Vec<f64>)>,
     // Scratch of one evaluation.
     weights: Vec<f64>,
     pairs: Vec<Vec<(u32, f64)>>,
@@ -141,9 +149,66 @@ pub struct WalkBound {
     /// Per node: the terms of `kappa` with the other nodes of the level
     /// ([`WalkBound::link`]).
     links: Vec<Vec<(u32, u32, f64)>>,
+    /// Whether `links` were listed for another level's nodes (by a
+    /// [`WalkBound::bound_only`] pass).
+    links_stale: bool,
+    /// The pairs of optional nodes that may still be consecutive on a
+    /// route of the level below the threshold (`None`: every pair).
+    edges: Option<Edges>,
     rows: Vec<Vec<f64>>,
     predecessors: Vec<Vec<u32>>,
     vias: Vec<(f64, usize)>,
+}
+
+/// The pairs of optional nodes a level's walks may step between, kept by
+/// the pair filter of [`WalkBound`]: symmetric, as a bit matrix (for
+/// membership) and, per node, its list of neighbours by index.
+#[derive(Debug, Clone)]
+struct Edges {
+    /// The node count (the bit matrix is `count x count`).
+    count: usize,
+    bits: Vec<u64>,
+    neighbours: Vec<Vec<u32>>,
+}
+
+impl Edges {
+    /// No pairs yet, over `count` nodes.
+    fn empty(count: usize) -> Self {
+        Edges {
+            count,
+            bits: vec![0; (count * count).div_ceil(64)],
+            neighbours: Vec::new(),
+        }
+    }
+
+    /// Whether `first` and `second` may be consecutive.
+    fn contains(&self, first: usize, second: usize) -> bool {
+        let bit = first * self.count + second;
+        self.bits[bit / 64] >> (bit % 64) & 1 == 1
+    }
+
+    /// Keeps the pair `first`, `second` (both orders).
+    fn insert(&mut self, first: usize, second: usize) {
+        for bit in [first * self.count + second, second * self.count + first] {
+            self.bits[bit / 64] |= 1 << (bit % 64);
+        }
+    }
+
+    /// Lists every node's neighbours among `nodes` from the bit matrix.
+    fn list(&mut self, nodes: &[usize]) {
+        self.neighbours = vec![Vec::new(); self.count];
+        for &node in nodes {
+            let row = node * self.count;
+            let list = &mut self.neighbours[node];
+            for &other in nodes {
+                let bit = row + other;
+                if self.bits[bit / 64] >> (bit % 64) & 1 == 1 {
+                    list.push(other as u32);
+                }
+            }
+            list.sort_unstable();
+        }
+    }
 }
 
 impl WalkBound {
@@ -201,10 +266,13 @@ impl WalkBound {
             covers,
             node_terms,
             multipliers: vec![0.0; needs.len()],
+            last_pass: None,
             weights: vec![0.0; count],
             pairs: vec![Vec::new(); count],
             extra: vec![0.0; count],
             links: vec![Vec::new(); count],
+            links_stale: false,
+            edges: None,
             rows: Vec::new(),
             predecessors: Vec::new(),
             vias: Vec::new(),
@@ -254,15 +322,24 @@ impl WalkBound {
             self.multipliers.clone(),
             self.optional.clone(),
             self.allowed.clone(),
+            self.edges.take(),
         );
         let candidates: Vec<usize> = (0..self.known.len())
             .filter(|&node| self.known[node])
             .collect();
+        // Neighbouring levels have similar multipliers: a pass on the
+        // level after the last pass's starts from where that one ended.
+        if let Some((level, multipliers)) = self.last_pass.take() {
+            if level + 1 == size {
+                self.multipliers = multipliers;
+            }
+        }
         let found = self.ascend(instance, size, threshold, &candidates, host, iterations);
-        (self.multipliers, self.optional, self.allowed) = saved;
-        // The level's own links again, always completed: the walks of the
-        // level read them.
-        self.link(&mut NeverStop);
+        self.last_pass = Some((size, std::mem::take(&mut self.multipliers)));
+        (self.multipliers, self.optional, self.allowed, self.edges) = saved;
+        // The links are the pass's now: the level's are listed again when
+        // its walks need them.
+        self.links_stale = true;
         found.lower
     }
 
@@ -283,6 +360,7 @@ impl WalkBound {
                 self.allowed[node] = true;
             }
         }
+        self.edges = None;
         if !self.link(host) {
             return LevelBound {
                 lower: f64::NEG_INFINITY,
@@ -295,11 +373,19 @@ impl WalkBound {
         let mut step = 1.0;
         let mut stalled = 0;
         let mut subgradient = vec![0.0; self.needs.len()];
+        // Multipliers from an earlier level filter well after one
+        // evaluation (which may already reach the threshold).
+        let first_filter = if self.multipliers.iter().any(|&multiplier| multiplier > 0.0) {
+            1
+        } else {
+            FIRST_FILTER
+        };
         for iteration in 0..iterations {
-            if iteration > 0 && iteration % FILTER_INTERVAL == 0 {
-                // Nodes that no better route of the level visits leave the
-                // walks (the bound stays valid, and the programme shrinks).
-                let Some(through) = self.through(instance, size, host) else {
+            if iteration >= first_filter && (iteration - first_filter) % FILTER_INTERVAL == 0 {
+                // Nodes and pairs that no better route of the level visits
+                // leave the walks (the bound stays valid, and the programme
+                // shrinks).
+                let Some(through) = self.through(instance, size, threshold, host) else {
                     break;
                 };
                 let allowed = &mut self.allowed;
@@ -354,12 +440,14 @@ impl WalkBound {
                 through: None,
             };
         }
-        let through = self.through(instance, size, host).map(|mut through| {
-            for value in &mut through {
-                *value -= margin;
-            }
-            through
-        });
+        let through = self
+            .through(instance, size, threshold, host)
+            .map(|mut through| {
+                for value in &mut through {
+                    *value -= margin;
+                }
+                through
+            });
         LevelBound {
             lower: best,
             through,
@@ -412,6 +500,7 @@ impl WalkBound {
     /// terms of `kappa`, listed once per level so that each evaluation
     /// only weighs them.
     fn link(&mut self, host: &mut dyn WalkHost) -> bool {
+        self.links_stale = true;
         for &node in &self.optional {
             if !host.poll() {
                 return false;
@@ -427,7 +516,11 @@ impl WalkBound {
                 }
             }
             links.sort_unstable_by_key(|&(other, relaxed, _)| (other, relaxed));
+            if let Some(edges) = &self.edges {
+                links.retain(|&(other, _, _)| edges.contains(node, other as usize));
+            }
         }
+        self.links_stale = false;
         true
     }
 
@@ -456,13 +549,15 @@ impl WalkBound {
             let (done, rest) = self.rows.split_at_mut(hop);
             let previous = &done[hop - 1];
             self.vias.clear();
-            self.vias.extend(
-                self.optional
-                    .iter()
-                    .filter(|&&node| previous[node].is_finite())
-                    .map(|&node| (previous[node], node)),
-            );
-            self.vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if self.edges.is_none() {
+                self.vias.extend(
+                    self.optional
+                        .iter()
+                        .filter(|&&node| previous[node].is_finite())
+                        .map(|&node| (previous[node], node)),
+                );
+                self.vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
             let row = &mut rest[0];
             row.clear();
             row.resize(count, f64::INFINITY);
@@ -481,17 +576,36 @@ impl WalkBound {
                 }
                 let mut best = f64::INFINITY;
                 let mut from = u32::MAX;
-                for &(value, via) in &self.vias {
-                    if value >= best {
-                        break;
+                if let Some(edges) = &self.edges {
+                    // Only the pairs kept by the filter.
+                    for &via in &edges.neighbours[node] {
+                        let value = previous[via as usize];
+                        if value >= best {
+                            continue;
+                        }
+                        let candidate = value
+                            + weight * instance.distance(node, via as usize)
+                            + self.extra[via as usize];
+                        if candidate < best {
+                            best = candidate;
+                            from = via;
+                        }
                     }
-                    if via == node {
-                        continue;
-                    }
-                    let candidate = value + weight * instance.distance(via, node) + self.extra[via];
-                    if candidate < best {
-                        best = candidate;
-                        from = via as u32;
+                } else {
+                    // From the least prefix on, until none can improve.
+                    for &(value, via) in &self.vias {
+                        if value >= best {
+                            break;
+                        }
+                        if via == node {
+                            continue;
+                        }
+                        let candidate =
+                            value + weight * instance.distance(node, via) + self.extra[via];
+                        if candidate < best {
+                            best = candidate;
+                            from = via as u32;
+                        }
                     }
                 }
                 for &(other, _) in &self.pairs[node] {
@@ -582,6 +696,9 @@ impl WalkBound {
         if size == 0 {
             return true;
         }
+        if self.links_stale && !self.link(host) {
+            return false;
+        }
         self.prepare();
         if !self.run_rows(instance, self.last, size, host) {
             return false;
@@ -621,11 +738,14 @@ impl WalkBound {
 
     /// Per node, the bound on the level's routes through it at the current
     /// multipliers (infinite for nodes no walk may use); `None` when
-    /// `spend` says stop.
+    /// `spend` says stop. On the way, the pairs of nodes whose bound on
+    /// every route of the level stepping between them reaches `threshold`
+    /// stop being consecutive in the walks ([`WalkBound::filter_pairs`]).
     fn through(
         &mut self,
         instance: &Instance,
         size: usize,
+        threshold: f64,
         host: &mut dyn WalkHost,
     ) -> Option<Vec<f64>> {
         self.prepare();
@@ -642,6 +762,9 @@ impl WalkBound {
             std::mem::take(&mut self.rows)
         };
         let constant = self.constant();
+        if size >= 2 && !self.filter_pairs(instance, size, &from_first, &to_last, threshold, host) {
+            return None;
+        }
         let mut through = vec![f64::INFINITY; instance.node_count()];
         for &node in &self.optional {
             through[node] = (0..size)
@@ -653,6 +776,98 @@ impl WalkBound {
         }
         self.rows = from_first;
         Some(through)
+    }
+}
+
+impl WalkBound {
+    /// Keeps the pairs of optional nodes that some walk of the level below
+    /// `threshold` (plus the margin) steps between, at the current
+    /// multipliers: the pair `u, v` is kept when, for some position `h`,
+    /// the programme's least prefix ending at `u` with `h + 1` nodes
+    /// (`from_first`), the step `gamma d(u, v) + kappa(u, v)` and its
+    /// least suffix from `v` (`to_last`) sum below it, in either order. No
+    /// route of the level below the threshold steps between the others,
+    /// since a route's bound never exceeds its cost; the threshold only
+    /// falls, so the filter stays valid for the rest of the level. False
+    /// when the host said stop (the pairs are then unchanged).
+    fn filter_pairs(
+        &mut self,
+        instance: &Instance,
+        size: usize,
+        from_first: &[Vec<f64>],
+        to_last: &[Vec<f64>],
+        threshold: f64,
+        host: &mut dyn WalkHost,
+    ) -> bool {
+        let limit = threshold + Self::margin(threshold) - self.constant();
+        let weight = self.travel_weight;
+        let mut kept = Edges::empty(instance.node_count());
+        let mut order: Vec<(f64, usize)> = Vec::with_capacity(self.optional.len());
+        for position in 0..size - 1 {
+            if !host.spend() {
+                return false;
+            }
+            let prefix = &from_first[position];
+            let suffix = &to_last[size - 2 - position];
+            if self.edges.is_none() {
+                order.clear();
+                order.extend(
+                    self.optional
+                        .iter()
+                        .filter(|&&node| prefix[node].is_finite())
+                        .map(|&node| (prefix[node], node)),
+                );
+                order.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            for &node in &self.optional {
+                if !host.poll() {
+                    return false;
+                }
+                // A prefix ending at `before`, then `node` and its suffix.
+                if suffix[node].is_infinite() {
+                    continue; // no walk has `node` at this position
+                }
+                let room = limit - suffix[node];
+                for &(other, kappa) in &self.pairs[node] {
+                    self.extra[other as usize] = kappa;
+                }
+                let mut keep = |before: usize, value: f64| {
+                    if value + weight * instance.distance(node, before) + self.extra[before] < room
+                    {
+                        kept.insert(before, node);
+                    }
+                };
+                if let Some(edges) = &self.edges {
+                    for &before in &edges.neighbours[node] {
+                        let value = prefix[before as usize];
+                        if value < room {
+                            keep(before as usize, value);
+                        }
+                    }
+                } else {
+                    for &(value, before) in &order {
+                        if value >= room {
+                            break;
+                        }
+                        if before != node {
+                            keep(before, value);
+                        }
+                    }
+                }
+                for &(other, _) in &self.pairs[node] {
+                    self.extra[other as usize] = 0.0;
+                }
+            }
+        }
+        kept.list(&self.optional);
+        self.edges = Some(kept);
+        // The terms of `kappa` of the pairs that left.
+        if let Some(edges) = &self.edges {
+            for &node in &self.optional {
+                self.links[node].retain(|&(other, _, _)| edges.contains(node, other as usize));
+            }
+        }
+        true
     }
 }
 
@@ -716,6 +931,14 @@ impl WalkSearch<'_> {
             }
             if self.in_prefix[next] {
                 continue;
+            }
+            if at != relaxed.first
+                && relaxed
+                    .edges
+                    .as_ref()
+                    .is_some_and(|edges| !edges.contains(at, next))
+            {
+                continue; // no route below the threshold steps between them
             }
             let step = weight * self.instance.distance(at, next);
             if bound + step + completion[next] - margin >= self.threshold {
@@ -784,6 +1007,7 @@ mod tests {
     fn level_bounds_never_exceed_a_feasible_route() {
         let mut compared = 0;
         let mut raised = 0;
+        let mut filtered = 0;
         for seed in 0..400u64 {
             let instance = random_instance(4 + (seed % 5) as usize, (seed % 2) as u8, seed);
             let (first, last) = match instance.route() {
@@ -833,6 +1057,7 @@ mod tests {
             for size in 1..=optional.len().min(4) {
                 let mut cheapest = f64::INFINITY;
                 let mut cheapest_through = vec![f64::INFINITY; count];
+                let mut feasible = Vec::new();
                 for inner in arrangements(&optional, size) {
                     let mut sequence = vec![first];
                     sequence.extend(&inner);
@@ -847,12 +1072,30 @@ mod tests {
                     for &node in &inner {
                         cheapest_through[node] = cheapest_through[node].min(objective);
                     }
+                    feasible.push((inner, objective));
                 }
                 for aim in [cheapest, cheapest + 7.0, 1e3] {
                     if !aim.is_finite() {
                         continue;
                     }
                     let found = relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
+                    // The pair filter keeps every step of every route up
+                    // to the aim.
+                    if let Some(edges) = &relaxed.edges {
+                        filtered += 1;
+                        for (inner, objective) in &feasible {
+                            if *objective > aim {
+                                continue;
+                            }
+                            for pair in inner.windows(2) {
+                                assert!(
+                                    edges.contains(pair[0], pair[1]),
+                                    "seed {seed} level {size}: the pair {pair:?} of a route \
+                                     of {objective} left (aim {aim})"
+                                );
+                            }
+                        }
+                    }
                     assert!(
                         found.lower <= cheapest + 1e-9,
                         "seed {seed} level {size}: bound {} above the route {cheapest}",
@@ -888,6 +1131,7 @@ mod tests {
             }
         }
         assert!(compared > 500, "only {compared} comparisons");
+        assert!(filtered > compared / 4, "pairs filtered {filtered} times");
         assert!(
             raised > compared / 4,
             "the bound beat the plain cost bound {raised} of {compared} times"

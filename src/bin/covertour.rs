@@ -207,9 +207,9 @@ struct SolveOptions {
     /// search step or route costed; default: the solver's, about a second).
     #[arg(long, value_name = "UNITS", conflicts_with = "no_enumeration")]
     enumeration_budget: Option<u64>,
-    /// The enumeration runs only when a better route has at most this many
-    /// nodes, 1 to 20 (default 10; raise it for coverage instances that stop
-    /// often, such as exported RHTP rows).
+    /// The enumeration visits subsets only of routes with at most this many
+    /// nodes, 1 to 20 (default 10); paths and depot tours with probability
+    /// targets go on past it with walk bounds.
     #[arg(long, value_name = "NODES", conflicts_with = "no_enumeration")]
     enumeration_route_nodes: Option<usize>,
     /// Switch to the next relaxation backend after this many unreliable
