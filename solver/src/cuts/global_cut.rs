@@ -9,14 +9,16 @@
 //!
 //! The separation of subtour cuts uses its value as a lower bound on every
 //! minimum cut: when it reaches every threshold no subtour cut is violated
-//! and the maximum flows are skipped.
+//! and the maximum flows are skipped. The light cuts of the phases
+//! ([`minimum_cut_phases`]) are candidate subtour cuts themselves: when one
+//! of them is violated the maximum flows are skipped too.
 //!
 //! # References
 //! - M. Stoer, F. Wagner. A simple min-cut algorithm. Journal of the ACM
 //!   44(4):585-591, 1997.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{BTreeMap, BinaryHeap};
 
 /// A heap entry: a key and its vertex, ordered by key (then vertex, for a
 /// deterministic order).
@@ -44,13 +46,39 @@ impl Ord for Keyed {
 /// # Complexity
 /// `O(V E log E)` time, `O(V + E)` memory.
 pub fn global_minimum_cut(vertices: usize, edges: &[(usize, usize, f64)]) -> f64 {
-    let mut adjacent: Vec<HashMap<usize, f64>> = vec![HashMap::new(); vertices];
+    minimum_cut_phases(vertices, edges, f64::NEG_INFINITY).minimum
+}
+
+/// What [`minimum_cut_phases`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseCuts {
+    /// The weight of a global minimum cut (`f64::INFINITY` for fewer than
+    /// two vertices).
+    pub minimum: f64,
+    /// The cuts of the phases lighter than the bound asked for, each as the
+    /// sorted vertices on the side of its phase's last vertex (the vertices
+    /// merged into it so far), in the order of the phases.
+    pub light: Vec<Vec<usize>>,
+}
+
+/// The Stoer-Wagner phases of the graph of [`global_minimum_cut`]: the
+/// global minimum cut's weight and every cut of a phase whose weight is
+/// below `below` (each is a cut of the graph with that weight, so all of
+/// them are at least the minimum and the minimum is among them when it is
+/// below `below`). Deterministic: ties go to the lower vertex.
+///
+/// # Complexity
+/// `O(V E log E)` time, `O(V^2 + E)` memory at most (the light sets).
+pub fn minimum_cut_phases(vertices: usize, edges: &[(usize, usize, f64)], below: f64) -> PhaseCuts {
+    let mut adjacent: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); vertices];
     for &(a, b, weight) in edges {
         if a != b {
             *adjacent[a].entry(b).or_insert(0.0) += weight;
             *adjacent[b].entry(a).or_insert(0.0) += weight;
         }
     }
+    let mut members: Vec<Vec<usize>> = (0..vertices).map(|vertex| vec![vertex]).collect();
+    let mut light = Vec::new();
     let mut alive: Vec<usize> = (0..vertices).collect();
     let mut best = f64::INFINITY;
     let mut key = vec![0.0f64; vertices];
@@ -84,6 +112,11 @@ pub fn global_minimum_cut(vertices: usize, edges: &[(usize, usize, f64)]) -> f64
             break;
         };
         best = best.min(last_key);
+        if last_key < below {
+            let mut side = members[last].clone();
+            side.sort_unstable();
+            light.push(side);
+        }
         // Merge `last` into `previous`.
         let moved = std::mem::take(&mut adjacent[last]);
         for (next, weight) in moved {
@@ -94,9 +127,14 @@ pub fn global_minimum_cut(vertices: usize, edges: &[(usize, usize, f64)]) -> f64
             *adjacent[previous].entry(next).or_insert(0.0) += weight;
             *adjacent[next].entry(previous).or_insert(0.0) += weight;
         }
+        let merged = std::mem::take(&mut members[last]);
+        members[previous].extend(merged);
         alive.retain(|&vertex| vertex != last);
     }
-    best
+    PhaseCuts {
+        minimum: best,
+        light,
+    }
 }
 
 #[cfg(test)]
@@ -147,6 +185,40 @@ mod tests {
             }
             let value = global_minimum_cut(vertices, &list);
             proptest::prop_assert!((value - best).abs() < 1e-9, "{value} vs {best}");
+        }
+
+        /// Every light phase cut is a proper vertex subset whose cut weighs
+        /// less than the bound, and a minimum cut below the bound is among
+        /// them.
+        #[test]
+        fn light_phase_cuts_are_cuts_below_the_bound(
+            vertices in 2usize..=7,
+            edges in proptest::collection::vec((0usize..7, 0usize..7, 0u32..=8), 0..18),
+            bound_quarters in 0u32..=12,
+        ) {
+            let list: Vec<(usize, usize, f64)> = edges
+                .iter()
+                .map(|&(a, b, quarters)| (a % vertices, b % vertices, f64::from(quarters) * 0.25))
+                .collect();
+            let below = f64::from(bound_quarters) * 0.25 + 0.125;
+            let phases = minimum_cut_phases(vertices, &list, below);
+            let mut lightest = f64::INFINITY;
+            for side in &phases.light {
+                proptest::prop_assert!(!side.is_empty() && side.len() < vertices);
+                proptest::prop_assert!(side.windows(2).all(|pair| pair[0] < pair[1]));
+                let weight: f64 = list
+                    .iter()
+                    .filter(|&&(a, b, _)| side.contains(&a) != side.contains(&b))
+                    .map(|&(_, _, weight)| weight)
+                    .sum();
+                proptest::prop_assert!(weight < below, "{weight} not below {below}");
+                lightest = lightest.min(weight);
+            }
+            if phases.minimum < below {
+                proptest::prop_assert!((lightest - phases.minimum).abs() < 1e-9);
+            } else {
+                proptest::prop_assert!(phases.light.is_empty());
+            }
         }
     }
 }

@@ -81,9 +81,12 @@ fn strongest(set: &[usize], values: &[f64]) -> Option<usize> {
 ///
 /// Always checks the connected components of the support graph (which finds
 /// a violated cut at every integer point that is not one route); when
-/// `fractional` is true and the components give nothing, also runs minimum
-/// cuts, which find a violated cut whenever one exists for the chosen root.
-/// Every returned cut is violated by more than [`CUT_VIOLATION_TOLERANCE`].
+/// `fractional` is true and the components give nothing, computes a global
+/// minimum cut ([`global_cut`]), tries the light cuts of its phases when
+/// every node value is 0 or 1 (within [`WHOLE_VISIT_TOLERANCE`]), and when
+/// none of those is violated runs minimum cuts from the root, which find a
+/// violated cut whenever one exists for the chosen root. Every returned cut
+/// is violated by more than [`CUT_VIOLATION_TOLERANCE`].
 pub fn separate_subtours(
     formulation: &Formulation,
     values: &[f64],
@@ -113,9 +116,18 @@ pub fn separate_subtours_until(
     let mut found = component_cuts(formulation, values, limit, stop);
     if fractional && found.len() < limit && stop.check().is_none() {
         // One global minimum cut first: when it reaches every threshold no
-        // maximum flow below can find a violated cut.
-        if !flows_may_find_cuts(formulation, values) {
+        // maximum flow below can find a violated cut. When every node is
+        // visited or not (every threshold is 2) and a light cut of its
+        // phases is violated, that round has its cuts without the flows.
+        let Some(light) = light_phase_sets(formulation, values) else {
             return found;
+        };
+        if whole_visits(formulation, values) {
+            let before = found.len();
+            phase_cuts(formulation, values, &light, limit, &mut found, stop);
+            if found.len() > before {
+                return found;
+            }
         }
         // Vertex `count` is a super source for the virtual and set roots,
         // vertex `count + 1` a super sink standing for a whole cluster.
@@ -128,6 +140,23 @@ pub fn separate_subtours_until(
         other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
+}
+
+/// A node value within this of 0 or 1 counts as a whole visit (or none):
+/// at a point whose visits are all whole, the subtour separation tries the
+/// light cuts of the global minimum cut's phases before the maximum flows.
+pub const WHOLE_VISIT_TOLERANCE: f64 = 1e-9;
+
+/// Whether every node's value at `values` is within
+/// [`WHOLE_VISIT_TOLERANCE`] of 0 or 1, as on a plain TSP whose nodes are
+/// all mandatory: every subtour threshold is then 2, the same for every
+/// set, so the light cuts of the global cut's phases are as good
+/// candidates as the minimum cuts from the root (on fractional visits the
+/// thresholds differ by set and the flows find far more cuts per round).
+fn whole_visits(formulation: &Formulation, values: &[f64]) -> bool {
+    values[..formulation.node_count]
+        .iter()
+        .all(|&value| value <= WHOLE_VISIT_TOLERANCE || value >= 1.0 - WHOLE_VISIT_TOLERANCE)
 }
 
 /// The largest right-hand side a minimum cut of the separation below is
@@ -147,13 +176,15 @@ fn largest_threshold(formulation: &Formulation, values: &[f64]) -> f64 {
 }
 
 /// Whether the maximum flows of [`minimum_cuts`], [`cluster_cuts`] and
-/// [`other_root_cuts`] may find a violated cut at `values`: false when the
+/// [`other_root_cuts`] may find a violated cut at `values`: `None` when the
 /// global minimum cut of the support graph (with the virtual root's vertex
-/// and edges when the route is a path) reaches [`largest_threshold`] less
-/// the tolerance they use, since every cut they compute is at least as
-/// heavy. The flows then find exactly the cuts they found before; they
-/// only run less often.
-fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
+/// `node_count` and its edges when the route is a path) reaches
+/// [`largest_threshold`] less the tolerance they use, since every cut they
+/// compute is at least as heavy. Otherwise the node sets of the phase cuts
+/// below that threshold ([`global_cut::minimum_cut_phases`]), as sides of
+/// the support graph (a side may hold the virtual vertex), for
+/// [`phase_cuts`]; empty when the global cut was not computed.
+fn light_phase_sets(formulation: &Formulation, values: &[f64]) -> Option<Vec<Vec<usize>>> {
     let count = formulation.node_count;
     let mut edges: Vec<(usize, usize, f64)> = Vec::new();
     let mut active = vec![false; count + 1];
@@ -191,25 +222,92 @@ fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
         .iter()
         .any(|members| members.iter().all(|&member| !active[member]))
     {
-        return true;
+        return Some(Vec::new());
     }
     // Only vertices with support or value and the root take part (an
     // isolated vertex without value would make every cut weightless); renumber
     // them.
     let mut local = vec![usize::MAX; count + 1];
-    let mut kept = 0;
+    let mut global_of = Vec::new();
     for (vertex, &flag) in active.iter().enumerate() {
         if flag {
-            local[vertex] = kept;
-            kept += 1;
+            local[vertex] = global_of.len();
+            global_of.push(vertex);
         }
     }
     let renumbered: Vec<(usize, usize, f64)> = edges
         .iter()
         .map(|&(a, b, weight)| (local[a], local[b], weight))
         .collect();
-    let threshold = largest_threshold(formulation, values);
-    global_cut::global_minimum_cut(kept, &renumbered) < threshold - CUT_VIOLATION_TOLERANCE
+    let below = largest_threshold(formulation, values) - CUT_VIOLATION_TOLERANCE;
+    let phases = global_cut::minimum_cut_phases(global_of.len(), &renumbered, below);
+    (phases.minimum < below).then(|| {
+        phases
+            .light
+            .iter()
+            .map(|side| side.iter().map(|&vertex| global_of[vertex]).collect())
+            .collect()
+    })
+}
+
+/// The subtour cuts of the light phase sets `sides` ([`light_phase_sets`])
+/// that `values` violates, until `found` holds `limit` cuts: each side is
+/// turned into a node set `S` that a route must enter and leave (the side
+/// without the virtual vertex; for a [`Root::Set`], the side disjoint
+/// from the root, none when both sides meet it), anchored at its strongest
+/// node and, for a [`Root::Free`] formulation, partnered with the
+/// strongest node outside. Every cut is checked like the others
+/// ([`accept`]); which sets are tried decides only how many are found.
+fn phase_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    sides: &[Vec<usize>],
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+    stop: &mut StopCheck,
+) {
+    let count = formulation.node_count;
+    let mut inside = vec![false; count + 1];
+    for side in sides {
+        if found.len() >= limit || stop.check().is_some() {
+            return;
+        }
+        side.iter().for_each(|&vertex| inside[vertex] = true);
+        let mut keep_side = !inside[count];
+        if let Root::Set(members) = &formulation.root {
+            let meets_side = members.iter().any(|&member| inside[member]);
+            let meets_rest = members.iter().any(|&member| !inside[member]);
+            if meets_side && meets_rest {
+                side.iter().for_each(|&vertex| inside[vertex] = false);
+                continue;
+            }
+            keep_side = !meets_side;
+        }
+        let set: Vec<usize> = (0..count)
+            .filter(|&node| inside[node] == keep_side)
+            .collect();
+        side.iter().for_each(|&vertex| inside[vertex] = false);
+        let Some(strong) = strongest(&set, values) else {
+            continue;
+        };
+        let partner = match formulation.root {
+            Root::Free => {
+                let outside: Vec<usize> = (0..count).filter(|node| !set.contains(node)).collect();
+                match strongest(&outside, values) {
+                    Some(node) => Some(node),
+                    None => continue,
+                }
+            }
+            _ => None,
+        };
+        let anchor = formulation.anchor_set(&set, strong);
+        let cut = SubtourCut {
+            set,
+            anchor,
+            partner,
+        };
+        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
+    }
 }
 
 fn is_root_node(formulation: &Formulation, node: usize) -> bool {
@@ -687,7 +785,7 @@ mod tests {
                 let values: Vec<f64> = (0..columns)
                     .map(|_| [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0][rng.below(7)])
                     .collect();
-                if !flows_may_find_cuts(&formulation, &values) {
+                if light_phase_sets(&formulation, &values).is_none() {
                     prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
                 }
             }
