@@ -240,14 +240,118 @@ fn light_phase_sets(formulation: &Formulation, values: &[f64]) -> Option<Vec<Vec
         .map(|&(a, b, weight)| (local[a], local[b], weight))
         .collect();
     let below = largest_threshold(formulation, values) - CUT_VIOLATION_TOLERANCE;
-    let phases = global_cut::minimum_cut_phases(global_of.len(), &renumbered, below);
-    (phases.minimum < below).then(|| {
+    let shrunk = if whole_visits(formulation, values) {
+        shrink_unit_edges(global_of.len(), &renumbered)
+    } else {
+        Shrunk::identity(global_of.len(), &renumbered)
+    };
+    let phases = global_cut::minimum_cut_phases(shrunk.members.len(), &shrunk.edges, below);
+    (phases.minimum < below + shrunk.margin).then(|| {
         phases
             .light
             .iter()
-            .map(|side| side.iter().map(|&vertex| global_of[vertex]).collect())
+            .map(|side| {
+                let mut set: Vec<usize> = side
+                    .iter()
+                    .flat_map(|&group| shrunk.members[group].iter())
+                    .map(|&vertex| global_of[vertex])
+                    .collect();
+                set.sort_unstable();
+                set
+            })
             .collect()
     })
+}
+
+/// At a point whose visits are all whole, the edges at least this heavy
+/// are contracted before the global minimum cut (Padberg and Rinaldi's
+/// first shrinking rule).
+pub const SHRINK_EDGE_MINIMUM: f64 = 1.0 - 1e-9;
+
+/// A graph with some edges contracted: the member vertices of each group,
+/// the edges between groups, and how much lighter than the lightest cut of
+/// the groups a cut of the original graph may be.
+struct Shrunk {
+    members: Vec<Vec<usize>>,
+    edges: Vec<(usize, usize, f64)>,
+    margin: f64,
+}
+
+impl Shrunk {
+    /// Every vertex its own group.
+    fn identity(vertices: usize, edges: &[(usize, usize, f64)]) -> Self {
+        Shrunk {
+            members: (0..vertices).map(|vertex| vec![vertex]).collect(),
+            edges: edges.to_vec(),
+            margin: 0.0,
+        }
+    }
+}
+
+/// Padberg and Rinaldi's first shrinking rule for a point whose visits are
+/// all whole (every vertex of degree about 2, or 0): contracts the edges of
+/// weight at least [`SHRINK_EDGE_MINIMUM`], keeping at least three groups.
+///
+/// A cut `S` that separates the ends `u`, `v` of a contracted edge gives a
+/// cut that does not, `S` with `v` moved to `u`'s side, heavier by at most
+/// `deg(v) - 2 x_uv` (about 0); contracting edge by edge (the degree of a
+/// merged group is at most the sum of its parts' less twice the edge), the
+/// sum of these bounds over the contracted edges is the margin: every cut
+/// of the original graph is at least the lightest cut of the groups less
+/// the margin, and every cut of the groups is a cut of the original graph
+/// of the same weight. Nothing here relies on the degrees being right:
+/// the margin is computed from the actual weights.
+fn shrink_unit_edges(vertices: usize, edges: &[(usize, usize, f64)]) -> Shrunk {
+    let mut degree = vec![0.0f64; vertices];
+    for &(a, b, weight) in edges {
+        if a != b {
+            degree[a] += weight;
+            degree[b] += weight;
+        }
+    }
+    let mut components = Components::new(vertices);
+    let mut groups = vertices;
+    let mut margin = 0.0;
+    let mut contracted = vec![false; edges.len()];
+    for (index, &(a, b, weight)) in edges.iter().enumerate() {
+        if groups <= 3 || weight < SHRINK_EDGE_MINIMUM {
+            continue;
+        }
+        let (first, second) = (components.find(a), components.find(b));
+        if first == second {
+            continue;
+        }
+        margin += (degree[first].max(degree[second]) - 2.0 * weight).max(0.0);
+        let merged = degree[first] + degree[second] - 2.0 * weight;
+        components.join(first, second);
+        degree[components.find(first)] = merged;
+        groups -= 1;
+        contracted[index] = true;
+    }
+    let mut group_of = vec![usize::MAX; vertices];
+    let mut members: Vec<Vec<usize>> = Vec::with_capacity(groups);
+    for vertex in 0..vertices {
+        let leader = components.find(vertex);
+        if group_of[leader] == usize::MAX {
+            group_of[leader] = members.len();
+            members.push(Vec::new());
+        }
+        members[group_of[leader]].push(vertex);
+    }
+    let shrunk_edges = edges
+        .iter()
+        .zip(&contracted)
+        .filter(|&(_, &gone)| !gone)
+        .map(|(&(a, b, weight), _)| {
+            let (first, second) = (components.find(a), components.find(b));
+            (group_of[first], group_of[second], weight)
+        })
+        .collect();
+    Shrunk {
+        members,
+        edges: shrunk_edges,
+        margin,
+    }
 }
 
 /// The subtour cuts of the light phase sets `sides` ([`light_phase_sets`])
@@ -787,6 +891,63 @@ mod tests {
                     .collect();
                 if light_phase_sets(&formulation, &values).is_none() {
                     prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
+                }
+            }
+        }
+
+        /// The same at points whose visits are all whole, where the unit
+        /// edges are shrunk and the phase cuts may replace the flows: half
+        /// the sum of two random 2-factors of the visited nodes (many
+        /// edges at 1, degrees exactly 2, often subtours), and whenever
+        /// the flows find a cut the separation finds one too.
+        #[test]
+        fn shrinking_keeps_every_violated_cut_in_reach(
+            count in 6usize..=12,
+            kind in 0u8..3,
+            seed in any::<u64>(),
+        ) {
+            let instance = random_instance(count, kind, seed);
+            let formulation = Formulation::new(&instance);
+            let mut rng = Rng::new(seed ^ 0x5a1e);
+            let columns = formulation.node_count + formulation.edges.len();
+            for _ in 0..8 {
+                let mut values = vec![0.0; columns];
+                let visited: Vec<usize> = (0..count)
+                    .filter(|&node| {
+                        formulation.model.lower[node] >= 1.0 || rng.below(4) != 0
+                    })
+                    .collect();
+                if visited.len() < 3 {
+                    continue;
+                }
+                for &node in &visited {
+                    values[node] = 1.0;
+                }
+                for _ in 0..2 {
+                    let mut order = visited.clone();
+                    for index in (1..order.len()).rev() {
+                        order.swap(index, rng.below(index + 1));
+                    }
+                    // Cycles of at least three nodes along the shuffled order.
+                    let mut start = 0;
+                    while start < order.len() {
+                        let left = order.len() - start;
+                        let length = if left < 6 { left } else { 3 + rng.below(left - 5) };
+                        let cycle = &order[start..start + length];
+                        for index in 0..length {
+                            let (first, second) = (cycle[index], cycle[(index + 1) % length]);
+                            let column = formulation.edge_column(formulation.edge_between(first, second));
+                            values[column] += 0.5;
+                        }
+                        start += length;
+                    }
+                }
+                let flows = flow_stage_cuts(&formulation, &values);
+                if light_phase_sets(&formulation, &values).is_none() {
+                    prop_assert_eq!(flows, 0);
+                }
+                if flows > 0 {
+                    prop_assert!(!separate_subtours(&formulation, &values, true, usize::MAX).is_empty());
                 }
             }
         }
