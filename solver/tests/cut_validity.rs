@@ -69,6 +69,55 @@ proptest! {
         }
     }
 
+    /// At points whose visits are all whole (where the subtour separation
+    /// shrinks the unit edges and tries the global minimum cut's phase cuts
+    /// first): half the sum of two random 2-factors of the visited nodes,
+    /// with subtours, every separated subtour cut is violated and valid.
+    #[test]
+    fn subtour_cuts_at_whole_visits_are_violated_and_valid(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
+        let instance = random_instance(count, kind, seed);
+        let formulation = Formulation::new(&instance);
+        let feasible: Vec<Vec<f64>> = all_routes(&instance)
+            .into_iter()
+            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
+            .map(|route| match instance.route() {
+                RouteKind::Path { .. } => point_of(&formulation, &[], Some(&route)),
+                _ => point_of(&formulation, &[route], None),
+            })
+            .collect();
+        let mut rng = Rng::new(seed ^ 0x3a7e);
+        for _ in 0..8 {
+            let mut point = vec![0.0; formulation.model.column_count()];
+            let visited: Vec<usize> = (0..count)
+                .filter(|&node| formulation.model.lower[node] >= 1.0 || rng.below(4) != 0)
+                .collect();
+            if visited.len() < 3 {
+                continue;
+            }
+            for &node in &visited {
+                point[node] = 1.0;
+            }
+            for _ in 0..2 {
+                let mut order = visited.clone();
+                for index in (1..order.len()).rev() {
+                    order.swap(index, rng.below(index + 1));
+                }
+                let split = if order.len() == 6 && rng.below(2) == 0 { 3 } else { order.len() };
+                for cycle in [&order[..split], &order[split..]] {
+                    for index in 0..cycle.len() {
+                        let (first, second) = (cycle[index], cycle[(index + 1) % cycle.len()]);
+                        point[formulation.edge_column(formulation.edge_between(first, second))] += 0.5;
+                    }
+                }
+            }
+            let subtours: Vec<LpRow> = separate_subtours(&formulation, &point, true, 50)
+                .into_iter()
+                .map(|entry| entry.1)
+                .collect();
+            check_rows(&subtours, &point, &feasible)?;
+        }
+    }
+
     /// Any handle whose virtual degree is even, with any odd number (at
     /// least three) of edges leaving it as teeth, gives a row that every
     /// route satisfies, whether or not the separator would pick it.

@@ -8,8 +8,18 @@ use std::path::{Path, PathBuf};
 
 use covertour::{io, solve, Settings, Status};
 
-/// The rows checked by solving: the quick ones, TSPs and GTSPs.
-const SOLVED_HERE: [&str; 5] = ["ch150", "u159", "pr226", "pr264", "30kroA150"];
+/// The rows checked by solving: the quick ones, TSPs and GTSPs (every node
+/// of a TSP is mandatory, so its subtour separation tries the phase cuts
+/// of the shrunk global minimum cut before the maximum flows).
+const SOLVED_HERE: [&str; 7] = [
+    "ch150",
+    "u159",
+    "pr226",
+    "pr264",
+    "a280",
+    "lin318",
+    "30kroA150",
+];
 
 fn folder() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../instances/tsplib")
