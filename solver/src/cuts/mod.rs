@@ -81,9 +81,12 @@ fn strongest(set: &[usize], values: &[f64]) -> Option<usize> {
 ///
 /// Always checks the connected components of the support graph (which finds
 /// a violated cut at every integer point that is not one route); when
-/// `fractional` is true and the components give nothing, also runs minimum
-/// cuts, which find a violated cut whenever one exists for the chosen root.
-/// Every returned cut is violated by more than [`CUT_VIOLATION_TOLERANCE`].
+/// `fractional` is true and the components give nothing, computes a global
+/// minimum cut ([`global_cut`]), tries the light cuts of its phases when
+/// every node value is 0 or 1 (within [`WHOLE_VISIT_TOLERANCE`]), and when
+/// none of those is violated runs minimum cuts from the root, which find a
+/// violated cut whenever one exists for the chosen root. Every returned cut
+/// is violated by more than [`CUT_VIOLATION_TOLERANCE`].
 pub fn separate_subtours(
     formulation: &Formulation,
     values: &[f64],
@@ -113,9 +116,18 @@ pub fn separate_subtours_until(
     let mut found = component_cuts(formulation, values, limit, stop);
     if fractional && found.len() < limit && stop.check().is_none() {
         // One global minimum cut first: when it reaches every threshold no
-        // maximum flow below can find a violated cut.
-        if !flows_may_find_cuts(formulation, values) {
+        // maximum flow below can find a violated cut. When every node is
+        // visited or not (every threshold is 2) and a light cut of its
+        // phases is violated, that round has its cuts without the flows.
+        let Some(light) = light_phase_sets(formulation, values) else {
             return found;
+        };
+        if whole_visits(formulation, values) {
+            let before = found.len();
+            phase_cuts(formulation, values, &light, limit, &mut found, stop);
+            if found.len() > before {
+                return found;
+            }
         }
         // Vertex `count` is a super source for the virtual and set roots,
         // vertex `count + 1` a super sink standing for a whole cluster.
@@ -128,6 +140,23 @@ pub fn separate_subtours_until(
         other_root_cuts(formulation, values, &support, limit, &mut found, stop);
     }
     found
+}
+
+/// A node value within this of 0 or 1 counts as a whole visit (or none):
+/// at a point whose visits are all whole, the subtour separation tries the
+/// light cuts of the global minimum cut's phases before the maximum flows.
+pub const WHOLE_VISIT_TOLERANCE: f64 = 1e-9;
+
+/// Whether every node's value at `values` is within
+/// [`WHOLE_VISIT_TOLERANCE`] of 0 or 1, as on a plain TSP whose nodes are
+/// all mandatory: every subtour threshold is then 2, the same for every
+/// set, so the light cuts of the global cut's phases are as good
+/// candidates as the minimum cuts from the root (on fractional visits the
+/// thresholds differ by set and the flows find far more cuts per round).
+fn whole_visits(formulation: &Formulation, values: &[f64]) -> bool {
+    values[..formulation.node_count]
+        .iter()
+        .all(|&value| value <= WHOLE_VISIT_TOLERANCE || value >= 1.0 - WHOLE_VISIT_TOLERANCE)
 }
 
 /// The largest right-hand side a minimum cut of the separation below is
@@ -147,13 +176,15 @@ fn largest_threshold(formulation: &Formulation, values: &[f64]) -> f64 {
 }
 
 /// Whether the maximum flows of [`minimum_cuts`], [`cluster_cuts`] and
-/// [`other_root_cuts`] may find a violated cut at `values`: false when the
+/// [`other_root_cuts`] may find a violated cut at `values`: `None` when the
 /// global minimum cut of the support graph (with the virtual root's vertex
-/// and edges when the route is a path) reaches [`largest_threshold`] less
-/// the tolerance they use, since every cut they compute is at least as
-/// heavy. The flows then find exactly the cuts they found before; they
-/// only run less often.
-fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
+/// `node_count` and its edges when the route is a path) reaches
+/// [`largest_threshold`] less the tolerance they use, since every cut they
+/// compute is at least as heavy. Otherwise the node sets of the phase cuts
+/// below that threshold ([`global_cut::minimum_cut_phases`]), as sides of
+/// the support graph (a side may hold the virtual vertex), for
+/// [`phase_cuts`]; empty when the global cut was not computed.
+fn light_phase_sets(formulation: &Formulation, values: &[f64]) -> Option<Vec<Vec<usize>>> {
     let count = formulation.node_count;
     let mut edges: Vec<(usize, usize, f64)> = Vec::new();
     let mut active = vec![false; count + 1];
@@ -191,25 +222,196 @@ fn flows_may_find_cuts(formulation: &Formulation, values: &[f64]) -> bool {
         .iter()
         .any(|members| members.iter().all(|&member| !active[member]))
     {
-        return true;
+        return Some(Vec::new());
     }
     // Only vertices with support or value and the root take part (an
     // isolated vertex without value would make every cut weightless); renumber
     // them.
     let mut local = vec![usize::MAX; count + 1];
-    let mut kept = 0;
+    let mut global_of = Vec::new();
     for (vertex, &flag) in active.iter().enumerate() {
         if flag {
-            local[vertex] = kept;
-            kept += 1;
+            local[vertex] = global_of.len();
+            global_of.push(vertex);
         }
     }
     let renumbered: Vec<(usize, usize, f64)> = edges
         .iter()
         .map(|&(a, b, weight)| (local[a], local[b], weight))
         .collect();
-    let threshold = largest_threshold(formulation, values);
-    global_cut::global_minimum_cut(kept, &renumbered) < threshold - CUT_VIOLATION_TOLERANCE
+    let below = largest_threshold(formulation, values) - CUT_VIOLATION_TOLERANCE;
+    let shrunk = if whole_visits(formulation, values) {
+        shrink_unit_edges(global_of.len(), &renumbered)
+    } else {
+        Shrunk::identity(global_of.len(), &renumbered)
+    };
+    let phases = global_cut::minimum_cut_phases(shrunk.members.len(), &shrunk.edges, below);
+    (phases.minimum < below + shrunk.margin).then(|| {
+        phases
+            .light
+            .iter()
+            .map(|side| {
+                let mut set: Vec<usize> = side
+                    .iter()
+                    .flat_map(|&group| shrunk.members[group].iter())
+                    .map(|&vertex| global_of[vertex])
+                    .collect();
+                set.sort_unstable();
+                set
+            })
+            .collect()
+    })
+}
+
+/// At a point whose visits are all whole, the edges at least this heavy
+/// are contracted before the global minimum cut (Padberg and Rinaldi's
+/// first shrinking rule).
+pub const SHRINK_EDGE_MINIMUM: f64 = 1.0 - 1e-9;
+
+/// A graph with some edges contracted: the member vertices of each group,
+/// the edges between groups, and how much lighter than the lightest cut of
+/// the groups a cut of the original graph may be.
+struct Shrunk {
+    members: Vec<Vec<usize>>,
+    edges: Vec<(usize, usize, f64)>,
+    margin: f64,
+}
+
+impl Shrunk {
+    /// Every vertex its own group.
+    fn identity(vertices: usize, edges: &[(usize, usize, f64)]) -> Self {
+        Shrunk {
+            members: (0..vertices).map(|vertex| vec![vertex]).collect(),
+            edges: edges.to_vec(),
+            margin: 0.0,
+        }
+    }
+}
+
+/// Padberg and Rinaldi's first shrinking rule for a point whose visits are
+/// all whole (every vertex of degree about 2, or 0): contracts the edges of
+/// weight at least [`SHRINK_EDGE_MINIMUM`], keeping at least three groups.
+///
+/// A cut `S` that separates the ends `u`, `v` of a contracted edge gives a
+/// cut that does not, `S` with `v` moved to `u`'s side, heavier by at most
+/// `deg(v) - 2 x_uv` (about 0); contracting edge by edge (the degree of a
+/// merged group is at most the sum of its parts' less twice the edge), the
+/// sum of these bounds over the contracted edges is the margin: every cut
+/// of the original graph is at least the lightest cut of the groups less
+/// the margin, and every cut of the groups is a cut of the original graph
+/// of the same weight. Nothing here relies on the degrees being right:
+/// the margin is computed from the actual weights.
+fn shrink_unit_edges(vertices: usize, edges: &[(usize, usize, f64)]) -> Shrunk {
+    let mut degree = vec![0.0f64; vertices];
+    for &(a, b, weight) in edges {
+        if a != b {
+            degree[a] += weight;
+            degree[b] += weight;
+        }
+    }
+    let mut components = Components::new(vertices);
+    let mut groups = vertices;
+    let mut margin = 0.0;
+    let mut contracted = vec![false; edges.len()];
+    for (index, &(a, b, weight)) in edges.iter().enumerate() {
+        if groups <= 3 || weight < SHRINK_EDGE_MINIMUM {
+            continue;
+        }
+        let (first, second) = (components.find(a), components.find(b));
+        if first == second {
+            continue;
+        }
+        margin += (degree[first].max(degree[second]) - 2.0 * weight).max(0.0);
+        let merged = degree[first] + degree[second] - 2.0 * weight;
+        components.join(first, second);
+        degree[components.find(first)] = merged;
+        groups -= 1;
+        contracted[index] = true;
+    }
+    let mut group_of = vec![usize::MAX; vertices];
+    let mut members: Vec<Vec<usize>> = Vec::with_capacity(groups);
+    for vertex in 0..vertices {
+        let leader = components.find(vertex);
+        if group_of[leader] == usize::MAX {
+            group_of[leader] = members.len();
+            members.push(Vec::new());
+        }
+        members[group_of[leader]].push(vertex);
+    }
+    let shrunk_edges = edges
+        .iter()
+        .zip(&contracted)
+        .filter(|&(_, &gone)| !gone)
+        .map(|(&(a, b, weight), _)| {
+            let (first, second) = (components.find(a), components.find(b));
+            (group_of[first], group_of[second], weight)
+        })
+        .collect();
+    Shrunk {
+        members,
+        edges: shrunk_edges,
+        margin,
+    }
+}
+
+/// The subtour cuts of the light phase sets `sides` ([`light_phase_sets`])
+/// that `values` violates, until `found` holds `limit` cuts: each side is
+/// turned into a node set `S` that a route must enter and leave (the side
+/// without the virtual vertex; for a [`Root::Set`], the side disjoint
+/// from the root, none when both sides meet it), anchored at its strongest
+/// node and, for a [`Root::Free`] formulation, partnered with the
+/// strongest node outside. Every cut is checked like the others
+/// ([`accept`]); which sets are tried decides only how many are found.
+fn phase_cuts(
+    formulation: &Formulation,
+    values: &[f64],
+    sides: &[Vec<usize>],
+    limit: usize,
+    found: &mut Vec<(SubtourCut, LpRow, CutOrigin)>,
+    stop: &mut StopCheck,
+) {
+    let count = formulation.node_count;
+    let mut inside = vec![false; count + 1];
+    for side in sides {
+        if found.len() >= limit || stop.check().is_some() {
+            return;
+        }
+        side.iter().for_each(|&vertex| inside[vertex] = true);
+        let mut keep_side = !inside[count];
+        if let Root::Set(members) = &formulation.root {
+            let meets_side = members.iter().any(|&member| inside[member]);
+            let meets_rest = members.iter().any(|&member| !inside[member]);
+            if meets_side && meets_rest {
+                side.iter().for_each(|&vertex| inside[vertex] = false);
+                continue;
+            }
+            keep_side = !meets_side;
+        }
+        let set: Vec<usize> = (0..count)
+            .filter(|&node| inside[node] == keep_side)
+            .collect();
+        side.iter().for_each(|&vertex| inside[vertex] = false);
+        let Some(strong) = strongest(&set, values) else {
+            continue;
+        };
+        let partner = match formulation.root {
+            Root::Free => {
+                let outside: Vec<usize> = (0..count).filter(|node| !set.contains(node)).collect();
+                match strongest(&outside, values) {
+                    Some(node) => Some(node),
+                    None => continue,
+                }
+            }
+            _ => None,
+        };
+        let anchor = formulation.anchor_set(&set, strong);
+        let cut = SubtourCut {
+            set,
+            anchor,
+            partner,
+        };
+        accept(formulation, values, cut, CutOrigin::MinimumCut, found);
+    }
 }
 
 fn is_root_node(formulation: &Formulation, node: usize) -> bool {
@@ -687,8 +889,65 @@ mod tests {
                 let values: Vec<f64> = (0..columns)
                     .map(|_| [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0][rng.below(7)])
                     .collect();
-                if !flows_may_find_cuts(&formulation, &values) {
+                if light_phase_sets(&formulation, &values).is_none() {
                     prop_assert_eq!(flow_stage_cuts(&formulation, &values), 0);
+                }
+            }
+        }
+
+        /// The same at points whose visits are all whole, where the unit
+        /// edges are shrunk and the phase cuts may replace the flows: half
+        /// the sum of two random 2-factors of the visited nodes (many
+        /// edges at 1, degrees exactly 2, often subtours), and whenever
+        /// the flows find a cut the separation finds one too.
+        #[test]
+        fn shrinking_keeps_every_violated_cut_in_reach(
+            count in 6usize..=12,
+            kind in 0u8..3,
+            seed in any::<u64>(),
+        ) {
+            let instance = random_instance(count, kind, seed);
+            let formulation = Formulation::new(&instance);
+            let mut rng = Rng::new(seed ^ 0x5a1e);
+            let columns = formulation.node_count + formulation.edges.len();
+            for _ in 0..8 {
+                let mut values = vec![0.0; columns];
+                let visited: Vec<usize> = (0..count)
+                    .filter(|&node| {
+                        formulation.model.lower[node] >= 1.0 || rng.below(4) != 0
+                    })
+                    .collect();
+                if visited.len() < 3 {
+                    continue;
+                }
+                for &node in &visited {
+                    values[node] = 1.0;
+                }
+                for _ in 0..2 {
+                    let mut order = visited.clone();
+                    for index in (1..order.len()).rev() {
+                        order.swap(index, rng.below(index + 1));
+                    }
+                    // Cycles of at least three nodes along the shuffled order.
+                    let mut start = 0;
+                    while start < order.len() {
+                        let left = order.len() - start;
+                        let length = if left < 6 { left } else { 3 + rng.below(left - 5) };
+                        let cycle = &order[start..start + length];
+                        for index in 0..length {
+                            let (first, second) = (cycle[index], cycle[(index + 1) % length]);
+                            let column = formulation.edge_column(formulation.edge_between(first, second));
+                            values[column] += 0.5;
+                        }
+                        start += length;
+                    }
+                }
+                let flows = flow_stage_cuts(&formulation, &values);
+                if light_phase_sets(&formulation, &values).is_none() {
+                    prop_assert_eq!(flows, 0);
+                }
+                if flows > 0 {
+                    prop_assert!(!separate_subtours(&formulation, &values, true, usize::MAX).is_empty());
                 }
             }
         }
