@@ -338,13 +338,28 @@ impl Plan {
         numpy_array(py, &bytes, "float64", (self.plan.stops.len(), 2))
     }
 
+    /// The polyline travelled as an `(n, 2)` numpy array: the start, each
+    /// pose, the goal, and the obstacle corners every detour turns at.
+    #[getter]
+    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let bytes: Vec<u8> = self
+            .plan
+            .path
+            .iter()
+            .flat_map(|point| [point.x, point.y])
+            .flat_map(f64::to_ne_bytes)
+            .collect();
+        numpy_array(py, &bytes, "float64", (self.plan.path.len(), 2))
+    }
+
     /// The energy of eq. (2): moves plus gamma times the path length.
     #[getter]
     fn energy(&self) -> f64 {
         self.plan.energy
     }
 
-    /// The length of the path start -> poses -> goal, metres.
+    /// The length of the path travelled (start -> poses -> goal, round
+    /// the obstacles), metres.
     #[getter]
     fn path_length(&self) -> f64 {
         self.plan.path_length

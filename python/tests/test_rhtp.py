@@ -35,6 +35,28 @@ def test_plan_file_matches_the_command_line(name):
     assert_same_plan(rhtp.plan_file(INSTANCES / name), expected)
 
 
+def test_the_path_goes_round_the_obstacles_as_the_command_line_says():
+    path = INSTANCES / "obstacles-3.rhtp"
+    expected = json.loads(cli("rhtp", "plan", path, "--json").stdout)
+    plan = rhtp.plan_file(path)
+    assert_same_plan(plan, expected)
+    travelled = np.array([[point["x"], point["y"]] for point in expected["path"]])
+    np.testing.assert_array_equal(plan.path, travelled)
+    # the polyline starts and ends at the start and the goal, passes every
+    # pose, and its length is the plan's
+    assert len(plan.path) > len(plan.stops) + 2
+    legs = np.diff(plan.path, axis=0)
+    assert np.sqrt((legs**2).sum(axis=1)).sum() == pytest.approx(plan.path_length, rel=1e-12)
+    for pose in plan.poses:
+        assert any(np.array_equal(pose, point) for point in plan.path)
+
+
+def test_without_obstacles_the_path_is_the_start_the_poses_and_the_goal():
+    plan = rhtp.plan_file(INSTANCES / "scene-4.rhtp")
+    assert len(plan.path) == len(plan.stops) + 2
+    np.testing.assert_array_equal(plan.path[1:-1], plan.poses)
+
+
 def test_the_options_reach_the_planner_as_the_flags_do():
     path = INSTANCES / "scene-4.rhtp"
     flags = ["--partition", "paper", "--coverage-model", "region-average"]

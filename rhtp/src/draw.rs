@@ -72,6 +72,8 @@ const TARGET: RGBColor = RGBColor(0, 110, 40);
 const STOP: RGBColor = RGBColor(255, 165, 0);
 /// Field outline colour.
 const FIELD: RGBColor = RGBColor(90, 90, 90);
+/// Fill of an obstacle (`[[obstacles]]`), where the base may not go.
+const OBSTACLE: RGBColor = RGBColor(150, 150, 150);
 
 /// Why a figure could not be drawn: a drawing backend's error, as text.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -845,6 +847,19 @@ fn draw_overlay(
         FIELD.stroke_width(2),
     ))
     .map_err(error)?;
+    for obstacle in &scene.obstacles.obstacles {
+        let corners: Vec<(i32, i32)> = obstacle
+            .polygon
+            .iter()
+            .map(|&corner| frame.pixel(corner))
+            .collect();
+        root.draw(&Polygon::new(corners.clone(), OBSTACLE.mix(0.8).filled()))
+            .map_err(error)?;
+        let mut outline = corners.clone();
+        outline.push(corners[0]);
+        root.draw(&PathElement::new(outline, BLACK.stroke_width(1)))
+            .map_err(error)?;
+    }
     for target in &scene.targets {
         let radius = (target.radius * frame.scale).round() as i32;
         let center = frame.pixel(target.center);
@@ -854,9 +869,8 @@ fn draw_overlay(
             .map_err(error)?;
     }
     if let Some(plan) = plan {
-        let mut points = vec![frame.pixel(plan.start)];
-        points.extend(plan.stops.iter().map(|stop| frame.pixel(stop.pose)));
-        points.push(frame.pixel(plan.goal));
+        // The path travelled, with its detours round the obstacles.
+        let points: Vec<(i32, i32)> = plan.path.iter().map(|&point| frame.pixel(point)).collect();
         root.draw(&PathElement::new(points, BLACK.stroke_width(2)))
             .map_err(error)?;
     }

@@ -168,6 +168,13 @@ pub enum PlanError {
         /// The partition refinement that was used.
         refinement: Refinement,
     },
+    /// Obstacles enclose a place the plan must reach: no obstacle-free
+    /// path leads to it.
+    #[error("obstacles enclose {what}: no obstacle-free path leads to it from the others (check the [[obstacles]] polygons)")]
+    Enclosed {
+        /// What they enclose.
+        what: String,
+    },
     /// The instance handed to the solver was rejected (a bug of this crate
     /// if it ever happens: every value it builds is checked).
     #[error("the planning instance is invalid: {0}")]

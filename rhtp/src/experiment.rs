@@ -224,6 +224,7 @@ pub fn generate_scene(name: &str, count: usize, radius: f64, seed: u64) -> Scene
         },
         camera: None,
         targets,
+        obstacles: crate::obstacles::Obstacles::none(),
     }
 }
 

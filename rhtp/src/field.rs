@@ -322,8 +322,146 @@ pub fn generate_rows(spec: &FieldSpec, layout: RowLayout) -> Result<Scene, Field
                 label: None,
             })
             .collect(),
+        obstacles: crate::obstacles::Obstacles::none(),
     })
 }
+
+/// Obstacles of a generated field ([`add_obstacles`], the obstacle options
+/// of `rhtp generate-field`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldObstacles {
+    /// Crop-row strips per row, an even number (0: none): strip `j` runs
+    /// the row's length, centred across at `(j + 1/2) W / K` from the row's
+    /// lower edge, so that the row's centre line, where the base travels
+    /// between cycles, is the furrow between the two middle strips.
+    pub crop_strips: usize,
+    /// Width of a crop-row strip, metres, in `(0, W / K)` (strips never
+    /// touch). Default [`DEFAULT_STRIP_WIDTH`].
+    pub strip_width: f64,
+    /// Random square obstacles per row (riser, post, stone).
+    pub random: usize,
+    /// Side of a random obstacle, metres, in `(0, W / 2 - FREE_LANE)`.
+    /// Default [`DEFAULT_OBSTACLE_SIZE`].
+    pub size: f64,
+}
+
+/// Default width of a crop-row strip, metres (a late-season row of
+/// vegetables).
+pub const DEFAULT_STRIP_WIDTH: f64 = 0.1;
+/// Default side of a random obstacle, metres.
+pub const DEFAULT_OBSTACLE_SIZE: f64 = 0.1;
+/// Half-width of the lane along a row's centre line kept free of random
+/// obstacles, metres: the regenerative points lie on that line.
+pub const FREE_LANE: f64 = 0.05;
+
+/// Adds obstacles to a generated field, in every row: the crop-row strips
+/// of `obstacles`, then its random squares, each centred uniformly in the
+/// row (on the PCG stream [`Stream::Obstacles`] of `seed`, so the weeds of
+/// the seed do not change) and, if it would reach into the lane of
+/// [`FREE_LANE`] around the centre line, moved across just out of it, on
+/// the side its centre fell. Corners are rounded to the millimetre.
+///
+/// # Errors
+/// [`FieldError::InvalidParameter`] for an odd number of strips, a strip
+/// width or obstacle size outside its domain.
+pub fn add_obstacles(
+    mut scene: Scene,
+    obstacles: &FieldObstacles,
+    seed: u64,
+) -> Result<Scene, FieldError> {
+    let invalid = |parameter: &'static str, value: f64, expected: String| {
+        Err(FieldError::InvalidParameter {
+            parameter,
+            value,
+            expected,
+        })
+    };
+    let width = scene.field.max.y - scene.field.min.y;
+    let length = scene.field.max.x - scene.field.min.x;
+    if obstacles.crop_strips % 2 == 1 || obstacles.crop_strips > MAX_CROP_STRIPS {
+        return invalid(
+            "crop-strips",
+            obstacles.crop_strips as f64,
+            format!("an even number of strips per row, at most {MAX_CROP_STRIPS} (the base travels the middle furrow)"),
+        );
+    }
+    if obstacles.crop_strips > 0 {
+        let room = width / obstacles.crop_strips as f64;
+        if !(obstacles.strip_width > 0.0 && obstacles.strip_width < room) {
+            return invalid(
+                "strip-width",
+                obstacles.strip_width,
+                format!("a width in (0, {room}) metres (the row's width over the strips)"),
+            );
+        }
+    }
+    let most_size = 0.5 * width - FREE_LANE;
+    if obstacles.random > 0 && !(obstacles.size > 0.0 && obstacles.size < most_size) {
+        return invalid(
+            "obstacle-size",
+            obstacles.size,
+            format!("a side in (0, {most_size}) metres (half the row's width less the free lane)"),
+        );
+    }
+    if obstacles.random > MAX_RANDOM_OBSTACLES {
+        return invalid(
+            "obstacles",
+            obstacles.random as f64,
+            format!("at most {MAX_RANDOM_OBSTACLES} random obstacles per row"),
+        );
+    }
+    let square = |low: Point, high: Point| {
+        vec![
+            Point::new(round_mm(low.x), round_mm(low.y)),
+            Point::new(round_mm(high.x), round_mm(low.y)),
+            Point::new(round_mm(high.x), round_mm(high.y)),
+            Point::new(round_mm(low.x), round_mm(high.y)),
+        ]
+    };
+    let mut polygons: Vec<Vec<Point>> = scene
+        .obstacles
+        .obstacles
+        .iter()
+        .map(|obstacle| obstacle.polygon.clone())
+        .collect();
+    let mut rng = generator(Stream::Obstacles, seed);
+    for row in 0..scene.field.rows {
+        let row_field = scene.field.row(row);
+        for strip in 0..obstacles.crop_strips {
+            let middle =
+                row_field.min.y + (strip as f64 + 0.5) * width / obstacles.crop_strips as f64;
+            polygons.push(square(
+                Point::new(row_field.min.x, middle - 0.5 * obstacles.strip_width),
+                Point::new(row_field.max.x, middle + 0.5 * obstacles.strip_width),
+            ));
+        }
+        let centre_line = 0.5 * (row_field.min.y + row_field.max.y);
+        for _ in 0..obstacles.random {
+            let x = row_field.min.x + length * uniform(&mut rng);
+            let mut y = row_field.min.y + width * uniform(&mut rng);
+            let clearance = 0.5 * obstacles.size + FREE_LANE;
+            if (y - centre_line).abs() < clearance {
+                y = if y < centre_line {
+                    centre_line - clearance
+                } else {
+                    centre_line + clearance
+                };
+            }
+            let half = 0.5 * obstacles.size;
+            polygons.push(square(
+                Point::new(x - half, y - half),
+                Point::new(x + half, y + half),
+            ));
+        }
+    }
+    scene.obstacles = crate::obstacles::Obstacles::new(polygons);
+    Ok(scene)
+}
+
+/// Most crop-row strips per row of a generated field.
+pub const MAX_CROP_STRIPS: usize = 100;
+/// Most random obstacles per row of a generated field.
+pub const MAX_RANDOM_OBSTACLES: usize = 1_000;
 
 /// One cycle of a field: a camera view, the TROIs whose centres it holds,
 /// and where the cycle starts and ends.
@@ -368,6 +506,7 @@ impl Cycle {
             },
             planning: field_scene.planning.clone(),
             camera: None,
+            obstacles: field_scene.obstacles.clone(),
             targets: self
                 .targets
                 .iter()

@@ -61,6 +61,7 @@ pub mod experiment;
 pub mod field;
 pub mod geometry;
 pub mod nearest;
+pub mod obstacles;
 pub mod partition;
 pub mod plan;
 pub mod ptrm;

@@ -13,6 +13,7 @@ use std::collections::HashMap;
 
 use crate::deadline::Deadline;
 use crate::geometry::Point;
+use crate::obstacles::Obstacles;
 use crate::raster::Raster;
 
 /// Edge of a tile, in raster cells.
@@ -120,6 +121,20 @@ pub fn weighted_nearest(
     queries: &TiledPoints,
     deadline: &Deadline,
 ) -> Option<Vec<(f64, usize)>> {
+    weighted_nearest_where(sources, queries, deadline, |_, _| true)
+}
+
+/// [`weighted_nearest`] over the sources `s` that `allowed(s, query)`
+/// admits (the answer is `(infinity, usize::MAX)` where none does): the
+/// layered pose path around obstacles admits a source whose segment to the
+/// query is free. `allowed` is called only for a source that would improve
+/// the answer.
+pub fn weighted_nearest_where(
+    sources: &TiledPoints,
+    queries: &TiledPoints,
+    deadline: &Deadline,
+    allowed: impl Fn(Point, Point) -> bool,
+) -> Option<Vec<(f64, usize)>> {
     let mut answers = vec![(f64::INFINITY, usize::MAX); queries.len()];
     let mut order: Vec<(f64, usize)> = Vec::with_capacity(sources.tiles.len());
     for query_tile in &queries.tiles {
@@ -146,7 +161,9 @@ pub fn weighted_nearest(
                 for source in tile.start..tile.end {
                     let value = sources.weights[source] + sources.points[source].distance(query);
                     let index = sources.original[source];
-                    if value < best.0 || (value == best.0 && index < best.1) {
+                    if (value < best.0 || (value == best.0 && index < best.1))
+                        && allowed(sources.points[source], query)
+                    {
                         best = (value, index);
                     }
                 }
@@ -155,6 +172,101 @@ pub fn weighted_nearest(
         }
     }
     Some(answers)
+}
+
+/// The least distance between a point of `first` and one of `second`
+/// whose segment enters no obstacle, if it is below `upper`; `upper`
+/// otherwise. `lower` is a lower bound of every distance between the two
+/// sets (their least straight distance): the search stops when it finds
+/// a free pair that far apart. Tile pairs are looked at in increasing
+/// distance of their boxes while that is below the best found; a pair of
+/// tiles whose joint box meets no obstacle's box has every segment free
+/// and skips the test, and one whose every segment one convex obstacle
+/// blocks ([`Obstacles::blocks_boxes`]) is skipped.
+/// The answer is the brute-force minimum over the free pairs (the same
+/// floating-point distances) whenever that is below `upper`.
+pub fn least_free_distance(
+    first: &TiledPoints,
+    second: &TiledPoints,
+    (lower, upper): (f64, f64),
+    obstacles: &Obstacles,
+) -> f64 {
+    let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
+    for (first_index, first_tile) in first.tiles.iter().enumerate() {
+        for (second_index, second_tile) in second.tiles.iter().enumerate() {
+            let bound = box_distance(first_tile, second_tile);
+            if bound < upper {
+                pairs.push((bound, first_index as u32, second_index as u32));
+            }
+        }
+    }
+    // The nearest pair of tiles first: it usually holds a free pair at the
+    // lower bound, and then the others need no sorting.
+    let mut best = upper;
+    if let Some(nearest) = (0..pairs.len()).min_by(|&a, &b| pairs[a].0.total_cmp(&pairs[b].0)) {
+        let (_, first_index, second_index) = pairs.swap_remove(nearest);
+        best = free_pairs_of_tiles(first, second, (first_index, second_index), best, obstacles);
+    }
+    if best <= lower {
+        return best;
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (bound, first_index, second_index) in pairs {
+        if bound >= best || best <= lower {
+            break;
+        }
+        best = free_pairs_of_tiles(first, second, (first_index, second_index), best, obstacles);
+    }
+    best
+}
+
+/// Point pairs of two tiles above which [`Obstacles::blocks_boxes`] (16
+/// segment tests per obstacle) is asked first whether every segment
+/// between them is blocked.
+const BLOCK_CHECK_PAIRS: usize = 16;
+
+/// The least of `best` and the distances below it between a point of tile
+/// `first_index` of `first` and one of tile `second_index` of `second`
+/// whose segment is free (see [`least_free_distance`]).
+fn free_pairs_of_tiles(
+    first: &TiledPoints,
+    second: &TiledPoints,
+    (first_index, second_index): (u32, u32),
+    mut best: f64,
+    obstacles: &Obstacles,
+) -> f64 {
+    let (first_tile, second_tile) = (
+        &first.tiles[first_index as usize],
+        &second.tiles[second_index as usize],
+    );
+    let low = Point::new(
+        first_tile.low.x.min(second_tile.low.x),
+        first_tile.low.y.min(second_tile.low.y),
+    );
+    let high = Point::new(
+        first_tile.high.x.max(second_tile.high.x),
+        first_tile.high.y.max(second_tile.high.y),
+    );
+    let clear = !obstacles.meets_box(low, high);
+    if !clear
+        && (first_tile.end - first_tile.start) * (second_tile.end - second_tile.start)
+            > BLOCK_CHECK_PAIRS
+        && obstacles.blocks_boxes(
+            (first_tile.low, first_tile.high),
+            (second_tile.low, second_tile.high),
+        )
+    {
+        return best;
+    }
+    for &from in &first.points[first_tile.start..first_tile.end] {
+        for &to in &second.points[second_tile.start..second_tile.end] {
+            let length = from.distance(to);
+            if length < best && (clear || obstacles.segment_free(from, to)) {
+                best = length;
+            }
+        }
+    }
+    best
 }
 
 /// One orientation of a [`CellLines`]: the cells grouped by line (row or
@@ -313,8 +425,27 @@ fn range_gap(low_a: usize, high_a: usize, low_b: usize, high_b: usize) -> usize 
 /// found. Within two lines only the facing ends of their runs can be
 /// closest.
 pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLines) -> f64 {
+    least_cells::<Squared>(raster, first, second)
+        .squared()
+        .sqrt()
+}
+
+/// [`least_cell_distance`] with a pair of cell centres at that distance:
+/// `(distance, a, b)`, `a` of `first` and `b` of `second` (infinite and
+/// two origin points if a set is empty).
+pub fn least_cell_pair(
+    raster: &Raster,
+    first: &CellLines,
+    second: &CellLines,
+) -> (f64, Point, Point) {
+    let best = least_cells::<SquaredWithPair>(raster, first, second);
+    (best.1.sqrt(), best.2, best.3)
+}
+
+/// The search of [`least_cell_distance`], keeping what `B` keeps.
+fn least_cells<B: Closest>(raster: &Raster, first: &CellLines, second: &CellLines) -> B {
     if first.is_empty() || second.is_empty() {
-        return f64::INFINITY;
+        return B::start();
     }
     let row_gap = range_gap(
         first.by_row.first,
@@ -330,23 +461,94 @@ pub fn least_cell_distance(raster: &Raster, first: &CellLines, second: &CellLine
     );
     // The distance is symmetric (and so is its floating-point value:
     // `(a - b)^2 == (b - a)^2`), so the set of fewer lines is read line by
-    // line against the other.
-    let best_squared = if column_gap > row_gap {
-        let (a, b) = fewer_lines_first(&first.by_column, &second.by_column);
-        least_along(a, b, |column, row| raster.center(row, column))
+    // line against the other; the pair is put back in the sets' order.
+    if column_gap > row_gap {
+        let (a, b, swapped) = fewer_lines_first(&first.by_column, &second.by_column);
+        least_along::<B>(a, b, |column, row| raster.center(row, column)).in_order(swapped)
     } else {
-        let (a, b) = fewer_lines_first(&first.by_row, &second.by_row);
-        least_along(a, b, |row, column| raster.center(row, column))
-    };
-    best_squared.sqrt()
+        let (a, b, swapped) = fewer_lines_first(&first.by_row, &second.by_row);
+        least_along::<B>(a, b, |row, column| raster.center(row, column)).in_order(swapped)
+    }
+}
+
+/// What the nearest-cell search keeps: the least integer squared distance
+/// and, among pairs of that value, the least floating-point one, and
+/// possibly the pair.
+trait Closest: Copy {
+    /// Nothing found yet.
+    fn start() -> Self;
+    /// The least integer squared distance so far.
+    fn value(&self) -> u64;
+    /// The least floating-point squared distance so far.
+    fn squared(&self) -> f64;
+    /// Offers a pair of integer value `value` and floating-point squared
+    /// distance `squared`, no more than [`Closest::value`].
+    fn offer(&mut self, value: u64, squared: f64, a: Point, b: Point);
+    /// The pair with its points swapped back when the sets were.
+    fn in_order(self, swapped: bool) -> Self;
+}
+
+/// The distance only (the obstacle-free region distances).
+#[derive(Clone, Copy)]
+struct Squared(u64, f64);
+
+impl Closest for Squared {
+    fn start() -> Self {
+        Squared(u64::MAX, f64::INFINITY)
+    }
+    fn value(&self) -> u64 {
+        self.0
+    }
+    fn squared(&self) -> f64 {
+        self.1
+    }
+    #[inline]
+    fn offer(&mut self, value: u64, squared: f64, _: Point, _: Point) {
+        if value < self.0 {
+            *self = Squared(value, squared);
+        } else {
+            self.1 = self.1.min(squared);
+        }
+    }
+    fn in_order(self, _: bool) -> Self {
+        self
+    }
+}
+
+/// The distance and a pair at it (the geodesic region distances).
+#[derive(Clone, Copy)]
+struct SquaredWithPair(u64, f64, Point, Point);
+
+impl Closest for SquaredWithPair {
+    fn start() -> Self {
+        SquaredWithPair(u64::MAX, f64::INFINITY, Point::default(), Point::default())
+    }
+    fn value(&self) -> u64 {
+        self.0
+    }
+    fn squared(&self) -> f64 {
+        self.1
+    }
+    fn offer(&mut self, value: u64, squared: f64, a: Point, b: Point) {
+        if value < self.0 || squared < self.1 {
+            *self = SquaredWithPair(value, squared, a, b);
+        }
+    }
+    fn in_order(self, swapped: bool) -> Self {
+        if swapped {
+            SquaredWithPair(self.0, self.1, self.3, self.2)
+        } else {
+            self
+        }
+    }
 }
 
 /// The two sets, the one of fewer lines first.
-fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a Lines) {
+fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a Lines, bool) {
     if second.count() < first.count() {
-        (second, first)
+        (second, first, true)
     } else {
-        (first, second)
+        (first, second, false)
     }
 }
 
@@ -359,8 +561,12 @@ fn fewer_lines_first<'a>(first: &'a Lines, second: &'a Lines) -> (&'a Lines, &'a
 /// position ranges) is looked at first, then every pair of blocks whose
 /// bound does not pass the best value found; within two blocks, a pair of
 /// lines is looked at when its own bound does not pass it.
-fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> Point) -> f64 {
-    let mut best: (u64, f64) = (u64::MAX, f64::INFINITY);
+fn least_along<B: Closest>(
+    first: &Lines,
+    second: &Lines,
+    center: impl Fn(usize, usize) -> Point,
+) -> B {
+    let mut best = B::start();
     let block_lines = |lines: &Lines, block: usize| {
         let low = lines.first + block * BLOCK_LINES;
         (low, (low + BLOCK_LINES - 1).min(lines.last()))
@@ -392,7 +598,7 @@ fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> P
             (0..second.block_spans.len()).map(move |block_b| (block_a, block_b))
         })
     };
-    let visit_blocks = |block_a: usize, block_b: usize, best: &mut (u64, f64)| {
+    let visit_blocks = |block_a: usize, block_b: usize, best: &mut B| {
         let (first_line_a, last_line_a) = block_lines(first, block_a);
         let (first_line_b, last_line_b) = block_lines(second, block_b);
         for line_a in first_line_a..=last_line_a {
@@ -412,7 +618,7 @@ fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> P
                         low_b as usize,
                         high_b as usize,
                     ));
-                if line_bound > best.0 {
+                if line_bound > best.value() {
                     continue;
                 }
                 closest_in_lines(
@@ -430,18 +636,18 @@ fn least_along(first: &Lines, second: &Lines, center: impl Fn(usize, usize) -> P
         .filter_map(|(block_a, block_b)| bound(block_a, block_b).map(|b| (b, block_a, block_b)))
         .min()
     else {
-        return f64::INFINITY;
+        return B::start();
     };
     visit_blocks(nearest_a, nearest_b, &mut best);
     for (block_a, block_b) in block_pairs() {
         if (block_a, block_b) == (nearest_a, nearest_b) {
             continue;
         }
-        if bound(block_a, block_b).is_some_and(|value| value <= best.0) {
+        if bound(block_a, block_b).is_some_and(|value| value <= best.value()) {
             visit_blocks(block_a, block_b, &mut best);
         }
     }
-    best.1
+    best
 }
 
 /// The square of a count, as `u64`.
@@ -456,14 +662,14 @@ fn square(value: usize) -> u64 {
 /// runs overlap, any common position: the two cells then share their
 /// coordinate along the lines exactly, and their floating-point distance
 /// is the same for every such position.
-fn closest_in_lines(
+fn closest_in_lines<B: Closest>(
     (line_a, runs_a): (usize, &[(u32, u32)]),
     (line_b, runs_b): (usize, &[(u32, u32)]),
     center: &impl Fn(usize, usize) -> Point,
-    best: &mut (u64, f64),
+    best: &mut B,
 ) {
     let line_squared = square(line_a.abs_diff(line_b));
-    if line_squared > best.0 {
+    if line_squared > best.value() {
         return;
     }
     for &(low_a, high_a) in runs_a {
@@ -477,18 +683,13 @@ fn closest_in_lines(
                 (common, common)
             };
             let value = line_squared + square(position_a.abs_diff(position_b) as usize);
-            if value > best.0 {
+            if value > best.value() {
                 continue;
             }
             let a = center(line_a, position_a as usize);
             let b = center(line_b, position_b as usize);
             let (dx, dy) = (a.x - b.x, a.y - b.y);
-            let squared = dx * dx + dy * dy;
-            if value < best.0 {
-                *best = (value, squared);
-            } else {
-                best.1 = best.1.min(squared);
-            }
+            best.offer(value, dx * dx + dy * dy, a, b);
         }
     }
 }

@@ -53,7 +53,10 @@ use crate::coverage::CoverageModel;
 use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
-use crate::nearest::{least_cell_distance, CellLines};
+use crate::nearest::{
+    least_cell_distance, least_cell_pair, least_free_distance, CellLines, TiledPoints,
+};
+use crate::obstacles::Obstacles;
 use crate::ptrm::ReachabilityMap;
 use crate::raster::Raster;
 use crate::refinement::Refinement;
@@ -136,6 +139,10 @@ pub struct Partition {
     /// The candidate regions the rows' scans and the merge held, and their
     /// bytes as counted against [`MAX_SIGNATURE_BYTES`].
     pub candidates: (usize, u64),
+    /// The scene's obstacles: cells whose centre lies in one (boundary
+    /// included) belong to no region, and `e_d` is the geodesic distance
+    /// around them.
+    pub obstacles: Obstacles,
 }
 
 /// A sparse signature: the indices of its set bits (see [`Region::signature`]),
@@ -239,7 +246,17 @@ impl Partition {
         };
         let scans: Vec<RowScan> = (0..raster.rows)
             .into_par_iter()
-            .map(|row| scan_row(&raster, map, levels, row, &budget, deadline))
+            .map(|row| {
+                scan_row(
+                    &raster,
+                    map,
+                    levels,
+                    &scene.obstacles,
+                    row,
+                    &budget,
+                    deadline,
+                )
+            })
             .collect::<Result<_, _>>()
             .map_err(|error| match error {
                 ScanStop::Deadline(error) => error,
@@ -400,6 +417,7 @@ impl Partition {
                 budget.candidates.load(Ordering::Relaxed),
                 budget.held.load(Ordering::Relaxed),
             ),
+            obstacles: scene.obstacles.clone(),
         })
     }
 
@@ -427,16 +445,87 @@ impl Partition {
     pub fn region_distances(&self, deadline: &Deadline) -> Result<Vec<Vec<f64>>, PlanError> {
         let count = self.regions.len();
         let mut matrix = zero_matrix(count);
-        self.fill_region_distances(&mut matrix, deadline)?;
+        let reach = self.corner_reach(deadline)?;
+        self.fill_region_distances(&mut matrix, reach.as_ref(), deadline)?;
         Ok(matrix)
+    }
+
+    /// How each region reaches the obstacles' corners, for the geodesic
+    /// distances; `None` without obstacles.
+    ///
+    /// # Errors
+    /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the
+    /// deadline passes.
+    pub fn corner_reach(&self, deadline: &Deadline) -> Result<Option<CornerReach>, PlanError> {
+        if self.obstacles.is_empty() {
+            return Ok(None);
+        }
+        let obstacles = &self.obstacles;
+        let corners = obstacles.corners();
+        let tile = REGION_TILE_CELLS * self.raster.resolution;
+        let per_region: Vec<(Vec<f64>, TiledPoints, (Point, Point))> = self
+            .regions
+            .par_iter()
+            .map(|region| {
+                deadline.check(Stage::Distances)?;
+                let points: Vec<Point> = region
+                    .cells
+                    .iter()
+                    .map(|&cell| self.raster.center_of(cell as usize))
+                    .collect();
+                let near: Vec<f64> = corners
+                    .iter()
+                    .map(|&corner| least_visible(obstacles, corner, &points))
+                    .collect();
+                let via: Vec<f64> = (0..corners.len())
+                    .map(|target| {
+                        near.iter()
+                            .enumerate()
+                            .map(|(source, &length)| {
+                                length + obstacles.corner_distance(source, target)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .collect();
+                let low = points
+                    .iter()
+                    .fold(Point::new(f64::INFINITY, f64::INFINITY), |low, point| {
+                        Point::new(low.x.min(point.x), low.y.min(point.y))
+                    });
+                let high = points.iter().fold(
+                    Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+                    |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
+                );
+                Ok((via, TiledPoints::unweighted(&points, tile), (low, high)))
+            })
+            .collect::<Result<_, PlanError>>()?;
+        let mut reach = CornerReach {
+            via: Vec::with_capacity(per_region.len()),
+            tiles: Vec::with_capacity(per_region.len()),
+            boxes: Vec::with_capacity(per_region.len()),
+        };
+        for (via, tiles, bounds) in per_region {
+            reach.via.push(via);
+            reach.tiles.push(tiles);
+            reach.boxes.push(bounds);
+        }
+        Ok(Some(reach))
     }
 
     /// Writes `e_d` into the first `count x count` block of a zeroed matrix
     /// whose rows have at least `count` entries (`count` regions): the upper
-    /// triangle row by row in parallel, then its mirror.
+    /// triangle row by row in parallel, then its mirror. With obstacles
+    /// (`reach` from [`Partition::corner_reach`]) each entry is the least
+    /// geodesic distance over the regions' cell pairs: the least straight
+    /// distance over the pairs whose segment is free, or the least
+    /// `d_j(v) + d_k(v)` over the corners `v`, whichever is less (a shortest
+    /// path that is not straight turns at a corner). A pair of regions whose
+    /// bounding box meets no obstacle's has every segment free and is
+    /// measured as without obstacles.
     pub(crate) fn fill_region_distances(
         &self,
         matrix: &mut [Vec<f64>],
+        reach: Option<&CornerReach>,
         deadline: &Deadline,
     ) -> Result<(), PlanError> {
         let count = self.regions.len();
@@ -454,8 +543,20 @@ impl Partition {
         // Two cells sharing an edge: the least distance between distinct
         // cell centres. Every other pair is measured (distinct regions are
         // never at distance 0, so a zero entry is one still to measure).
-        for (first, second) in self.adjacent_pairs() {
-            matrix[first as usize][second as usize] = self.raster.resolution;
+        // With obstacles a thin wall may stand between two neighbours: a
+        // pair of regions counts as adjacent only through two cells whose
+        // segment is free.
+        if reach.is_none() {
+            for (first, second) in self.adjacent_pairs() {
+                matrix[first as usize][second as usize] = self.raster.resolution;
+            }
+        } else {
+            for (first, second) in self.adjacent_pairs_where(|from, to| {
+                self.obstacles
+                    .segment_free(self.raster.center_of(from), self.raster.center_of(to))
+            }) {
+                matrix[first as usize][second as usize] = self.raster.resolution;
+            }
         }
         matrix[..count]
             .par_iter_mut()
@@ -465,10 +566,54 @@ impl Partition {
                     if (second - first) % PAIRS_PER_CHECK == 1 {
                         deadline.check(Stage::Distances)?;
                     }
-                    if row[second] == 0.0 {
-                        row[second] =
-                            least_cell_distance(&self.raster, &outlines[first], &outlines[second]);
+                    if row[second] != 0.0 {
+                        continue;
                     }
+                    row[second] = match reach {
+                        None => {
+                            least_cell_distance(&self.raster, &outlines[first], &outlines[second])
+                        }
+                        Some(reach) => {
+                            let (low_a, high_a) = reach.boxes[first];
+                            let (low_b, high_b) = reach.boxes[second];
+                            let low = Point::new(low_a.x.min(low_b.x), low_a.y.min(low_b.y));
+                            let high = Point::new(high_a.x.max(high_b.x), high_a.y.max(high_b.y));
+                            if !self.obstacles.meets_box(low, high) {
+                                least_cell_distance(
+                                    &self.raster,
+                                    &outlines[first],
+                                    &outlines[second],
+                                )
+                            } else {
+                                let (straight, near_a, near_b) = least_cell_pair(
+                                    &self.raster,
+                                    &outlines[first],
+                                    &outlines[second],
+                                );
+                                // A free nearest pair is the answer: no
+                                // geodesic is shorter than the straight least.
+                                if !self.obstacles.segment_free(near_a, near_b) {
+                                    let through_corner = reach.via[first]
+                                        .iter()
+                                        .zip(&reach.via[second])
+                                        .map(|(a, b)| a + b)
+                                        .fold(f64::INFINITY, f64::min);
+                                    if through_corner <= straight {
+                                        through_corner
+                                    } else {
+                                        least_free_distance(
+                                            &reach.tiles[first],
+                                            &reach.tiles[second],
+                                            (straight, through_corner),
+                                            &self.obstacles,
+                                        )
+                                    }
+                                } else {
+                                    straight
+                                }
+                            }
+                        }
+                    };
                 }
                 Ok::<(), PlanError>(())
             })?;
@@ -483,16 +628,25 @@ impl Partition {
 
     /// Pairs `(j, k)`, `j < k`, of regions with cells sharing an edge.
     pub fn adjacent_pairs(&self) -> HashSet<(u32, u32)> {
+        self.adjacent_pairs_where(|_, _| true)
+    }
+
+    /// [`Partition::adjacent_pairs`] through the pairs of cells (linear
+    /// indices) that `admit` admits.
+    fn adjacent_pairs_where(&self, admit: impl Fn(usize, usize) -> bool) -> HashSet<(u32, u32)> {
         let columns = self.raster.columns;
         let mut pairs = HashSet::new();
         for (cell, &label) in self.labels.iter().enumerate() {
             if label == NO_REGION {
                 continue;
             }
-            let right = (cell % columns + 1 < columns).then(|| self.labels[cell + 1]);
-            let up = self.labels.get(cell + columns).copied();
-            for other in [right, up].into_iter().flatten() {
-                if other != NO_REGION && other != label {
+            let right = (cell % columns + 1 < columns).then(|| (cell + 1, self.labels[cell + 1]));
+            let up = self
+                .labels
+                .get(cell + columns)
+                .map(|&other| (cell + columns, other));
+            for (neighbour, other) in [right, up].into_iter().flatten() {
+                if other != NO_REGION && other != label && admit(cell, neighbour) {
                     pairs.insert((label.min(other), label.max(other)));
                 }
             }
@@ -500,19 +654,69 @@ impl Partition {
         pairs
     }
 
-    /// The least distance from a point to each region's cell centres.
-    pub fn point_distances(&self, point: Point) -> Vec<f64> {
+    /// The least travel distance from a point to each region's cell
+    /// centres: straight without obstacles, geodesic with them (`reach`
+    /// from [`Partition::corner_reach`]).
+    pub fn point_distances(&self, point: Point, reach: Option<&CornerReach>) -> Vec<f64> {
+        let Some(reach) = reach else {
+            return self
+                .regions
+                .par_iter()
+                .map(|region| {
+                    region
+                        .cells
+                        .iter()
+                        .map(|&cell| self.raster.center_of(cell as usize).distance(point))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect();
+        };
+        let seen = self.obstacles.visible_corners(point);
         self.regions
             .par_iter()
-            .map(|region| {
-                region
+            .enumerate()
+            .map(|(index, region)| {
+                let points: Vec<Point> = region
                     .cells
                     .iter()
-                    .map(|&cell| self.raster.center_of(cell as usize).distance(point))
-                    .fold(f64::INFINITY, f64::min)
+                    .map(|&cell| self.raster.center_of(cell as usize))
+                    .collect();
+                let straight = least_visible(&self.obstacles, point, &points);
+                seen.iter()
+                    .map(|&(corner, length)| length + reach.via[index][corner])
+                    .fold(straight, f64::min)
             })
             .collect()
     }
+}
+
+/// Edge of a tile of a region's cells in the geodesic `e_d`, in cells.
+const REGION_TILE_CELLS: f64 = 8.0;
+
+/// How the regions reach the obstacles' corners ([`Partition::corner_reach`]).
+#[derive(Debug, Clone)]
+pub struct CornerReach {
+    /// `via[region][corner]`: the least travel distance from a cell of the
+    /// region to the corner.
+    pub via: Vec<Vec<f64>>,
+    /// Each region's cell centres, in tiles.
+    tiles: Vec<TiledPoints>,
+    /// Each region's bounding box of cell centres.
+    boxes: Vec<(Point, Point)>,
+}
+
+/// The least straight distance from `from` to a point of `points` whose
+/// segment to it is free (infinite if none): segments are tested only for
+/// points nearer than the best found so far.
+pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]) -> f64 {
+    let mut best = f64::INFINITY;
+    for &point in points {
+        let length = point.distance(from);
+        if length < best && obstacles.segment_free(point, from) {
+            best = length;
+        }
+    }
+    best
 }
 
 /// A square matrix of zeros whose rows are allocated zeroed (pages are
@@ -596,6 +800,7 @@ fn scan_row(
     raster: &Raster,
     map: &ReachabilityMap,
     levels: &[f64],
+    obstacles: &Obstacles,
     row: usize,
     budget: &SignatureBudget,
     deadline: &Deadline,
@@ -630,6 +835,11 @@ fn scan_row(
                 .map_err(ScanStop::Deadline)?;
         }
         let center = raster.center(row, column);
+        if !obstacles.is_empty() && !obstacles.is_free(center) {
+            // Not a free base position: no region holds it.
+            previous = None;
+            continue;
+        }
         values.clear();
         for &(target, first, end) in &near {
             if column < first || column >= end {

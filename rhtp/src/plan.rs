@@ -46,7 +46,8 @@ use crate::coverage::{joint_success, meets_delta, CoverageModel};
 use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
-use crate::nearest::{weighted_nearest, TiledPoints, TILE_CELLS};
+use crate::nearest::{weighted_nearest, weighted_nearest_where, TiledPoints, TILE_CELLS};
+use crate::obstacles::Obstacles;
 use crate::partition::{zero_matrix, Partition};
 use crate::ptrm::ReachabilityMap;
 use crate::refinement::Refinement;
@@ -131,16 +132,43 @@ pub fn build_instance(
     // Partition::build checked before anything of this size was allocated.
     let (start, goal) = (regions, regions + 1);
     let mut matrix = zero_matrix(regions + 2);
-    partition.fill_region_distances(&mut matrix, deadline)?;
-    let from_start = partition.point_distances(request.start);
-    let from_goal = partition.point_distances(request.scene.robot.goal);
+    let reach = partition.corner_reach(deadline)?;
+    partition.fill_region_distances(&mut matrix, reach.as_ref(), deadline)?;
+    let from_start = partition.point_distances(request.start, reach.as_ref());
+    let from_goal = partition.point_distances(request.scene.robot.goal, reach.as_ref());
     for row in 0..regions {
         matrix[row][start] = from_start[row];
         matrix[start][row] = from_start[row];
         matrix[row][goal] = from_goal[row];
         matrix[goal][row] = from_goal[row];
     }
-    let direct = request.start.distance(request.scene.robot.goal);
+    let direct = partition
+        .obstacles
+        .travel_distance(request.start, request.scene.robot.goal);
+    if !partition.obstacles.is_empty() {
+        // Obstacles may enclose a region, the start or the goal.
+        let enclosed = (0..regions + 2)
+            .find(|&node| matrix[node].iter().any(|d| !d.is_finite()))
+            .or((!direct.is_finite()).then_some(start));
+        if let Some(node) = enclosed {
+            return Err(PlanError::Enclosed {
+                what: match node {
+                    node if node == start => {
+                        format!("the start {:?}", [request.start.x, request.start.y])
+                    }
+                    node if node == goal => "the goal".to_string(),
+                    region => format!(
+                        "partition region {region} (of targets {:?})",
+                        partition.regions[region]
+                            .parents
+                            .iter()
+                            .map(|&local| request.targets[local])
+                            .collect::<Vec<_>>()
+                    ),
+                },
+            });
+        }
+    }
     matrix[start][goal] = direct;
     matrix[goal][start] = direct;
     let distance_seconds = clock.elapsed().as_secs_f64();
@@ -313,7 +341,12 @@ pub struct Plan {
     /// under [`CoverageModel::Pose`] (checked); under
     /// [`CoverageModel::RegionAverage`] it may be `false`.
     pub pose_meets_delta: Vec<(usize, bool)>,
-    /// Length of the pose path start -> poses -> goal, metres.
+    /// The polyline travelled: the start, every pose, the goal, and
+    /// between them the obstacle corners a detour turns at (without
+    /// obstacles: exactly the start, the poses and the goal).
+    pub path: Vec<Point>,
+    /// Length of the path travelled (start -> poses -> goal, around the
+    /// obstacles), metres.
     pub path_length: f64,
     /// Energy of eq. (2) of the pose path: one per move (stops + 1) plus
     /// gamma times the length.
@@ -410,15 +443,13 @@ pub fn plan_built(
     );
     let poses_seconds = clock.elapsed().as_secs_f64();
 
-    let mut path_length = 0.0;
-    let mut previous = request.start;
-    for &pose in poses
-        .iter()
-        .chain(std::iter::once(&request.scene.robot.goal))
-    {
-        path_length += previous.distance(pose);
-        previous = pose;
-    }
+    let path = travelled_path(
+        &partition.obstacles,
+        request.start,
+        &poses,
+        request.scene.robot.goal,
+    );
+    let path_length: f64 = path.windows(2).map(|leg| leg[0].distance(leg[1])).sum();
     let stops: Vec<Stop> = chosen
         .iter()
         .zip(&poses)
@@ -488,6 +519,7 @@ pub fn plan_built(
         success,
         pose_success,
         pose_meets_delta,
+        path,
         path_length,
         objective,
         status: solution.status,
@@ -523,8 +555,30 @@ pub fn plan_scene(scene: &Scene, settings: &Settings) -> Result<Plan, PlanError>
     )
 }
 
+/// The polyline travelled from `start` through `poses` to `goal`: each
+/// leg a shortest obstacle-avoiding path ([`Obstacles::travel_path`]),
+/// straight without obstacles.
+pub fn travelled_path(
+    obstacles: &Obstacles,
+    start: Point,
+    poses: &[Point],
+    goal: Point,
+) -> Vec<Point> {
+    let mut path = vec![start];
+    for &next in poses.iter().chain(std::iter::once(&goal)) {
+        let previous = path[path.len() - 1];
+        if obstacles.is_empty() {
+            path.push(next);
+        } else {
+            path.extend(obstacles.travel_path(previous, next).into_iter().skip(1));
+        }
+    }
+    path
+}
+
 /// The shortest path `start -> one cell of each region, in order -> goal`
-/// over cell centres: a layered shortest path (exact to the raster).
+/// over cell centres: a layered shortest path (exact to the raster), its
+/// legs the shortest travel around the partition's obstacles.
 ///
 /// The deadline is looked at between tiles of each layer; once it has
 /// passed, the layers done so far are closed by their best cell and the
@@ -541,6 +595,14 @@ pub fn shortest_poses(
         return (Vec::new(), PoseSearch::Shortest);
     }
     let raster = &partition.raster;
+    let obstacles = &partition.obstacles;
+    let travel = |from: Point, to: Point| {
+        if obstacles.is_empty() {
+            from.distance(to)
+        } else {
+            obstacles.travel_distance(from, to)
+        }
+    };
     let layer_points: Vec<Vec<Point>> = regions
         .iter()
         .map(|&region| {
@@ -554,21 +616,33 @@ pub fn shortest_poses(
     let tile = TILE_CELLS * raster.resolution;
     let mut costs: Vec<f64> = layer_points[0]
         .iter()
-        .map(|point| point.distance(start))
+        .map(|&point| travel(start, point))
         .collect();
     let mut parents: Vec<Vec<usize>> = Vec::with_capacity(regions.len());
     parents.push(Vec::new());
     for layer in 1..layer_points.len() {
         let sources = TiledPoints::new(&layer_points[layer - 1], &costs, tile);
         let queries = TiledPoints::unweighted(&layer_points[layer], tile);
-        let Some(answers) = weighted_nearest(&sources, &queries, deadline) else {
+        let answers = if obstacles.is_empty() {
+            weighted_nearest(&sources, &queries, deadline)
+        } else {
+            geodesic_layer(
+                obstacles,
+                &sources,
+                &queries,
+                (&layer_points[layer - 1], &costs),
+                &layer_points[layer],
+                deadline,
+            )
+        };
+        let Some(answers) = answers else {
             // Out of time: close the layers done by their cheapest cell,
             // then go on greedily.
             let best = least_index(costs.iter().copied());
             let mut poses = backtrack(&layer_points, &parents, layer - 1, best);
             for points in &layer_points[layer..] {
                 let previous = poses[poses.len() - 1];
-                let nearest = least_index(points.iter().map(|point| point.distance(previous)));
+                let nearest = least_index(points.iter().map(|&point| travel(previous, point)));
                 poses.push(points[nearest]);
             }
             return (poses, PoseSearch::Greedy);
@@ -582,12 +656,76 @@ pub fn shortest_poses(
         layer_points[last]
             .iter()
             .zip(&costs)
-            .map(|(point, cost)| cost + point.distance(goal)),
+            .map(|(&point, cost)| cost + travel(point, goal)),
     );
     (
         backtrack(&layer_points, &parents, last, best),
         PoseSearch::Shortest,
     )
+}
+
+/// One layer of the pose path around obstacles: for every query point the
+/// least `cost(s) + geodesic(s, query)` over the sources and the source
+/// that gives it. A geodesic is the straight segment when that is free
+/// ([`weighted_nearest_where`]); otherwise it turns at a corner `v` last,
+/// and `W(v) + |v - query|` with `W(v)` the least cost of reaching `v` from
+/// a source (straight to a first corner `u` seen from it, then the corner
+/// graph) covers it.
+fn geodesic_layer(
+    obstacles: &Obstacles,
+    sources: &TiledPoints,
+    queries: &TiledPoints,
+    (source_points, costs): (&[Point], &[f64]),
+    query_points: &[Point],
+    deadline: &Deadline,
+) -> Option<Vec<(f64, usize)>> {
+    let mut answers = weighted_nearest_where(sources, queries, deadline, |from, to| {
+        obstacles.segment_free(from, to)
+    })?;
+    let corners = obstacles.corners();
+    // The cheapest source seen from each corner.
+    let first: Vec<(f64, usize)> = corners
+        .iter()
+        .map(|&corner| {
+            let mut best = (f64::INFINITY, usize::MAX);
+            for (index, (&point, &cost)) in source_points.iter().zip(costs).enumerate() {
+                let value = cost + point.distance(corner);
+                if value < best.0 && obstacles.segment_free(point, corner) {
+                    best = (value, index);
+                }
+            }
+            best
+        })
+        .collect();
+    let through: Vec<(f64, usize)> = (0..corners.len())
+        .map(|last| {
+            first
+                .iter()
+                .enumerate()
+                .map(|(corner, &(value, source))| {
+                    (value + obstacles.corner_distance(corner, last), source)
+                })
+                .fold((f64::INFINITY, usize::MAX), |best, candidate| {
+                    if candidate.0 < best.0 {
+                        candidate
+                    } else {
+                        best
+                    }
+                })
+        })
+        .collect();
+    if deadline.expired() {
+        return None;
+    }
+    for (answer, &query) in answers.iter_mut().zip(query_points) {
+        for (corner, length) in obstacles.visible_corners(query) {
+            let value = through[corner].0 + length;
+            if value < answer.0 {
+                *answer = (value, through[corner].1);
+            }
+        }
+    }
+    Some(answers)
 }
 
 /// Index of the least value (the first of equal ones; 0 if empty).

@@ -33,6 +33,9 @@ pub enum Stream {
     NaivePrior,
     /// The weeds of a generated field ([`crate::field::generate_field`]).
     Field,
+    /// The random obstacles of a generated field
+    /// ([`crate::field::add_obstacles`]).
+    Obstacles,
 }
 
 impl Stream {
@@ -42,6 +45,7 @@ impl Stream {
             Stream::TrueMpois => 1,
             Stream::NaivePrior => 2,
             Stream::Field => 3,
+            Stream::Obstacles => 4,
         }
     }
 }
@@ -107,7 +111,12 @@ mod tests {
     #[test]
     fn streams_and_seeds_give_different_sequences() {
         let mut draws: Vec<u64> = Vec::new();
-        for stream in [Stream::TrueMpois, Stream::NaivePrior, Stream::Field] {
+        for stream in [
+            Stream::TrueMpois,
+            Stream::NaivePrior,
+            Stream::Field,
+            Stream::Obstacles,
+        ] {
             for seed in 0..64 {
                 draws.push(generator(stream, seed).next_u64());
             }

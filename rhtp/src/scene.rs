@@ -17,6 +17,7 @@ use covertour::error::{display_number, TextReadError};
 use crate::coverage::CoverageModel;
 use crate::error::SceneError;
 use crate::geometry::Point;
+use crate::obstacles::{segment_point_distance, segments_meet, Obstacle, Obstacles};
 use crate::raster::Raster;
 use crate::refinement::Refinement;
 
@@ -115,6 +116,14 @@ struct SceneFile {
     camera: Option<CameraFile>,
     #[serde(default)]
     targets: Vec<TargetFile>,
+    #[serde(default)]
+    obstacles: Vec<ObstacleFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleFile {
+    polygon: Vec<[f64; 2]>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -348,6 +357,9 @@ pub struct Scene {
     pub camera: Option<Camera>,
     /// The targets (none only in a field scene).
     pub targets: Vec<TargetRegion>,
+    /// The obstacles (`[[obstacles]]`, none by default): where the base may
+    /// neither stand nor travel ([`crate::obstacles`]).
+    pub obstacles: Obstacles,
 }
 
 struct Checker<'a> {
@@ -893,6 +905,105 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// The `[[obstacles]]` entries: each a simple polygon of at least three
+    /// finite corners; neither the start nor the goal may lie in one
+    /// (boundary included: a base may not stand there).
+    fn obstacles(
+        &self,
+        obstacle_files: Vec<ObstacleFile>,
+        robot: &Robot,
+    ) -> Result<Obstacles, SceneError> {
+        let mut polygons = Vec::with_capacity(obstacle_files.len());
+        for (index, obstacle) in obstacle_files.into_iter().enumerate() {
+            let field = format!("obstacles[{index}].polygon");
+            if obstacle.polygon.len() < 3 {
+                return Err(self.invalid(
+                    &field,
+                    format!("{:?}", obstacle.polygon),
+                    "a polygon of at least 3 corners [x, y]",
+                ));
+            }
+            let mut corners = Vec::with_capacity(obstacle.polygon.len());
+            for (corner, &value) in obstacle.polygon.iter().enumerate() {
+                corners.push(self.point(&format!("{field}[{corner}]"), value)?);
+            }
+            if let Some(problem) = not_simple(&corners) {
+                return Err(self.invalid(
+                    &field,
+                    format!("{:?}", obstacle.polygon),
+                    &format!("a simple polygon ({problem})"),
+                ));
+            }
+            polygons.push(corners);
+        }
+        let obstacles = Obstacles::new(polygons);
+        for (name, point) in [("robot.start", robot.start), ("robot.goal", robot.goal)] {
+            if let Some(holder) = obstacles.holding(point) {
+                return Err(self.invalid(
+                    name,
+                    format!("[{}, {}]", display_number(point.x), display_number(point.y)),
+                    &format!("a point outside every obstacle (it lies in obstacles[{holder}], boundary included)"),
+                ));
+            }
+        }
+        Ok(obstacles)
+    }
+
+    /// Every target must have a free base position within its support, on
+    /// the raster of the scene's resolution (cell centres at `(k + 1/2)
+    /// resolution`) and inside the base area if there is one.
+    fn reachable_past_obstacles(
+        &self,
+        robot: &Robot,
+        planning: &Planning,
+        targets: &[TargetRegion],
+        obstacles: &Obstacles,
+    ) -> Result<(), SceneError> {
+        let resolution = planning.resolution;
+        for (index, target) in targets.iter().enumerate() {
+            let outer = robot.reach_max + target.radius;
+            let inner = (robot.reach_min - target.radius).max(0.0);
+            let to_cell = |value: f64| (value / resolution - 0.5).floor() as i64;
+            let (low_x, high_x) = (
+                to_cell(target.center.x - outer),
+                to_cell(target.center.x + outer) + 1,
+            );
+            let (low_y, high_y) = (
+                to_cell(target.center.y - outer),
+                to_cell(target.center.y + outer) + 1,
+            );
+            let in_base_area = |point: Point| {
+                robot.base_area.is_none_or(|(low, high)| {
+                    point.x >= low.x && point.x <= high.x && point.y >= low.y && point.y <= high.y
+                })
+            };
+            let reachable = (low_y..=high_y).any(|row| {
+                (low_x..=high_x).any(|column| {
+                    let cell = Point::new(
+                        (column as f64 + 0.5) * resolution,
+                        (row as f64 + 0.5) * resolution,
+                    );
+                    let distance = cell.distance(target.center);
+                    distance < outer
+                        && distance > inner
+                        && in_base_area(cell)
+                        && obstacles.is_free(cell)
+                })
+            });
+            if !reachable {
+                return Err(self.invalid(
+                    &format!("targets[{index}].center"),
+                    format!("[{}, {}]", display_number(target.center.x), display_number(target.center.y)),
+                    &format!(
+                        "a target some free base position can reach: the obstacles cover every cell within reach of it at planning.resolution = {}",
+                        display_number(resolution)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The raster a scene implies must fit its cell budget, keep its cell
     /// indices exact, and bound the partition's work.
     fn raster_budget(&self, scene: &Scene) -> Result<(), SceneError> {
@@ -1012,6 +1123,7 @@ impl Scene {
         if let Some((base_min, base_max)) = robot.base_area {
             check.reachable_from_base(&robot, &targets, base_min, base_max)?;
         }
+        let obstacles = check.obstacles(parsed.obstacles, &robot)?;
         let scene = Scene {
             name: parsed.name,
             field,
@@ -1019,8 +1131,17 @@ impl Scene {
             planning,
             camera,
             targets,
+            obstacles,
         };
         check.raster_budget(&scene)?;
+        if !scene.obstacles.is_empty() {
+            check.reachable_past_obstacles(
+                &scene.robot,
+                &scene.planning,
+                &scene.targets,
+                &scene.obstacles,
+            )?;
+        }
         Ok(scene)
     }
 
@@ -1133,6 +1254,17 @@ impl Scene {
                 text.push_str(&format!("label = {label:?}\n"));
             }
         }
+        for obstacle in &self.obstacles.obstacles {
+            let corners: Vec<String> = obstacle
+                .polygon
+                .iter()
+                .map(|&corner| pair(corner))
+                .collect();
+            text.push_str(&format!(
+                "\n[[obstacles]]\npolygon = [{}]\n",
+                corners.join(", ")
+            ));
+        }
         text
     }
 }
@@ -1152,6 +1284,45 @@ fn annulus_meets_rectangle(center: Point, inner: f64, outer: f64, min: Point, ma
     .map(|corner| corner.distance(center))
     .fold(0.0, f64::max);
     nearest_distance < outer && farthest_distance > inner
+}
+
+/// Why a polygon is not simple, if it is not: two edges that meet away
+/// from a shared corner, two consecutive edges that fold back over each
+/// other, or no area.
+fn not_simple(corners: &[Point]) -> Option<String> {
+    let count = corners.len();
+    let edge = |index: usize| (corners[index], corners[(index + 1) % count]);
+    for first in 0..count {
+        let (a, b) = edge(first);
+        if a.distance(b) <= crate::obstacles::BOUNDARY_TOLERANCE {
+            return Some(format!(
+                "corners {first} and {} coincide",
+                (first + 1) % count
+            ));
+        }
+        let (_, c) = edge((first + 1) % count);
+        if segment_point_distance(b, c, a) <= crate::obstacles::BOUNDARY_TOLERANCE
+            || segment_point_distance(a, b, c) <= crate::obstacles::BOUNDARY_TOLERANCE
+        {
+            return Some(format!(
+                "edges {first} and {} fold back over each other",
+                (first + 1) % count
+            ));
+        }
+        for second in first + 2..count {
+            if first == 0 && second == count - 1 {
+                continue;
+            }
+            let (c, d) = edge(second);
+            if segments_meet(a, b, c, d) {
+                return Some(format!(
+                    "edges {first} and {second} meet away from a shared corner"
+                ));
+            }
+        }
+    }
+    let area = Obstacle::new(corners.to_vec()).signed_double_area().abs();
+    (area <= crate::obstacles::BOUNDARY_TOLERANCE).then(|| "it has no area".to_string())
 }
 
 /// The file a scene came from, for messages (used by callers that build

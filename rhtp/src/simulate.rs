@@ -178,7 +178,7 @@ impl<'a> Execution<'a> {
     }
 
     fn move_to(&mut self, pose: Point) {
-        self.path_length += self.position.distance(pose);
+        self.path_length += self.scene.obstacles.travel_distance(self.position, pose);
         self.position = pose;
         self.stops += 1;
         self.poses.push(pose);
@@ -228,7 +228,8 @@ impl<'a> Execution<'a> {
 
     fn finish(self, gamma: f64, replans: usize, planning_seconds: f64, capped: bool) -> Outcome {
         let goal = self.scene.robot.goal;
-        let path_length = self.path_length + self.position.distance(goal);
+        let path_length =
+            self.path_length + self.scene.obstacles.travel_distance(self.position, goal);
         Outcome {
             path_length,
             stops: self.stops,
