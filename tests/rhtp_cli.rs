@@ -848,3 +848,91 @@ fn both_binaries_prefix_their_errors_alike() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{binary}: {stderr}");
     }
 }
+
+#[test]
+fn generate_field_adds_crop_strips_and_random_obstacles_off_the_centre_line() {
+    let path = scratch("field-obstacles.rhtp");
+    let output = generate_field(
+        &[
+            "--length",
+            "6",
+            "--density",
+            "3",
+            "--seed",
+            "2",
+            "--crop-strips",
+            "2",
+            "--strip-width",
+            "0.1",
+            "--obstacles",
+            "4",
+        ],
+        &path,
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let scene = rhtp::Scene::from_file(&path).unwrap();
+    let obstacles = &scene.obstacles.obstacles;
+    assert_eq!(obstacles.len(), 2 + 4);
+    // The strips run the row at (j + 1/2) W / K across it.
+    for (strip, middle) in obstacles[..2].iter().zip([0.25, 0.75]) {
+        assert_eq!(strip.low, rhtp::Point::new(0.0, middle - 0.05));
+        assert_eq!(strip.high, rhtp::Point::new(6.0, middle + 0.05));
+    }
+    // The random squares keep off the lane round the centre line, where the
+    // regenerative points lie.
+    for square in &obstacles[2..] {
+        assert!(
+            square.high.y <= 0.5 - rhtp::field::FREE_LANE + 1e-9
+                || square.low.y >= 0.5 + rhtp::field::FREE_LANE - 1e-9,
+            "{square:?}"
+        );
+        assert!((square.high.x - square.low.x - 0.1).abs() < 1e-9);
+    }
+    // The weeds of the seed are those of the field without obstacles.
+    let plain = scratch("field-plain.rhtp");
+    let output = generate_field(&["--length", "6", "--density", "3", "--seed", "2"], &plain);
+    assert!(output.status.success());
+    assert_eq!(
+        rhtp::Scene::from_file(&plain).unwrap().targets,
+        scene.targets
+    );
+    // An odd number of strips would put one on the centre line.
+    let output = generate_field(
+        &["--length", "6", "--density", "3", "--crop-strips", "3"],
+        &scratch("bad-strips.rhtp"),
+    );
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("--crop-strips 3"), "{stderr}");
+}
+
+#[test]
+fn the_obstacle_scene_plans_round_its_obstacles_and_draws_them() {
+    let svg = scratch("obstacles.svg");
+    let output = succeeded(rhtp().args([
+        "plan",
+        &scene("obstacles-3.rhtp"),
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]));
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let path = plan["path"].as_array().unwrap();
+    let stops = plan["stops"].as_array().unwrap();
+    // The crop-row strip makes the base walk round one of its ends.
+    assert!(path.len() > stops.len() + 2, "{path:?}");
+    let corner =
+        |point: &serde_json::Value| (point["x"].as_f64().unwrap(), point["y"].as_f64().unwrap());
+    assert!(path
+        .iter()
+        .map(corner)
+        .any(|(x, y)| [-0.2, 1.2].contains(&x) && [0.46, 0.54].contains(&y)));
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    // The strip's grey fill (rgb 150, 150, 150) is drawn.
+    assert!(drawing.contains("#969696"), "no obstacle fill in the SVG");
+}
