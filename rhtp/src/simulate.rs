@@ -37,6 +37,7 @@ use serde::Serialize;
 use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::Point;
+use crate::obstacles::Obstacles;
 use crate::plan::{plan, Plan, Request};
 use crate::ptrm::{reach_of, Annulus, Belief, ReachabilityMap};
 use crate::random::{generator, normal_pair, Rng, Stream};
@@ -371,6 +372,49 @@ pub fn simulate_rhtp_traced(
     Ok((outcome, poses))
 }
 
+/// Points of the annulus tried by [`nearest_free_in_annulus`] when the
+/// nearest one is not free: this many angles on each of three radii.
+pub const FREE_ANNULUS_ANGLES: usize = 72;
+
+/// The nearest point of the annulus `R_m(point)` to `from`
+/// ([`nearest_in_annulus`]) if it is a free base position; otherwise the
+/// free one of least geodesic travel among [`FREE_ANNULUS_ANGLES`] angles
+/// on the annulus' inner, middle and outer radius (the nearest point if
+/// none is free). Naive-CAPM's second move in a field with obstacles.
+pub fn nearest_free_in_annulus(
+    from: Point,
+    point: Point,
+    reach: Annulus,
+    obstacles: &Obstacles,
+) -> Point {
+    let nearest = nearest_in_annulus(from, point, reach);
+    if obstacles.is_empty() || obstacles.is_free(nearest) {
+        return nearest;
+    }
+    let mut best = (nearest, f64::INFINITY);
+    let width = reach.outer - reach.inner;
+    for radius in [
+        reach.inner + 0.01 * width,
+        0.5 * (reach.inner + reach.outer),
+        reach.outer - 0.01 * width,
+    ] {
+        for step in 0..FREE_ANNULUS_ANGLES {
+            let angle = std::f64::consts::TAU * step as f64 / FREE_ANNULUS_ANGLES as f64;
+            let candidate = Point::new(
+                point.x + radius * angle.cos(),
+                point.y + radius * angle.sin(),
+            );
+            if obstacles.is_free(candidate) {
+                let travel = obstacles.travel_distance(from, candidate);
+                if travel < best.1 {
+                    best = (candidate, travel);
+                }
+            }
+        }
+    }
+    best.0
+}
+
 /// The nearest point of the annulus `R_m(point)` to `from`.
 pub fn nearest_in_annulus(from: Point, point: Point, reach: Annulus) -> Point {
     let distance = from.distance(point);
@@ -573,6 +617,20 @@ impl NaiveCapm {
     /// The pose Naive-CAPM goes to for `target` from `from`, and its
     /// expected energy for that target.
     pub fn pose(&self, target: usize, from: Point, gamma: f64) -> (Point, f64) {
+        self.pose_around(target, from, gamma, &Obstacles::none())
+    }
+
+    /// [`NaiveCapm::pose`] in a field with obstacles: only candidate poses
+    /// that are free base positions, each costed by its geodesic travel
+    /// from `from` (exactly [`NaiveCapm::pose`] without obstacles). With no
+    /// free candidate the target's centre and an infinite energy.
+    pub fn pose_around(
+        &self,
+        target: usize,
+        from: Point,
+        gamma: f64,
+        obstacles: &Obstacles,
+    ) -> (Point, f64) {
         let entry = &self.targets[target];
         let table = &entry.table;
         let towards = from.distance(entry.center);
@@ -596,7 +654,14 @@ impl NaiveCapm {
             } else {
                 Point::new(entry.center.x + offset.x, entry.center.y + offset.y)
             };
-            let expected = 1.0 + gamma * from.distance(base) + miss_cost;
+            let travel = if obstacles.is_empty() {
+                from.distance(base)
+            } else if obstacles.is_free(base) {
+                obstacles.travel_distance(from, base)
+            } else {
+                continue;
+            };
+            let expected = 1.0 + gamma * travel + miss_cost;
             if expected < best.1 {
                 best = (base, expected);
             }
@@ -632,13 +697,13 @@ pub fn simulate_naive_traced(
             break;
         };
         let decision = Instant::now();
-        let (pose, _) = naive.pose(target, here, gamma);
+        let (pose, _) = naive.pose_around(target, here, gamma, &scene.obstacles);
         planning_seconds += decision.elapsed().as_secs_f64();
         iterations += 1;
         execution.move_to(pose);
         execution.observed[target] = true;
         if !reach.contains_distance(pose.distance(truth[target])) {
-            let second = nearest_in_annulus(pose, truth[target], reach);
+            let second = nearest_free_in_annulus(pose, truth[target], reach, &scene.obstacles);
             execution.move_to(second);
         }
         execution.flame(target);

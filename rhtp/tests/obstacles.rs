@@ -370,3 +370,37 @@ proptest! {
         prop_assert!(poses.peek().is_none(), "a pose is missing from the path");
     }
 }
+
+#[test]
+fn simulated_runs_stand_only_on_free_positions_and_travel_round_the_obstacles() {
+    use rhtp::simulate::{
+        sample_mpois, simulate_naive_traced, simulate_rhtp_traced, NaiveCapm, SimulationSettings,
+    };
+    let scene = scene(&with_obstacles(&[
+        "[[-0.2, 0.46], [1.2, 0.46], [1.2, 0.54], [-0.2, 0.54]]",
+        "[[0.25, 0.25], [0.35, 0.25], [0.35, 0.35], [0.25, 0.35]]",
+    ]));
+    let settings = SimulationSettings::default();
+    let naive = NaiveCapm::new(&scene);
+    for seed in 0..10 {
+        let truth = sample_mpois(&scene, seed);
+        let (rhtp_run, rhtp_poses) = simulate_rhtp_traced(&scene, &truth, None, &settings).unwrap();
+        let (naive_run, naive_poses) = simulate_naive_traced(&scene, &truth, &naive);
+        for (outcome, poses) in [(&rhtp_run, &rhtp_poses), (&naive_run, &naive_poses)] {
+            assert_eq!(outcome.unflamed, 0, "seed {seed}");
+            assert!(outcome.energy.is_finite(), "seed {seed}");
+            for pose in poses {
+                assert!(scene.obstacles.is_free(*pose), "seed {seed}: pose {pose:?}");
+            }
+            // The run's length is the sum of its moves' geodesics, each at
+            // least the straight distance.
+            let geodesic: f64 = poses
+                .windows(2)
+                .map(|leg| scene.obstacles.travel_distance(leg[0], leg[1]))
+                .sum();
+            let straight: f64 = poses.windows(2).map(|leg| leg[0].distance(leg[1])).sum();
+            assert!((outcome.path_length - geodesic).abs() < 1e-9, "seed {seed}");
+            assert!(geodesic >= straight);
+        }
+    }
+}
