@@ -184,18 +184,16 @@ fn seen(scene: &Scene, corners: &[Point], point: Point) -> Vec<(usize, f64)> {
         .collect()
 }
 
-#[test]
-fn region_distances_are_the_least_geodesic_over_cell_pairs() {
-    // A wall between the weeds and a non-convex L beside them.
-    let scene = scene(&with_obstacles(&[
-        "[[0.48, -0.2], [0.52, -0.2], [0.52, 0.9], [0.48, 0.9]]",
-        "[[0.9, 0.1], [1.3, 0.1], [1.3, 0.2], [1.0, 0.2], [1.0, 0.5], [0.9, 0.5]]",
-    ]));
-    let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
-    let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+/// Asserts that every region distance of the scene's partition is the
+/// least geodesic over the two regions' cell pairs, by brute force with the
+/// independent shortest path above; the number of pairs whose distance is
+/// a detour (longer than their straight least distance).
+fn assert_region_distances_are_geodesic(scene: &Scene) -> usize {
+    let map = ReachabilityMap::initial(scene, &Deadline::none()).unwrap();
+    let partition = Partition::build(scene, &map, &Deadline::none()).unwrap();
     let matrix = partition.region_distances(&Deadline::none()).unwrap();
-    let corners = all_corners(&scene);
-    let distances = corner_distances(&scene, &corners);
+    let corners = all_corners(scene);
+    let distances = corner_distances(scene, &corners);
     let cells: Vec<Vec<SeenCell>> = partition
         .regions
         .iter()
@@ -205,12 +203,11 @@ fn region_distances_are_the_least_geodesic_over_cell_pairs() {
                 .iter()
                 .map(|&cell| {
                     let point = partition.raster.center_of(cell as usize);
-                    (point, seen(&scene, &corners, point))
+                    (point, seen(scene, &corners, point))
                 })
                 .collect()
         })
         .collect();
-    assert!(partition.region_count() >= 4);
     let mut detours = 0;
     for first in 0..partition.region_count() {
         for second in first + 1..partition.region_count() {
@@ -219,7 +216,7 @@ fn region_distances_are_the_least_geodesic_over_cell_pairs() {
             for (a, seen_a) in &cells[first] {
                 for (b, seen_b) in &cells[second] {
                     straight = straight.min(a.distance(*b));
-                    brute = brute.min(geodesic(&scene, &distances, (*a, seen_a), (*b, seen_b)));
+                    brute = brute.min(geodesic(scene, &distances, (*a, seen_a), (*b, seen_b)));
                 }
             }
             let fast = matrix[first][second];
@@ -233,7 +230,47 @@ fn region_distances_are_the_least_geodesic_over_cell_pairs() {
             }
         }
     }
+    detours
+}
+
+#[test]
+fn region_distances_are_the_least_geodesic_over_cell_pairs() {
+    // A wall between the weeds and a non-convex L beside them.
+    let scene = scene(&with_obstacles(&[
+        "[[0.48, -0.2], [0.52, -0.2], [0.52, 0.9], [0.48, 0.9]]",
+        "[[0.9, 0.1], [1.3, 0.1], [1.3, 0.2], [1.0, 0.2], [1.0, 0.5], [0.9, 0.5]]",
+    ]));
+    let detours = assert_region_distances_are_geodesic(&scene);
     assert!(detours > 0, "no pair of regions needed a detour");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    #[test]
+    fn region_distances_round_random_obstacles_are_the_least_geodesic(
+        // Thin walls among the weeds, where they block the nearest pairs
+        // of many regions.
+        walls in proptest::collection::vec((0.0..1.0f64, -0.2..0.8f64, 0.02..0.1f64, 0.2..0.8f64), 1..4),
+        triangle in (-0.3..1.3f64, -0.3..1.3f64, 0.1..0.5f64),
+    ) {
+        let mut polygons: Vec<String> = walls
+            .iter()
+            .map(|(x, y, width, height)| {
+                let (x1, y1) = (x + width, y + height);
+                format!("[[{x}, {y}], [{x1}, {y}], [{x1}, {y1}], [{x}, {y1}]]")
+            })
+            .collect();
+        let (x, y, size) = triangle;
+        polygons.push(format!("[[{x}, {y}], [{}, {y}], [{}, {}]]", x + size, x + 0.3 * size, y + size));
+        let text = with_obstacles(&polygons.iter().map(String::as_str).collect::<Vec<_>>());
+        // A random obstacle may hold the start or the goal, or cover a
+        // weed's every base position: refused, nothing to check.
+        let Ok(scene) = Scene::from_toml(&text, Path::new("random.rhtp")) else {
+            return Ok(());
+        };
+        assert_region_distances_are_geodesic(&scene);
+    }
 }
 
 #[test]
