@@ -32,6 +32,18 @@ fn check_rows(rows: &[LpRow], point: &[f64], feasible: &[Vec<f64>]) -> Result<()
     Ok(())
 }
 
+/// The points of every feasible route (tours of at least three nodes).
+fn feasible_points(instance: &Instance, formulation: &Formulation) -> Vec<Vec<f64>> {
+    all_routes(instance)
+        .into_iter()
+        .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
+        .map(|route| match instance.route() {
+            RouteKind::Path { .. } => point_of(formulation, &[], Some(&route)),
+            _ => point_of(formulation, &[route], None),
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: covertour::generate::cases_from_env(96), ..ProptestConfig::default() })]
 
@@ -39,18 +51,7 @@ proptest! {
     fn separated_cuts_are_violated_and_valid(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
         let instance = random_instance(count, kind, seed);
         let formulation = Formulation::new(&instance);
-        let feasible: Vec<Vec<f64>> = all_routes(&instance)
-            .into_iter()
-            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
-            .map(|route| {
-                let closed = !matches!(instance.route(), RouteKind::Path { .. });
-                if closed {
-                    point_of(&formulation, &[route], None)
-                } else {
-                    point_of(&formulation, &[], Some(&route))
-                }
-            })
-            .collect();
+        let feasible = feasible_points(&instance, &formulation);
         let mut rng = Rng::new(seed ^ 0x5eed);
         for _ in 0..6 {
             let first = random_degree_point(&instance, &formulation, &mut rng);
@@ -77,14 +78,7 @@ proptest! {
     fn subtour_cuts_at_whole_visits_are_violated_and_valid(count in 3usize..=6, kind in 0u8..3, seed in any::<u64>()) {
         let instance = random_instance(count, kind, seed);
         let formulation = Formulation::new(&instance);
-        let feasible: Vec<Vec<f64>> = all_routes(&instance)
-            .into_iter()
-            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
-            .map(|route| match instance.route() {
-                RouteKind::Path { .. } => point_of(&formulation, &[], Some(&route)),
-                _ => point_of(&formulation, &[route], None),
-            })
-            .collect();
+        let feasible = feasible_points(&instance, &formulation);
         let mut rng = Rng::new(seed ^ 0x3a7e);
         for _ in 0..8 {
             let mut point = vec![0.0; formulation.model.column_count()];
@@ -125,14 +119,7 @@ proptest! {
     fn every_blossom_row_is_valid(count in 4usize..=6, kind in 0u8..3, seed in any::<u64>()) {
         let instance = random_instance(count, kind, seed);
         let formulation = Formulation::new(&instance);
-        let feasible: Vec<Vec<f64>> = all_routes(&instance)
-            .into_iter()
-            .filter(|route| route.len() >= 3 || matches!(instance.route(), RouteKind::Path { .. }))
-            .map(|route| match instance.route() {
-                RouteKind::Path { .. } => point_of(&formulation, &[], Some(&route)),
-                _ => point_of(&formulation, &[route], None),
-            })
-            .collect();
+        let feasible = feasible_points(&instance, &formulation);
         let mut rng = Rng::new(seed ^ 0xb105);
         for _ in 0..8 {
             let handle: Vec<bool> = (0..count).map(|_| rng.below(2) == 0).collect();
