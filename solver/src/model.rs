@@ -262,6 +262,10 @@ pub enum Distances {
     /// An explicit full `n x n` matrix (must be symmetric, zero diagonal not
     /// required but ignored).
     Matrix(Vec<Vec<f64>>),
+    /// The same matrix in one row-major vector of `n * n` entries: the
+    /// instance keeps it without a second copy (what large callers such as
+    /// the RHTP planner hand over).
+    RowMajor(Vec<f64>),
     /// Euclidean distance between node positions (every node needs one).
     Euclidean,
     /// A TSPLIB rule over node positions (every node needs one).
@@ -396,10 +400,30 @@ fn matrix_from_rows(rows: &[Vec<f64>], count: usize) -> Result<Vec<f64>, ModelEr
                 expected: count,
             });
         }
-        for (column, &value) in row.iter().enumerate() {
-            check_finite_nonnegative(value, || format!("distance.matrix[{row_index}][{column}]"))?;
-            matrix[row_index * count + column] = value;
-        }
+        matrix[row_index * count..(row_index + 1) * count].copy_from_slice(row);
+    }
+    symmetric_matrix(matrix, count)
+}
+
+/// [`matrix_from_rows`] of a row-major vector, in place.
+fn matrix_from_row_major(matrix: Vec<f64>, count: usize) -> Result<Vec<f64>, ModelError> {
+    if matrix.len() != count * count {
+        return Err(ModelError::MatrixShape {
+            row: None,
+            found: matrix.len(),
+            expected: count * count,
+        });
+    }
+    symmetric_matrix(matrix, count)
+}
+
+/// Checks a row-major `count x count` matrix (finite, non-negative,
+/// symmetric up to [`SYMMETRY_TOLERANCE`]) and makes it exactly symmetric
+/// (the mean of the two entries) with a zero diagonal.
+fn symmetric_matrix(mut matrix: Vec<f64>, count: usize) -> Result<Vec<f64>, ModelError> {
+    for (index, &value) in matrix.iter().enumerate() {
+        let (row, column) = (index / count, index % count);
+        check_finite_nonnegative(value, || format!("distance.matrix[{row}][{column}]"))?;
     }
     for row in 0..count {
         matrix[row * count + row] = 0.0;
@@ -580,6 +604,9 @@ impl Instance {
         let route = checked_route(route, count)?;
         let (matrix, distance_spec) = match distances {
             Distances::Matrix(rows) => (matrix_from_rows(&rows, count)?, DistanceSpec::Matrix),
+            Distances::RowMajor(matrix) => {
+                (matrix_from_row_major(matrix, count)?, DistanceSpec::Matrix)
+            }
             Distances::Euclidean => (
                 matrix_from_positions(&nodes, None)?,
                 DistanceSpec::Euclidean,

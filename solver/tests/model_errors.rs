@@ -187,3 +187,48 @@ fn no_nodes() {
     .expect_err("no nodes");
     assert_names(error, &["no nodes"]);
 }
+
+#[test]
+fn row_major_matrix_errors_and_agreement() {
+    // Wrong size, an asymmetric pair and a negative entry are named as for
+    // the nested rows.
+    let error = build(nodes(2), Distances::RowMajor(vec![0.0; 3]), 1.0, vec![]);
+    assert_names(error, &["3 entries", "expected 4"]);
+    let error = build(
+        nodes(2),
+        Distances::RowMajor(vec![0.0, 1.0, 2.0, 0.0]),
+        1.0,
+        vec![],
+    );
+    assert_names(error, &["not symmetric", "[0][1] = 1"]);
+    let error = build(
+        nodes(2),
+        Distances::RowMajor(vec![0.0, -1.0, -1.0, 0.0]),
+        1.0,
+        vec![],
+    );
+    assert_names(error, &["distance.matrix[0][1]"]);
+    // The same numbers in either form give the same instance.
+    let rows = vec![
+        vec![0.0, 1.0, 2.5],
+        vec![1.0, 0.0, 1.5 + 1e-12],
+        vec![2.5, 1.5, 9.0],
+    ];
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let make = |distances| {
+        Instance::new(
+            "both",
+            RouteKind::Path { start: 0, end: 1 },
+            nodes(3),
+            distances,
+            1.0,
+            vec![probability(0.5, vec![(2, 0.9)])],
+        )
+        .expect("valid")
+    };
+    let nested = make(Distances::Matrix(rows));
+    let row_major = make(Distances::RowMajor(flat));
+    assert_eq!(nested.distance_matrix(), row_major.distance_matrix());
+    assert_eq!(nested.distance(2, 2), 0.0);
+    assert_eq!(row_major.distance(1, 2), 0.5 * (1.5 + 1e-12 + 1.5));
+}

@@ -139,6 +139,14 @@ impl Serialize for JsonDistance {
                 map.serialize_entry("matrix", rows)?;
                 map.end()
             }
+            Distances::RowMajor(values) => {
+                // Square by construction: rows of the square root's length.
+                let count = (values.len() as f64).sqrt().round() as usize;
+                let rows: Vec<&[f64]> = values.chunks(count.max(1)).collect();
+                let mut map = serializer.serialize_map(Some(1))?;
+                map.serialize_entry("matrix", &rows)?;
+                map.end()
+            }
         }
     }
 }
