@@ -210,6 +210,8 @@ pub fn least_free_distance(
     if best <= lower {
         return best;
     }
+    // `best` only falls: a pair of tiles not nearer than it now never is.
+    pairs.retain(|&(bound, _, _)| bound < best);
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (bound, first_index, second_index) in pairs {
         if bound >= best || best <= lower {
@@ -258,16 +260,37 @@ fn free_pairs_of_tiles(
     {
         return best;
     }
+    // Squared distances are compared first, with a margin of
+    // [`SQUARED_MARGIN`] against rounding, so that a point (or a pair)
+    // that cannot come below `best` costs no square root; a pair that can
+    // is measured by `Point::distance`, as the brute force does.
+    let (low, high) = (second_tile.low, second_tile.high);
+    let mut reach = best * best * (1.0 + SQUARED_MARGIN);
     for &from in &first.points[first_tile.start..first_tile.end] {
+        let dx = (low.x - from.x).max(from.x - high.x).max(0.0);
+        let dy = (low.y - from.y).max(from.y - high.y).max(0.0);
+        if dx * dx + dy * dy > reach {
+            continue;
+        }
         for &to in &second.points[second_tile.start..second_tile.end] {
+            let (dx, dy) = (from.x - to.x, from.y - to.y);
+            if dx * dx + dy * dy > reach {
+                continue;
+            }
             let length = from.distance(to);
             if length < best && (clear || obstacles.segment_free(from, to)) {
                 best = length;
+                reach = best * best * (1.0 + SQUARED_MARGIN);
             }
         }
     }
     best
 }
+
+/// Relative margin of a squared-distance comparison in
+/// [`free_pairs_of_tiles`]: far above the rounding of a squared distance
+/// (a few units of 1e-16), far below any difference of cell distances.
+const SQUARED_MARGIN: f64 = 1e-9;
 
 /// One orientation of a [`CellLines`]: the cells grouped by line (row or
 /// column), each line's cells as runs of consecutive positions along it

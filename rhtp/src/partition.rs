@@ -54,7 +54,8 @@ use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{
-    least_cell_distance, least_cell_pair, least_free_distance, CellLines, TiledPoints,
+    least_cell_distance, least_cell_pair, least_free_distance, weighted_nearest_where, CellLines,
+    TiledPoints,
 };
 use crate::obstacles::Obstacles;
 use crate::ptrm::ReachabilityMap;
@@ -463,6 +464,9 @@ impl Partition {
         let obstacles = &self.obstacles;
         let corners = obstacles.corners();
         let tile = REGION_TILE_CELLS * self.raster.resolution;
+        // One corner per tile (corners are distinct points), so that each
+        // orders the region's tiles by its own distance to them.
+        let corner_tiles = TiledPoints::unweighted(corners, self.raster.resolution);
         let per_region: Vec<(Vec<f64>, TiledPoints, (Point, Point))> = self
             .regions
             .par_iter()
@@ -473,10 +477,22 @@ impl Partition {
                     .iter()
                     .map(|&cell| self.raster.center_of(cell as usize))
                     .collect();
-                let near: Vec<f64> = corners
-                    .iter()
-                    .map(|&corner| least_visible(obstacles, corner, &points))
-                    .collect();
+                let tiles = TiledPoints::unweighted(&points, tile);
+                // The nearest cell seen from each corner: the tiles nearest
+                // the corner first, a segment tested only for a cell that
+                // would improve the answer (weight 0: the plain distance).
+                let near: Vec<f64> = weighted_nearest_where(
+                    &tiles,
+                    &corner_tiles,
+                    &Deadline::none(),
+                    |cell, corner| obstacles.segment_free(cell, corner),
+                )
+                // Never `None`: there is no deadline within (it is looked
+                // at per region above).
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(length, _)| length)
+                .collect();
                 let via: Vec<f64> = (0..corners.len())
                     .map(|target| {
                         near.iter()
@@ -496,7 +512,7 @@ impl Partition {
                     Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
                     |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
                 );
-                Ok((via, TiledPoints::unweighted(&points, tile), (low, high)))
+                Ok((via, tiles, (low, high)))
             })
             .collect::<Result<_, PlanError>>()?;
         let mut reach = CornerReach {
@@ -598,7 +614,16 @@ impl Partition {
                                         .zip(&reach.via[second])
                                         .map(|(a, b)| a + b)
                                         .fold(f64::INFINITY, f64::min);
-                                    if through_corner <= straight {
+                                    // One convex obstacle blocking every
+                                    // segment between the regions' boxes
+                                    // leaves no free straight pair (the
+                                    // search below would return its upper
+                                    // bound, `through_corner`).
+                                    if through_corner <= straight
+                                        || self
+                                            .obstacles
+                                            .blocks_boxes(reach.boxes[first], reach.boxes[second])
+                                    {
                                         through_corner
                                     } else {
                                         least_free_distance(
@@ -709,14 +734,17 @@ pub struct CornerReach {
 /// segment to it is free (infinite if none): segments are tested only for
 /// points nearer than the best found so far.
 pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]) -> f64 {
-    let mut best = f64::INFINITY;
+    // Squared distances, one square root at the end: the root is monotone,
+    // so the answer is the least `Point::distance` bit for bit.
+    let mut best_squared = f64::INFINITY;
     for &point in points {
-        let length = point.distance(from);
-        if length < best && obstacles.segment_free(point, from) {
-            best = length;
+        let (dx, dy) = (point.x - from.x, point.y - from.y);
+        let squared = dx * dx + dy * dy;
+        if squared < best_squared && obstacles.segment_free(point, from) {
+            best_squared = squared;
         }
     }
-    best
+    best_squared.sqrt()
 }
 
 /// A square matrix of zeros whose rows are allocated zeroed (pages are
