@@ -162,6 +162,17 @@ fn plan_figures_of_the_shipped_scenes_are_small_complete_and_render() {
         .iter()
         .map(|text| text.to_string())
         .collect();
+        let obstacles = std::fs::read_to_string(scene)
+            .unwrap()
+            .contains("[[obstacles]]");
+        if obstacles {
+            expected.push(rhtp::draw::OBSTACLE_KEY.to_string());
+        } else {
+            assert!(
+                !found.iter().any(|text| text == rhtp::draw::OBSTACLE_KEY),
+                "{name}: an obstacle entry without obstacles"
+            );
+        }
         expected.extend((0..targets).map(|target| format!("T{target}")));
         expected.extend((1..=stops).map(|stop| stop.to_string()));
         for text in &expected {

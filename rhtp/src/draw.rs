@@ -18,6 +18,10 @@
 //! no stop here"): every cell of a chosen region is marked, consistently,
 //! and only where the robot stands is it solid.
 //!
+//! **Obstacles.** They are drawn grey and outlined over both panels, with
+//! a legend entry ([`OBSTACLE_KEY`]) in a scene that has some, and the
+//! heat map is white at cells that are not free base positions.
+//!
 //! **Labels.** Stop numbers are written inside their markers; target,
 //! start and goal labels are placed around their points at the first of
 //! several candidate positions that meets no marker, no other label and
@@ -412,7 +416,8 @@ fn stop_pieces(partition: &Partition, plan: Option<&Plan>) -> Vec<bool> {
 }
 
 /// The RGB pixels of the two raster layers: the PTRM heat map and the
-/// regions.
+/// regions. The heat map is white where the base may not stand: at a pixel
+/// whose raster cell (or, off the raster, whose own centre) is not free.
 fn raster_layers(
     grid: &ImageGrid,
     map: &ReachabilityMap,
@@ -434,8 +439,15 @@ fn raster_layers(
     for row in 0..grid.rows {
         for column in 0..grid.columns {
             let point = grid.center(column, row);
+            let free = partition.obstacles.is_empty()
+                || partition.obstacles.is_free(
+                    raster
+                        .cell_at(point)
+                        .map_or(point, |cell| raster.center_of(cell)),
+                );
             let value = targets
                 .iter()
+                .filter(|_| free)
                 .enumerate()
                 .filter(|(_, &(center, outer))| center.distance(point) <= outer)
                 .map(|(target, _)| map.probability(target, point))
@@ -614,6 +626,7 @@ enum Key {
     ChosenElsewhere,
     Other,
     Field,
+    Obstacle,
 }
 
 impl Key {
@@ -628,6 +641,7 @@ impl Key {
             Key::ChosenElsewhere => "chosen region, piece without a stop",
             Key::Other => "region not chosen",
             Key::Field => "field W^g",
+            Key::Obstacle => OBSTACLE_KEY,
         }
     }
 }
@@ -643,6 +657,19 @@ const KEYS: [Key; 9] = [
     Key::Other,
     Key::Field,
 ];
+
+/// The legend's text for the obstacles (drawn only for a scene with some).
+pub const OBSTACLE_KEY: &str = "obstacle: no base pose, no travel";
+
+/// The legend items for a scene: [`KEYS`], and the obstacles' entry when
+/// it has any.
+fn legend_keys(scene: &Scene) -> Vec<Key> {
+    let mut keys = KEYS.to_vec();
+    if !scene.obstacles.is_empty() {
+        keys.push(Key::Obstacle);
+    }
+    keys
+}
 
 fn error<E: std::fmt::Display>(error: E) -> DrawError {
     DrawError::new(error)
@@ -698,7 +725,7 @@ pub fn scene_svg(
     let legend_columns = ((width - BARS_PIXELS - 20.0) / LEGEND_COLUMN_PIXELS)
         .floor()
         .max(1.0);
-    let legend_rows = (KEYS.len() as f64 / legend_columns).ceil();
+    let legend_rows = (legend_keys(scene).len() as f64 / legend_columns).ceil();
     let strip_height = (legend_rows * LEGEND_ROW_PIXELS + 16.0).max(96.0);
     let height = panel_height + strip_height;
     let frames = [0.0, panel_width]
@@ -1033,7 +1060,7 @@ fn draw_strip(
     let columns = ((width - BARS_PIXELS - 20.0) / LEGEND_COLUMN_PIXELS)
         .floor()
         .max(1.0) as usize;
-    for (index, key) in KEYS.iter().enumerate() {
+    for (index, key) in legend_keys(scene).iter().enumerate() {
         let x = BARS_PIXELS as i32 + (index % columns) as i32 * LEGEND_COLUMN_PIXELS as i32;
         let y = 8 + (index / columns) as i32 * LEGEND_ROW_PIXELS as i32;
         let middle = (x + 10, y + 8);
@@ -1104,6 +1131,17 @@ fn draw_strip(
                 [(x, y + 1), (x + 20, y + 15)],
                 FIELD.stroke_width(2),
             )),
+            Key::Obstacle => strip
+                .draw(&Rectangle::new(
+                    [(x, y + 1), (x + 20, y + 15)],
+                    OBSTACLE.mix(0.8).filled(),
+                ))
+                .and_then(|()| {
+                    strip.draw(&Rectangle::new(
+                        [(x, y + 1), (x + 20, y + 15)],
+                        BLACK.stroke_width(1),
+                    ))
+                }),
         }
         .map_err(error)?;
         strip
@@ -1437,6 +1475,61 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::deadline::Deadline;
+
+    /// One weed at the field's centre, under a square obstacle when
+    /// `obstacle` (the base reaches it from around the square).
+    fn weed_scene(obstacle: bool) -> Scene {
+        let mut text = String::from(
+            "name = \"covered\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n\
+             [robot]\nstart = [-0.5, 0.5]\ngoal = [1.5, 0.5]\n\
+             [planning]\nresolution = 0.02\n\
+             [[targets]]\ncenter = [0.5, 0.5]\nradius = 0.2\n",
+        );
+        if obstacle {
+            text.push_str(
+                "[[obstacles]]\npolygon = [[0.41, 0.43], [0.63, 0.43], [0.63, 0.57], [0.41, 0.57]]\n",
+            );
+        }
+        Scene::from_toml(&text, std::path::Path::new("covered.rhtp")).unwrap()
+    }
+
+    #[test]
+    fn the_ptrm_layer_is_white_inside_obstacles_and_shaded_around_them() {
+        let scene = weed_scene(true);
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+        let grid = image_grid(&scene, &partition);
+        let (heat, _) = raster_layers(&grid, &map, &partition, None);
+        let (mut blocked, mut shaded) = (0, 0);
+        for row in 0..grid.rows {
+            for column in 0..grid.columns {
+                let point = grid.center(column, row);
+                let pixel = &heat[3 * (row * grid.columns + column)..][..3];
+                let in_troi = point.distance(Point::new(0.5, 0.5)) < 0.2;
+                if !scene.obstacles.is_free(point) {
+                    assert_eq!(pixel, [255, 255, 255], "shaded at {point:?}");
+                    blocked += usize::from(in_troi);
+                } else if in_troi && pixel != [255, 255, 255] {
+                    shaded += 1;
+                }
+            }
+        }
+        // The obstacle covers the most probable part of the TROI, and the
+        // free rest of it is shaded.
+        assert!(blocked > 50 && shaded > 100, "{blocked} {shaded}");
+    }
+
+    #[test]
+    fn the_legend_names_the_obstacles_only_in_a_scene_with_some() {
+        for obstacle in [true, false] {
+            let scene = weed_scene(obstacle);
+            let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+            let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+            let svg = scene_svg(&scene, &map, &partition, None).unwrap();
+            assert_eq!(svg.contains(OBSTACLE_KEY), obstacle);
+        }
+    }
 
     #[test]
     fn base64_matches_the_rfc_4648_vectors() {
