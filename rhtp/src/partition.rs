@@ -445,10 +445,10 @@ impl Partition {
     /// deadline passes.
     pub fn region_distances(&self, deadline: &Deadline) -> Result<Vec<Vec<f64>>, PlanError> {
         let count = self.regions.len();
-        let mut matrix = zero_matrix(count);
+        let mut matrix = vec![0.0; count * count];
         let reach = self.corner_reach(deadline)?;
-        self.fill_region_distances(&mut matrix, reach.as_ref(), deadline)?;
-        Ok(matrix)
+        self.fill_region_distances(&mut matrix, count, reach.as_ref(), deadline)?;
+        Ok(matrix.chunks(count.max(1)).map(<[f64]>::to_vec).collect())
     }
 
     /// How each region reaches the obstacles' corners, for the geodesic
@@ -528,8 +528,10 @@ impl Partition {
         Ok(Some(reach))
     }
 
-    /// Writes `e_d` into the first `count x count` block of a zeroed matrix
-    /// whose rows have at least `count` entries (`count` regions): the upper
+    /// Writes `e_d` into the first `count x count` block of a zeroed
+    /// row-major matrix whose rows have `stride >= count` entries (`count`
+    /// regions; the planner's matrix has two more rows and columns, for the
+    /// start and the goal): the upper
     /// triangle row by row in parallel, then its mirror. With obstacles
     /// (`reach` from [`Partition::corner_reach`]) each entry is the least
     /// geodesic distance over the regions' cell pairs: the least straight
@@ -540,11 +542,13 @@ impl Partition {
     /// measured as without obstacles.
     pub(crate) fn fill_region_distances(
         &self,
-        matrix: &mut [Vec<f64>],
+        matrix: &mut [f64],
+        stride: usize,
         reach: Option<&CornerReach>,
         deadline: &Deadline,
     ) -> Result<(), PlanError> {
         let count = self.regions.len();
+        debug_assert!(stride >= count && matrix.len() >= count * stride);
         let outlines: Vec<CellLines> = self
             .regions
             .par_iter()
@@ -564,18 +568,19 @@ impl Partition {
         // segment is free.
         if reach.is_none() {
             for (first, second) in self.adjacent_pairs() {
-                matrix[first as usize][second as usize] = self.raster.resolution;
+                matrix[first as usize * stride + second as usize] = self.raster.resolution;
             }
         } else {
             for (first, second) in self.adjacent_pairs_where(|from, to| {
                 self.obstacles
                     .segment_free(self.raster.center_of(from), self.raster.center_of(to))
             }) {
-                matrix[first as usize][second as usize] = self.raster.resolution;
+                matrix[first as usize * stride + second as usize] = self.raster.resolution;
             }
         }
-        matrix[..count]
-            .par_iter_mut()
+        matrix
+            .par_chunks_mut(stride.max(1))
+            .take(count)
             .enumerate()
             .try_for_each(|(first, row)| {
                 for second in first + 1..count {
@@ -643,9 +648,8 @@ impl Partition {
                 Ok::<(), PlanError>(())
             })?;
         for row in 1..count {
-            let (above, below) = matrix.split_at_mut(row);
-            for (column, upper) in above.iter().enumerate() {
-                below[0][column] = upper[row];
+            for column in 0..row {
+                matrix[row * stride + column] = matrix[column * stride + row];
             }
         }
         Ok(())
@@ -750,9 +754,6 @@ pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]
 /// A square matrix of zeros whose rows are allocated zeroed (pages are
 /// touched only when written), not copied from one another: a matrix of
 /// gigabytes costs no time before its first entry is computed.
-pub(crate) fn zero_matrix(size: usize) -> Vec<Vec<f64>> {
-    (0..size).map(|_| vec![0.0; size]).collect()
-}
 
 /// The raster covering the supports of a map's current beliefs.
 fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {

@@ -48,7 +48,7 @@ use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{weighted_nearest, weighted_nearest_where, TiledPoints, TILE_CELLS};
 use crate::obstacles::Obstacles;
-use crate::partition::{zero_matrix, Partition};
+use crate::partition::Partition;
 use crate::ptrm::ReachabilityMap;
 use crate::refinement::Refinement;
 use crate::scene::Scene;
@@ -130,25 +130,31 @@ pub fn build_instance(
     }
     // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS, which
     // Partition::build checked before anything of this size was allocated.
+    // Row-major, handed to the instance as it is (no second copy).
     let (start, goal) = (regions, regions + 1);
-    let mut matrix = zero_matrix(regions + 2);
+    let size = regions + 2;
+    let mut matrix = vec![0.0; size * size];
     let reach = partition.corner_reach(deadline)?;
-    partition.fill_region_distances(&mut matrix, reach.as_ref(), deadline)?;
+    partition.fill_region_distances(&mut matrix, size, reach.as_ref(), deadline)?;
     let from_start = partition.point_distances(request.start, reach.as_ref());
     let from_goal = partition.point_distances(request.scene.robot.goal, reach.as_ref());
     for row in 0..regions {
-        matrix[row][start] = from_start[row];
-        matrix[start][row] = from_start[row];
-        matrix[row][goal] = from_goal[row];
-        matrix[goal][row] = from_goal[row];
+        matrix[row * size + start] = from_start[row];
+        matrix[start * size + row] = from_start[row];
+        matrix[row * size + goal] = from_goal[row];
+        matrix[goal * size + row] = from_goal[row];
     }
     let direct = partition
         .obstacles
         .travel_distance(request.start, request.scene.robot.goal);
     if !partition.obstacles.is_empty() {
         // Obstacles may enclose a region, the start or the goal.
-        let enclosed = (0..regions + 2)
-            .find(|&node| matrix[node].iter().any(|d| !d.is_finite()))
+        let enclosed = (0..size)
+            .find(|&node| {
+                matrix[node * size..(node + 1) * size]
+                    .iter()
+                    .any(|d| !d.is_finite())
+            })
             .or((!direct.is_finite()).then_some(start));
         if let Some(node) = enclosed {
             return Err(PlanError::Enclosed {
@@ -169,8 +175,8 @@ pub fn build_instance(
             });
         }
     }
-    matrix[start][goal] = direct;
-    matrix[goal][start] = direct;
+    matrix[start * size + goal] = direct;
+    matrix[goal * size + start] = direct;
     let distance_seconds = clock.elapsed().as_secs_f64();
 
     let mut nodes: Vec<Node> = partition
@@ -215,7 +221,7 @@ pub fn build_instance(
         request.scene.name.clone(),
         RouteKind::Path { start, end: goal },
         nodes,
-        Distances::Matrix(matrix),
+        Distances::RowMajor(matrix),
         request.scene.planning.gamma,
         targets,
     )
