@@ -235,6 +235,10 @@ struct Factor {
     /// Per kernel column, its entries `(row, coefficient)` in the rows whose
     /// logical is basic.
     logical_entries: Vec<Vec<(usize, f64)>>,
+    /// The same entries by model row, as `(kernel column, coefficient)`, so
+    /// that [`DualSimplex::btran`] visits only the rows whose dual is
+    /// nonzero.
+    logical_entries_by_row: Packed,
 }
 
 impl Factor {
@@ -1337,7 +1341,7 @@ impl DualSimplex {
         let lower_by_column = Packed::from_triplets(height, &transpose(&lower));
         let upper_by_column = Packed::from_triplets(height, &transpose(&upper));
         let logical_position = kernel.logical_position;
-        let logical_entries = kernel
+        let logical_entries: Vec<Vec<(usize, f64)>> = kernel
             .columns
             .iter()
             .map(|&column| {
@@ -1348,6 +1352,19 @@ impl DualSimplex {
                     .collect()
             })
             .collect();
+        // Kernel columns in order, each column's rows ascending: every row's
+        // line lists its kernel columns in order, so the row-wise sums of
+        // `btran` add the same terms in the same order as a column-wise one.
+        let by_row: Vec<(usize, usize, f64)> = logical_entries
+            .iter()
+            .enumerate()
+            .flat_map(|(index, entries)| {
+                entries
+                    .iter()
+                    .map(move |&(row, coefficient)| (row, index, coefficient))
+            })
+            .collect();
+        let logical_entries_by_row = Packed::from_triplets(self.rows.len(), &by_row);
         Factorisation::Done(Box::new(Factor {
             lower_by_column,
             lower_by_row,
@@ -1361,6 +1378,7 @@ impl DualSimplex {
             column_order: elimination.column_order,
             etas: Vec::new(),
             logical_entries,
+            logical_entries_by_row,
         }))
     }
 
@@ -1544,19 +1562,26 @@ impl DualSimplex {
             }
             work[eta.position] = sum;
         }
+        // The duals of the rows whose logical is basic, then their terms
+        // moved to the kernel's right-hand side row by row, skipping the
+        // (typically many) rows whose dual is zero.
         let mut result = vec![0.0; self.rows.len()];
+        let mut kernel_rhs: Vec<f64> = factor
+            .kernel_positions
+            .iter()
+            .map(|&position| work[position])
+            .collect();
         for (row, position) in factor.logical_position.iter().enumerate() {
             if let Some(position) = *position {
-                result[row] = -work[position];
+                let dual = -work[position];
+                result[row] = dual;
+                if dual != 0.0 {
+                    let (indices, values) = factor.logical_entries_by_row.line(row);
+                    for (&index, &coefficient) in indices.iter().zip(values) {
+                        kernel_rhs[index] -= coefficient * dual;
+                    }
+                }
             }
-        }
-        let mut kernel_rhs = vec![0.0; factor.size()];
-        for (index, &position) in factor.kernel_positions.iter().enumerate() {
-            let mut value = work[position];
-            for &(row, coefficient) in &factor.logical_entries[index] {
-                value -= coefficient * result[row];
-            }
-            kernel_rhs[index] = value;
         }
         let kernel = factor.kernel_solve_transposed(&kernel_rhs);
         for (index, &row) in factor.kernel_rows.iter().enumerate() {

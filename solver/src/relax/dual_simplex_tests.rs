@@ -510,5 +510,18 @@ proptest! {
             let value: f64 = (0..size).map(|row| y[row] * column[row]).sum();
             prop_assert!((value - b[position]).abs() <= 1e-8 * (1.0 + b[position].abs()), "y B != c at {position}");
         }
+        // Unit right-hand sides, as the pricing's rows of the inverse: most
+        // rows whose logical is basic get a zero dual, which the row-wise
+        // sweep of `btran` skips.
+        for unit_position in 0..size {
+            let mut unit = vec![0.0; size];
+            unit[unit_position] = 1.0;
+            let y = simplex.btran(&unit);
+            for (position, &var) in simplex.basis.iter().enumerate() {
+                let column = simplex.dense_column(var);
+                let value: f64 = (0..size).map(|row| y[row] * column[row]).sum();
+                prop_assert!((value - unit[position]).abs() <= 1e-8, "e_{unit_position}^T B^-1 B != e_{unit_position}^T at {position}");
+            }
+        }
     }
 }
