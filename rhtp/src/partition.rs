@@ -751,10 +751,6 @@ pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]
     best_squared.sqrt()
 }
 
-/// A square matrix of zeros whose rows are allocated zeroed (pages are
-/// touched only when written), not copied from one another: a matrix of
-/// gigabytes costs no time before its first entry is computed.
-
 /// The raster covering the supports of a map's current beliefs.
 fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
     Raster::around_discs(
