@@ -32,6 +32,8 @@
 //! a given node, so nodes that cannot lie on a better route leave the
 //! level.
 
+use rayon::prelude::*;
+
 use crate::model::{Demand, Instance};
 
 /// Relative margin (of the threshold's size, at least 1) taken off every
@@ -52,6 +54,13 @@ const FIRST_FILTER: usize = 2;
 
 /// Iterations between two filters of the level's nodes and pairs.
 const FILTER_INTERVAL: usize = 4;
+
+/// Rows of the programme over at least this many nodes are computed in
+/// parallel (rayon), in chunks of [`PARALLEL_CHUNK_NODES`] nodes.
+const PARALLEL_ROW_NODES: usize = 256;
+
+/// Nodes per parallel chunk of a row.
+const PARALLEL_CHUNK_NODES: usize = 64;
 
 /// The step factor at which the ascent stops.
 const SMALLEST_STEP: f64 = 1.0 / 32.0;
@@ -152,6 +161,9 @@ pub struct WalkBound {
     /// Whether `links` were listed for another level's nodes (by a
     /// [`WalkBound::bound_only`] pass).
     links_stale: bool,
+    /// Rows over at least this many nodes run in parallel
+    /// ([`PARALLEL_ROW_NODES`]; the tests also force either way).
+    parallel_from: usize,
     /// The pairs of optional nodes that may still be consecutive on a
     /// route of the level below the threshold (`None`: every pair).
     edges: Option<Edges>,
@@ -272,6 +284,7 @@ impl WalkBound {
             extra: vec![0.0; count],
             links: vec![Vec::new(); count],
             links_stale: false,
+            parallel_from: PARALLEL_ROW_NODES,
             edges: None,
             rows: Vec::new(),
             predecessors: Vec::new(),
@@ -567,52 +580,47 @@ impl WalkBound {
             if !host.spend() {
                 return false;
             }
-            for &node in &self.optional {
+            let step = StepCosts {
+                instance,
+                weight,
+                previous,
+                vias: &self.vias,
+                edges: self.edges.as_ref(),
+                pairs: &self.pairs,
+            };
+            if self.optional.len() >= self.parallel_from {
+                // The nodes of a row are independent: chunks in parallel,
+                // each with its own scratch, the same answers as in order.
+                let entries: Vec<Vec<(f64, u32)>> = self
+                    .optional
+                    .par_chunks(PARALLEL_CHUNK_NODES)
+                    .map_init(
+                        || vec![0.0; count],
+                        |extra, chunk| {
+                            chunk
+                                .iter()
+                                .map(|&node| step.best_entry(node, extra))
+                                .collect()
+                        },
+                    )
+                    .collect();
+                let nodes = self.optional.iter();
+                for (&node, &(best, from)) in nodes.zip(entries.iter().flatten()) {
+                    row[node] = best + self.weights[node];
+                    predecessors[node] = from;
+                }
                 if !host.poll() {
                     return false;
                 }
-                for &(other, kappa) in &self.pairs[node] {
-                    self.extra[other as usize] = kappa;
-                }
-                let mut best = f64::INFINITY;
-                let mut from = u32::MAX;
-                if let Some(edges) = &self.edges {
-                    // Only the pairs kept by the filter.
-                    for &via in &edges.neighbours[node] {
-                        let value = previous[via as usize];
-                        if value >= best {
-                            continue;
-                        }
-                        let candidate = value
-                            + weight * instance.distance(node, via as usize)
-                            + self.extra[via as usize];
-                        if candidate < best {
-                            best = candidate;
-                            from = via;
-                        }
+            } else {
+                for &node in &self.optional {
+                    if !host.poll() {
+                        return false;
                     }
-                } else {
-                    // From the least prefix on, until none can improve.
-                    for &(value, via) in &self.vias {
-                        if value >= best {
-                            break;
-                        }
-                        if via == node {
-                            continue;
-                        }
-                        let candidate =
-                            value + weight * instance.distance(node, via) + self.extra[via];
-                        if candidate < best {
-                            best = candidate;
-                            from = via as u32;
-                        }
-                    }
+                    let (best, from) = step.best_entry(node, &mut self.extra);
+                    row[node] = best + self.weights[node];
+                    predecessors[node] = from;
                 }
-                for &(other, _) in &self.pairs[node] {
-                    self.extra[other as usize] = 0.0;
-                }
-                row[node] = best + self.weights[node];
-                predecessors[node] = from;
             }
         }
         true
@@ -819,43 +827,51 @@ impl WalkBound {
                 );
                 order.sort_by(|a, b| a.0.total_cmp(&b.0));
             }
-            for &node in &self.optional {
+            let scan = PairScan {
+                instance,
+                weight,
+                prefix,
+                order: &order,
+                edges: self.edges.as_ref(),
+                pairs: &self.pairs,
+            };
+            if self.optional.len() >= self.parallel_from {
+                let count = instance.node_count();
+                let found: Vec<Vec<(u32, u32)>> = self
+                    .optional
+                    .par_chunks(PARALLEL_CHUNK_NODES)
+                    .map_init(
+                        || vec![0.0; count],
+                        |extra, chunk| {
+                            let mut found = Vec::new();
+                            for &node in chunk {
+                                // No walk has `node` here without a suffix.
+                                if suffix[node].is_finite() {
+                                    scan.kept_into(node, limit - suffix[node], extra, &mut found);
+                                }
+                            }
+                            found
+                        },
+                    )
+                    .collect();
+                for &(before, node) in found.iter().flatten() {
+                    kept.insert(before as usize, node as usize);
+                }
                 if !host.poll() {
                     return false;
                 }
-                // A prefix ending at `before`, then `node` and its suffix.
-                if suffix[node].is_infinite() {
-                    continue; // no walk has `node` at this position
-                }
-                let room = limit - suffix[node];
-                for &(other, kappa) in &self.pairs[node] {
-                    self.extra[other as usize] = kappa;
-                }
-                let mut keep = |before: usize, value: f64| {
-                    if value + weight * instance.distance(node, before) + self.extra[before] < room
-                    {
-                        kept.insert(before, node);
+            } else {
+                let mut found = Vec::new();
+                for &node in &self.optional {
+                    if !host.poll() {
+                        return false;
                     }
-                };
-                if let Some(edges) = &self.edges {
-                    for &before in &edges.neighbours[node] {
-                        let value = prefix[before as usize];
-                        if value < room {
-                            keep(before as usize, value);
-                        }
-                    }
-                } else {
-                    for &(value, before) in &order {
-                        if value >= room {
-                            break;
-                        }
-                        if before != node {
-                            keep(before, value);
-                        }
+                    if suffix[node].is_finite() {
+                        scan.kept_into(node, limit - suffix[node], &mut self.extra, &mut found);
                     }
                 }
-                for &(other, _) in &self.pairs[node] {
-                    self.extra[other as usize] = 0.0;
+                for &(before, node) in &found {
+                    kept.insert(before as usize, node as usize);
                 }
             }
         }
@@ -868,6 +884,116 @@ impl WalkBound {
             }
         }
         true
+    }
+}
+
+/// What one row of the programme reads: the previous row and the steps
+/// between nodes.
+struct StepCosts<'a> {
+    instance: &'a Instance,
+    weight: f64,
+    previous: &'a [f64],
+    /// The previous row's nodes by increasing value (without a pair
+    /// filter).
+    vias: &'a [(f64, usize)],
+    edges: Option<&'a Edges>,
+    pairs: &'a [Vec<(u32, f64)>],
+}
+
+impl StepCosts<'_> {
+    /// The least previous value plus step into `node`, and the node it
+    /// comes from (`u32::MAX` for none). `extra` is zero scratch of the
+    /// node count, left zero.
+    fn best_entry(&self, node: usize, extra: &mut [f64]) -> (f64, u32) {
+        for &(other, kappa) in &self.pairs[node] {
+            extra[other as usize] = kappa;
+        }
+        let mut best = f64::INFINITY;
+        let mut from = u32::MAX;
+        if let Some(edges) = self.edges {
+            // Only the pairs kept by the filter.
+            for &via in &edges.neighbours[node] {
+                let value = self.previous[via as usize];
+                if value >= best {
+                    continue;
+                }
+                let candidate = value
+                    + self.weight * self.instance.distance(node, via as usize)
+                    + extra[via as usize];
+                if candidate < best {
+                    best = candidate;
+                    from = via;
+                }
+            }
+        } else {
+            // From the least prefix on, until none can improve.
+            for &(value, via) in self.vias {
+                if value >= best {
+                    break;
+                }
+                if via == node {
+                    continue;
+                }
+                let candidate =
+                    value + self.weight * self.instance.distance(node, via) + extra[via];
+                if candidate < best {
+                    best = candidate;
+                    from = via as u32;
+                }
+            }
+        }
+        for &(other, _) in &self.pairs[node] {
+            extra[other as usize] = 0.0;
+        }
+        (best, from)
+    }
+}
+
+/// What the pair filter reads at one position: the prefixes, and the
+/// steps between nodes.
+struct PairScan<'a> {
+    instance: &'a Instance,
+    weight: f64,
+    prefix: &'a [f64],
+    /// The prefix's nodes by increasing value (without a pair filter).
+    order: &'a [(f64, usize)],
+    edges: Option<&'a Edges>,
+    pairs: &'a [Vec<(u32, f64)>],
+}
+
+impl PairScan<'_> {
+    /// Pushes `(before, node)` for every `before` whose prefix plus the
+    /// step into `node` stays below `room` (the limit less `node`'s finite
+    /// suffix). `extra` is zero scratch of the node count, left zero.
+    fn kept_into(&self, node: usize, room: f64, extra: &mut [f64], found: &mut Vec<(u32, u32)>) {
+        for &(other, kappa) in &self.pairs[node] {
+            extra[other as usize] = kappa;
+        }
+        let mut keep = |before: usize, value: f64| {
+            if value + self.weight * self.instance.distance(node, before) + extra[before] < room {
+                found.push((before as u32, node as u32));
+            }
+        };
+        if let Some(edges) = self.edges {
+            for &before in &edges.neighbours[node] {
+                let value = self.prefix[before as usize];
+                if value < room {
+                    keep(before as usize, value);
+                }
+            }
+        } else {
+            for &(value, before) in self.order {
+                if value >= room {
+                    break;
+                }
+                if before != node {
+                    keep(before, value);
+                }
+            }
+        }
+        for &(other, _) in &self.pairs[node] {
+            extra[other as usize] = 0.0;
+        }
     }
 }
 
@@ -979,6 +1105,47 @@ mod tests {
     use super::*;
     use crate::generate::random_instance;
     use crate::model::RouteKind;
+
+    /// Rows and pair filters computed in parallel give the same bounds,
+    /// bit for bit, as in order (random instances of 300 nodes, where the
+    /// parallel chunks are many).
+    #[test]
+    fn parallel_rows_agree_with_rows_in_order() {
+        for seed in 0..6u64 {
+            let instance = random_instance(300, (seed % 2) as u8, seed);
+            let optional: Vec<usize> = (2..300).collect();
+            let needs: Vec<(usize, f64)> = (0..instance.targets().len())
+                .filter(|&target| {
+                    matches!(instance.targets()[target].demand, Demand::Probability(_))
+                })
+                .map(|target| (target, 0.9))
+                .collect();
+            if needs.is_empty() {
+                continue;
+            }
+            let run = |parallel_from: usize| {
+                let mut relaxed = WalkBound::new(&instance, 0, 1, &optional, 0.0, &needs);
+                relaxed.parallel_from = parallel_from;
+                (1..=4)
+                    .map(|size| {
+                        let found = relaxed.level(&instance, size, 60.0, &optional, &mut NeverStop);
+                        let pairs = relaxed.edges.as_ref().map(|edges| edges.neighbours.clone());
+                        (
+                            pairs,
+                            found.lower.to_bits(),
+                            found.through.map(|through| {
+                                through
+                                    .iter()
+                                    .map(|value| value.to_bits())
+                                    .collect::<Vec<_>>()
+                            }),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(run(0), run(usize::MAX), "seed {seed}");
+        }
+    }
 
     /// Every ordered choice of `size` distinct nodes of `pool`.
     fn arrangements(pool: &[usize], size: usize) -> Vec<Vec<usize>> {
