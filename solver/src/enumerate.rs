@@ -643,9 +643,9 @@ impl Walker<'_> {
     /// of the Lagrangian walks (their bound, exact on the prefix, prunes far
     /// more than the cover branching), after short ascents on the later
     /// levels, so that the bound a stopped enumeration reports covers them.
+    /// Called only with walk bounds (both callers check them).
     fn walk_tightened(&mut self, size: usize) {
         let Some(mut relaxed) = self.walk_bound.take() else {
-            self.walk(0, size, 0.0, 0.0);
             return;
         };
         let mut later = size + 1;

@@ -561,15 +561,8 @@ impl WalkBound {
         for hop in 1..size {
             let (done, rest) = self.rows.split_at_mut(hop);
             let previous = &done[hop - 1];
-            self.vias.clear();
             if self.edges.is_none() {
-                self.vias.extend(
-                    self.optional
-                        .iter()
-                        .filter(|&&node| previous[node].is_finite())
-                        .map(|&node| (previous[node], node)),
-                );
-                self.vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+                by_value(&self.optional, previous, &mut self.vias);
             }
             let row = &mut rest[0];
             row.clear();
@@ -580,47 +573,28 @@ impl WalkBound {
             if !host.spend() {
                 return false;
             }
-            let step = StepCosts {
+            let steps = Steps {
                 instance,
                 weight,
                 previous,
-                vias: &self.vias,
+                by_value: &self.vias,
                 edges: self.edges.as_ref(),
                 pairs: &self.pairs,
             };
-            if self.optional.len() >= self.parallel_from {
-                // The nodes of a row are independent: chunks in parallel,
-                // each with its own scratch, the same answers as in order.
-                let entries: Vec<Vec<(f64, u32)>> = self
-                    .optional
-                    .par_chunks(PARALLEL_CHUNK_NODES)
-                    .map_init(
-                        || vec![0.0; count],
-                        |extra, chunk| {
-                            chunk
-                                .iter()
-                                .map(|&node| step.best_entry(node, extra))
-                                .collect()
-                        },
-                    )
-                    .collect();
-                let nodes = self.optional.iter();
-                for (&node, &(best, from)) in nodes.zip(entries.iter().flatten()) {
-                    row[node] = best + self.weights[node];
-                    predecessors[node] = from;
-                }
-                if !host.poll() {
-                    return false;
-                }
-            } else {
-                for &node in &self.optional {
-                    if !host.poll() {
-                        return false;
-                    }
-                    let (best, from) = step.best_entry(node, &mut self.extra);
-                    row[node] = best + self.weights[node];
-                    predecessors[node] = from;
-                }
+            let Some(entries) = visit_nodes(
+                &self.optional,
+                count,
+                self.optional.len() >= self.parallel_from,
+                &mut self.extra,
+                host,
+                |node, extra, found| found.push(steps.best_entry(node, extra)),
+            ) else {
+                return false;
+            };
+            let nodes = self.optional.iter();
+            for (&node, &(best, from)) in nodes.zip(entries.iter().flatten()) {
+                row[node] = best + self.weights[node];
+                predecessors[node] = from;
             }
         }
         true
@@ -818,61 +792,33 @@ impl WalkBound {
             let prefix = &from_first[position];
             let suffix = &to_last[size - 2 - position];
             if self.edges.is_none() {
-                order.clear();
-                order.extend(
-                    self.optional
-                        .iter()
-                        .filter(|&&node| prefix[node].is_finite())
-                        .map(|&node| (prefix[node], node)),
-                );
-                order.sort_by(|a, b| a.0.total_cmp(&b.0));
+                by_value(&self.optional, prefix, &mut order);
             }
-            let scan = PairScan {
+            let steps = Steps {
                 instance,
                 weight,
-                prefix,
-                order: &order,
+                previous: prefix,
+                by_value: &order,
                 edges: self.edges.as_ref(),
                 pairs: &self.pairs,
             };
-            if self.optional.len() >= self.parallel_from {
-                let count = instance.node_count();
-                let found: Vec<Vec<(u32, u32)>> = self
-                    .optional
-                    .par_chunks(PARALLEL_CHUNK_NODES)
-                    .map_init(
-                        || vec![0.0; count],
-                        |extra, chunk| {
-                            let mut found = Vec::new();
-                            for &node in chunk {
-                                // No walk has `node` here without a suffix.
-                                if suffix[node].is_finite() {
-                                    scan.kept_into(node, limit - suffix[node], extra, &mut found);
-                                }
-                            }
-                            found
-                        },
-                    )
-                    .collect();
-                for &(before, node) in found.iter().flatten() {
-                    kept.insert(before as usize, node as usize);
-                }
-                if !host.poll() {
-                    return false;
-                }
-            } else {
-                let mut found = Vec::new();
-                for &node in &self.optional {
-                    if !host.poll() {
-                        return false;
-                    }
+            let Some(found) = visit_nodes(
+                &self.optional,
+                instance.node_count(),
+                self.optional.len() >= self.parallel_from,
+                &mut self.extra,
+                host,
+                |node, extra, found| {
+                    // No walk has `node` here without a suffix.
                     if suffix[node].is_finite() {
-                        scan.kept_into(node, limit - suffix[node], &mut self.extra, &mut found);
+                        steps.kept_into(node, limit - suffix[node], extra, found);
                     }
-                }
-                for &(before, node) in &found {
-                    kept.insert(before as usize, node as usize);
-                }
+                },
+            ) else {
+                return false;
+            };
+            for &(before, node) in found.iter().flatten() {
+                kept.insert(before as usize, node as usize);
             }
         }
         kept.list(&self.optional);
@@ -887,114 +833,138 @@ impl WalkBound {
     }
 }
 
-/// What one row of the programme reads: the previous row and the steps
-/// between nodes.
-struct StepCosts<'a> {
+/// What one row of the programme, or the pair filter at one position,
+/// reads: the previous row (the prefixes) and the steps between nodes.
+struct Steps<'a> {
     instance: &'a Instance,
     weight: f64,
     previous: &'a [f64],
     /// The previous row's nodes by increasing value (without a pair
-    /// filter).
-    vias: &'a [(f64, usize)],
+    /// filter: [`by_value`]).
+    by_value: &'a [(f64, usize)],
     edges: Option<&'a Edges>,
     pairs: &'a [Vec<(u32, f64)>],
 }
 
-impl StepCosts<'_> {
-    /// The least previous value plus step into `node`, and the node it
-    /// comes from (`u32::MAX` for none). `extra` is zero scratch of the
-    /// node count, left zero.
-    fn best_entry(&self, node: usize, extra: &mut [f64]) -> (f64, u32) {
+impl Steps<'_> {
+    /// Calls `visit(via, previous value + step into node)` for the nodes
+    /// `via` that may step into `node` (its kept pairs, or every other
+    /// node from the least previous value on) whose previous value is
+    /// below the cutoff, which starts at `cutoff` and is what `visit`
+    /// returns. `extra` is zero scratch of the node count, left zero.
+    fn scan(
+        &self,
+        node: usize,
+        extra: &mut [f64],
+        mut cutoff: f64,
+        mut visit: impl FnMut(usize, f64) -> f64,
+    ) {
         for &(other, kappa) in &self.pairs[node] {
             extra[other as usize] = kappa;
         }
-        let mut best = f64::INFINITY;
-        let mut from = u32::MAX;
         if let Some(edges) = self.edges {
-            // Only the pairs kept by the filter.
             for &via in &edges.neighbours[node] {
-                let value = self.previous[via as usize];
-                if value >= best {
-                    continue;
-                }
-                let candidate = value
-                    + self.weight * self.instance.distance(node, via as usize)
-                    + extra[via as usize];
-                if candidate < best {
-                    best = candidate;
-                    from = via;
+                let (via, value) = (via as usize, self.previous[via as usize]);
+                if value < cutoff {
+                    let candidate =
+                        value + self.weight * self.instance.distance(node, via) + extra[via];
+                    cutoff = visit(via, candidate);
                 }
             }
         } else {
-            // From the least prefix on, until none can improve.
-            for &(value, via) in self.vias {
-                if value >= best {
+            for &(value, via) in self.by_value {
+                if value >= cutoff {
                     break;
                 }
-                if via == node {
-                    continue;
-                }
-                let candidate =
-                    value + self.weight * self.instance.distance(node, via) + extra[via];
-                if candidate < best {
-                    best = candidate;
-                    from = via as u32;
+                if via != node {
+                    let candidate =
+                        value + self.weight * self.instance.distance(node, via) + extra[via];
+                    cutoff = visit(via, candidate);
                 }
             }
         }
         for &(other, _) in &self.pairs[node] {
             extra[other as usize] = 0.0;
         }
+    }
+
+    /// The least previous value plus step into `node`, and the node it
+    /// comes from (`u32::MAX` for none).
+    fn best_entry(&self, node: usize, extra: &mut [f64]) -> (f64, u32) {
+        let (mut best, mut from) = (f64::INFINITY, u32::MAX);
+        self.scan(node, extra, f64::INFINITY, |via, candidate| {
+            if candidate < best {
+                (best, from) = (candidate, via as u32);
+            }
+            best
+        });
         (best, from)
     }
-}
 
-/// What the pair filter reads at one position: the prefixes, and the
-/// steps between nodes.
-struct PairScan<'a> {
-    instance: &'a Instance,
-    weight: f64,
-    prefix: &'a [f64],
-    /// The prefix's nodes by increasing value (without a pair filter).
-    order: &'a [(f64, usize)],
-    edges: Option<&'a Edges>,
-    pairs: &'a [Vec<(u32, f64)>],
-}
-
-impl PairScan<'_> {
     /// Pushes `(before, node)` for every `before` whose prefix plus the
     /// step into `node` stays below `room` (the limit less `node`'s finite
-    /// suffix). `extra` is zero scratch of the node count, left zero.
+    /// suffix).
     fn kept_into(&self, node: usize, room: f64, extra: &mut [f64], found: &mut Vec<(u32, u32)>) {
-        for &(other, kappa) in &self.pairs[node] {
-            extra[other as usize] = kappa;
-        }
-        let mut keep = |before: usize, value: f64| {
-            if value + self.weight * self.instance.distance(node, before) + extra[before] < room {
+        self.scan(node, extra, room, |before, candidate| {
+            if candidate < room {
                 found.push((before as u32, node as u32));
             }
-        };
-        if let Some(edges) = self.edges {
-            for &before in &edges.neighbours[node] {
-                let value = self.prefix[before as usize];
-                if value < room {
-                    keep(before as usize, value);
-                }
-            }
-        } else {
-            for &(value, before) in self.order {
-                if value >= room {
-                    break;
-                }
-                if before != node {
-                    keep(before, value);
-                }
-            }
-        }
-        for &(other, _) in &self.pairs[node] {
-            extra[other as usize] = 0.0;
-        }
+            room
+        });
     }
+}
+
+/// `nodes` with a finite value, by increasing value.
+fn by_value(nodes: &[usize], values: &[f64], sorted: &mut Vec<(f64, usize)>) {
+    sorted.clear();
+    sorted.extend(
+        nodes
+            .iter()
+            .filter(|&&node| values[node].is_finite())
+            .map(|&node| (values[node], node)),
+    );
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+}
+
+/// Runs `visit(node, scratch, found)` for every node of `nodes`, in
+/// parallel chunks of [`PARALLEL_CHUNK_NODES`] (each with its own zero
+/// scratch of `count` entries) when `parallel`, else in order with
+/// `extra` as scratch; the found entries come out in the nodes' order.
+/// The host is polled per node in order, once in parallel; `None` when it
+/// says stop.
+fn visit_nodes<T: Send>(
+    nodes: &[usize],
+    count: usize,
+    parallel: bool,
+    extra: &mut [f64],
+    host: &mut dyn WalkHost,
+    visit: impl Fn(usize, &mut [f64], &mut Vec<T>) + Sync,
+) -> Option<Vec<Vec<T>>> {
+    if parallel {
+        // The nodes are independent: the same answers as in order.
+        let found: Vec<Vec<T>> = nodes
+            .par_chunks(PARALLEL_CHUNK_NODES)
+            .map_init(
+                || vec![0.0; count],
+                |scratch, chunk| {
+                    let mut found = Vec::new();
+                    for &node in chunk {
+                        visit(node, scratch, &mut found);
+                    }
+                    found
+                },
+            )
+            .collect();
+        return host.poll().then_some(found);
+    }
+    let mut found = Vec::new();
+    for &node in nodes {
+        if !host.poll() {
+            return None;
+        }
+        visit(node, extra, &mut found);
+    }
+    Some(vec![found])
 }
 
 /// The depth-first search of [`WalkBound::enumerate_walks`].
