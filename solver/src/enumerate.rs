@@ -648,6 +648,23 @@ impl Walker<'_> {
         let Some(mut relaxed) = self.walk_bound.take() else {
             return;
         };
+        // One run of the programme at the level's multipliers bounds every
+        // later level, and often excludes most of them at once.
+        let mut deepest = size;
+        while deepest + 1 < self.cheapest_costs.len()
+            && self.fixed_cost + self.cheapest_costs[deepest + 1] < self.threshold
+        {
+            deepest += 1;
+        }
+        if deepest > size {
+            let threshold = self.threshold;
+            if let Some(bounds) = relaxed.sweep(self.instance, size + 1..=deepest, threshold, self)
+            {
+                for (later, lower) in bounds {
+                    self.raise_level_lower(later, lower);
+                }
+            }
+        }
         let mut later = size + 1;
         while later < self.cheapest_costs.len()
             && self.fixed_cost + self.cheapest_costs[later] < self.threshold
@@ -663,6 +680,16 @@ impl Walker<'_> {
                     BOUND_PASS_ITERATIONS,
                 );
                 self.raise_level_lower(later, lower);
+                if later < deepest {
+                    let threshold = self.threshold;
+                    if let Some(bounds) =
+                        relaxed.sweep(self.instance, later + 1..=deepest, threshold, self)
+                    {
+                        for (deeper, lower) in bounds {
+                            self.raise_level_lower(deeper, lower);
+                        }
+                    }
+                }
             }
             later += 1;
         }

@@ -356,6 +356,67 @@ impl WalkBound {
         found.lower
     }
 
+    /// Lower bounds on the levels `sizes` (each of at least one optional
+    /// node) from one run of the programme at the multipliers of the last
+    /// [`WalkBound::bound_only`] pass (or the level's, before any)
+    /// over every node of the relaxation, without pair filter: its rows
+    /// from the first node hold the least walks of every length at once,
+    /// and `L` at any multipliers bounds its level, so the run of the
+    /// deepest level bounds them all. Margins of `threshold` taken off;
+    /// `None` when the host said stop. The level's nodes, pairs and
+    /// multipliers stay as they were (its links are listed again when its
+    /// walks need them).
+    pub fn sweep(
+        &mut self,
+        instance: &Instance,
+        sizes: std::ops::RangeInclusive<usize>,
+        threshold: f64,
+        host: &mut dyn WalkHost,
+    ) -> Option<Vec<(usize, f64)>> {
+        let deepest = *sizes.end();
+        if sizes.is_empty() || *sizes.start() == 0 {
+            return Some(Vec::new());
+        }
+        let saved = (
+            self.optional.clone(),
+            self.allowed.clone(),
+            self.edges.take(),
+            self.multipliers.clone(),
+        );
+        if let Some((_, multipliers)) = &self.last_pass {
+            self.multipliers.clone_from(multipliers);
+        }
+        self.optional.clear();
+        for node in 0..self.known.len() {
+            self.allowed[node] = self.known[node];
+            if self.known[node] {
+                self.optional.push(node);
+            }
+        }
+        let ran = self.link(host) && {
+            self.prepare();
+            self.run_rows(instance, self.first, deepest, host)
+        };
+        let bounds = ran.then(|| {
+            let constant = self.constant() - Self::margin(threshold);
+            let weight = self.travel_weight;
+            sizes
+                .map(|size| {
+                    let last_row = &self.rows[size - 1];
+                    let least = self
+                        .optional
+                        .iter()
+                        .map(|&node| last_row[node] + weight * instance.distance(node, self.last))
+                        .fold(f64::INFINITY, f64::min);
+                    (size, least + constant)
+                })
+                .collect()
+        });
+        (self.optional, self.allowed, self.edges, self.multipliers) = saved;
+        self.links_stale = true;
+        bounds
+    }
+
     fn ascend(
         &mut self,
         instance: &Instance,
@@ -1140,6 +1201,58 @@ mod tests {
     /// through a node never exceeds the cheapest feasible route of the
     /// level through it, whatever threshold the ascent aims at; and the
     /// bounds are not vacuous (they exceed the plain cost bound often).
+    /// The relaxation's inputs for a random instance with fixed ends and
+    /// no required inner node: `(first, last, optional, fixed, needs)`.
+    #[allow(clippy::type_complexity)]
+    fn relaxation_inputs(
+        instance: &Instance,
+    ) -> Option<(usize, usize, Vec<usize>, f64, Vec<(usize, f64)>)> {
+        let (first, last) = match instance.route() {
+            RouteKind::Path { start, end } => (start, end),
+            RouteKind::DepotTour { depot } => (depot, depot),
+            RouteKind::FreeTour => return None,
+        };
+        let count = instance.node_count();
+        let required: Vec<usize> = (0..count)
+            .filter(|&node| instance.is_required(node))
+            .collect();
+        if required.iter().any(|&node| node != first && node != last) {
+            return None;
+        }
+        let optional: Vec<usize> = (0..count)
+            .filter(|&node| !instance.is_required(node))
+            .collect();
+        let fixed: f64 = required
+            .iter()
+            .map(|&node| instance.nodes()[node].cost)
+            .sum();
+        let needs: Vec<(usize, f64)> = (0..instance.targets().len())
+            .filter_map(|target| match instance.targets()[target].demand {
+                Demand::ExactlyOne => {
+                    let met = instance
+                        .coverage_terms(target)
+                        .iter()
+                        .any(|&(node, _)| instance.is_required(node));
+                    (!met).then_some((target, 1.0))
+                }
+                Demand::Probability(_) => {
+                    let base: f64 = instance
+                        .coverage_terms(target)
+                        .iter()
+                        .filter(|&&(node, _)| instance.is_required(node))
+                        .map(|&(_, coefficient)| coefficient)
+                        .sum();
+                    let need = 1.0 - crate::model::COVERAGE_TOLERANCE - 1e-9 - base;
+                    (need > 0.0).then_some((target, need.min(1.0)))
+                }
+            })
+            .collect();
+        if needs.is_empty() {
+            return None;
+        }
+        Some((first, last, optional, fixed, needs))
+    }
+
     #[test]
     fn level_bounds_never_exceed_a_feasible_route() {
         let mut compared = 0;
@@ -1147,49 +1260,10 @@ mod tests {
         let mut filtered = 0;
         for seed in 0..400u64 {
             let instance = random_instance(4 + (seed % 5) as usize, (seed % 2) as u8, seed);
-            let (first, last) = match instance.route() {
-                RouteKind::Path { start, end } => (start, end),
-                RouteKind::DepotTour { depot } => (depot, depot),
-                RouteKind::FreeTour => continue,
+            let Some((first, last, optional, fixed, needs)) = relaxation_inputs(&instance) else {
+                continue;
             };
             let count = instance.node_count();
-            let required: Vec<usize> = (0..count)
-                .filter(|&node| instance.is_required(node))
-                .collect();
-            if required.iter().any(|&node| node != first && node != last) {
-                continue;
-            }
-            let optional: Vec<usize> = (0..count)
-                .filter(|&node| !instance.is_required(node))
-                .collect();
-            let fixed: f64 = required
-                .iter()
-                .map(|&node| instance.nodes()[node].cost)
-                .sum();
-            let needs: Vec<(usize, f64)> = (0..instance.targets().len())
-                .filter_map(|target| match instance.targets()[target].demand {
-                    Demand::ExactlyOne => {
-                        let met = instance
-                            .coverage_terms(target)
-                            .iter()
-                            .any(|&(node, _)| instance.is_required(node));
-                        (!met).then_some((target, 1.0))
-                    }
-                    Demand::Probability(_) => {
-                        let base: f64 = instance
-                            .coverage_terms(target)
-                            .iter()
-                            .filter(|&&(node, _)| instance.is_required(node))
-                            .map(|&(_, coefficient)| coefficient)
-                            .sum();
-                        let need = 1.0 - crate::model::COVERAGE_TOLERANCE - 1e-9 - base;
-                        (need > 0.0).then_some((target, need.min(1.0)))
-                    }
-                })
-                .collect();
-            if needs.is_empty() {
-                continue;
-            }
             let mut relaxed = WalkBound::new(&instance, first, last, &optional, fixed, &needs);
             for size in 1..=optional.len().min(4) {
                 let mut cheapest = f64::INFINITY;
@@ -1272,6 +1346,88 @@ mod tests {
         assert!(
             raised > compared / 4,
             "the bound beat the plain cost bound {raised} of {compared} times"
+        );
+    }
+
+    /// The cheapest feasible route through `size` optional nodes of
+    /// `optional` between the ends, by brute force (infinite for none).
+    fn cheapest_of_level(
+        instance: &Instance,
+        (first, last): (usize, usize),
+        optional: &[usize],
+        size: usize,
+    ) -> f64 {
+        arrangements(optional, size)
+            .into_iter()
+            .filter_map(|inner| {
+                let mut sequence = vec![first];
+                sequence.extend(&inner);
+                if first != last {
+                    sequence.push(last);
+                }
+                instance
+                    .check_route(&sequence)
+                    .is_ok()
+                    .then(|| instance.objective_of(&sequence))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn sweeps_never_exceed_a_feasible_route() {
+        let mut compared = 0;
+        let mut raised = 0;
+        for seed in 0..300u64 {
+            let instance = random_instance(4 + (seed % 5) as usize, (seed % 2) as u8, seed);
+            let Some((first, last, optional, fixed, needs)) = relaxation_inputs(&instance) else {
+                continue;
+            };
+            let deepest = optional.len().min(4);
+            let cheapest: Vec<f64> = (0..=deepest)
+                .map(|size| cheapest_of_level(&instance, (first, last), &optional, size))
+                .collect();
+            let mut relaxed = WalkBound::new(&instance, first, last, &optional, fixed, &needs);
+            // Multipliers of a level's ascent, then of a pass on the next.
+            let aim = cheapest
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .min(1e3)
+                + 1.0;
+            relaxed.level(&instance, 1, aim, &optional, &mut NeverStop);
+            for pass in [None, Some(2)] {
+                if let Some(size) = pass.filter(|&size| size <= deepest) {
+                    relaxed.bound_only(&instance, size, aim, &mut NeverStop, 5);
+                }
+                let bounds = relaxed
+                    .sweep(&instance, 1..=deepest, aim, &mut NeverStop)
+                    .expect("never stopped");
+                assert_eq!(bounds.len(), deepest, "seed {seed}");
+                for (size, lower) in bounds {
+                    compared += 1;
+                    assert!(
+                        lower <= cheapest[size] + 1e-9,
+                        "seed {seed} level {size}: sweep bound {lower} above the route {}",
+                        cheapest[size]
+                    );
+                    let plain: f64 = {
+                        let mut costs: Vec<f64> = optional
+                            .iter()
+                            .map(|&node| instance.nodes()[node].cost)
+                            .collect();
+                        costs.sort_by(f64::total_cmp);
+                        fixed + costs[..size].iter().sum::<f64>()
+                    };
+                    if lower > plain + 1e-6 {
+                        raised += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 500, "only {compared} comparisons");
+        assert!(
+            raised > compared / 4,
+            "the sweep beat the plain cost bound {raised} of {compared} times"
         );
     }
 }
