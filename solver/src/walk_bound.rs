@@ -173,52 +173,47 @@ pub struct WalkBound {
 }
 
 /// The pairs of optional nodes a level's walks may step between, kept by
-/// the pair filter of [`WalkBound`]: symmetric, as a bit matrix (for
-/// membership) and, per node, its list of neighbours by index.
+/// the pair filter of [`WalkBound`]: symmetric, as a bit matrix with one
+/// row of whole words per node, which also lists a node's neighbours (by
+/// index) without a list per node.
 #[derive(Debug, Clone)]
 struct Edges {
-    /// The node count (the bit matrix is `count x count`).
-    count: usize,
+    /// Words of a node's row.
+    words_per_row: usize,
     bits: Vec<u64>,
-    neighbours: Vec<Vec<u32>>,
 }
 
 impl Edges {
     /// No pairs yet, over `count` nodes.
     fn empty(count: usize) -> Self {
+        let words_per_row = count.div_ceil(64);
         Edges {
-            count,
-            bits: vec![0; (count * count).div_ceil(64)],
-            neighbours: Vec::new(),
+            words_per_row,
+            bits: vec![0; words_per_row * count],
         }
     }
 
     /// Whether `first` and `second` may be consecutive.
     fn contains(&self, first: usize, second: usize) -> bool {
-        let bit = first * self.count + second;
-        self.bits[bit / 64] >> (bit % 64) & 1 == 1
+        self.bits[first * self.words_per_row + second / 64] >> (second % 64) & 1 == 1
     }
 
     /// Keeps the pair `first`, `second` (both orders).
     fn insert(&mut self, first: usize, second: usize) {
-        for bit in [first * self.count + second, second * self.count + first] {
-            self.bits[bit / 64] |= 1 << (bit % 64);
+        for (from, to) in [(first, second), (second, first)] {
+            self.bits[from * self.words_per_row + to / 64] |= 1 << (to % 64);
         }
     }
 
-    /// Lists every node's neighbours among `nodes` from the bit matrix.
-    fn list(&mut self, nodes: &[usize]) {
-        self.neighbours = vec![Vec::new(); self.count];
-        for &node in nodes {
-            let row = node * self.count;
-            let list = &mut self.neighbours[node];
-            for &other in nodes {
-                let bit = row + other;
-                if self.bits[bit / 64] >> (bit % 64) & 1 == 1 {
-                    list.push(other as u32);
-                }
+    /// Calls `visit` with every node paired with `node`, by index.
+    fn for_each_neighbour(&self, node: usize, mut visit: impl FnMut(usize)) {
+        let row = &self.bits[node * self.words_per_row..(node + 1) * self.words_per_row];
+        for (index, &word) in row.iter().enumerate() {
+            let mut rest = word;
+            while rest != 0 {
+                visit(index * 64 + rest.trailing_zeros() as usize);
+                rest &= rest - 1;
             }
-            list.sort_unstable();
         }
     }
 }
@@ -882,7 +877,6 @@ impl WalkBound {
                 kept.insert(before as usize, node as usize);
             }
         }
-        kept.list(&self.optional);
         self.edges = Some(kept);
         // The terms of `kappa` of the pairs that left.
         if let Some(edges) = &self.edges {
@@ -924,14 +918,14 @@ impl Steps<'_> {
             extra[other as usize] = kappa;
         }
         if let Some(edges) = self.edges {
-            for &via in &edges.neighbours[node] {
-                let (via, value) = (via as usize, self.previous[via as usize]);
+            edges.for_each_neighbour(node, |via| {
+                let value = self.previous[via];
                 if value < cutoff {
                     let candidate =
                         value + self.weight * self.instance.distance(node, via) + extra[via];
                     cutoff = visit(via, candidate);
                 }
-            }
+            });
         } else {
             for &(value, via) in self.by_value {
                 if value >= cutoff {
@@ -1160,7 +1154,7 @@ mod tests {
                 (1..=4)
                     .map(|size| {
                         let found = relaxed.level(&instance, size, 60.0, &optional, &mut NeverStop);
-                        let pairs = relaxed.edges.as_ref().map(|edges| edges.neighbours.clone());
+                        let pairs = relaxed.edges.as_ref().map(|edges| edges.bits.clone());
                         (
                             pairs,
                             found.lower.to_bits(),
