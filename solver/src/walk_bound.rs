@@ -985,8 +985,8 @@ fn by_value(nodes: &[usize], values: &[f64], sorted: &mut Vec<(f64, usize)>) {
 /// parallel chunks of [`PARALLEL_CHUNK_NODES`] (each with its own zero
 /// scratch of `count` entries) when `parallel`, else in order with
 /// `extra` as scratch; the found entries come out in the nodes' order.
-/// The host is polled per node in order, once in parallel; `None` when it
-/// says stop.
+/// The host is polled once per node (in parallel, after the chunks);
+/// `None` when it says stop.
 fn visit_nodes<T: Send>(
     nodes: &[usize],
     count: usize,
@@ -1010,7 +1010,15 @@ fn visit_nodes<T: Send>(
                 },
             )
             .collect();
-        return host.poll().then_some(found);
+        // Polled once per node, as in order, so that the host's limit
+        // checks keep their cadence (a row of thousands of nodes polled
+        // once would look at the clock only every thousand rows).
+        for _ in nodes {
+            if !host.poll() {
+                return None;
+            }
+        }
+        return Some(found);
     }
     let mut found = Vec::new();
     for &node in nodes {
