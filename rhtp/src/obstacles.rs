@@ -156,7 +156,9 @@ impl Obstacle {
 
     /// Whether the segment `from..to` enters the interior: it is cut at
     /// every point where it meets an edge, and a piece whose midpoint lies
-    /// strictly inside is inside whole.
+    /// strictly inside is inside whole. A segment beside the bounding box
+    /// is answered here, inline, without the cuts.
+    #[inline]
     pub fn segment_enters(&self, from: Point, to: Point) -> bool {
         let margin = BOUNDARY_TOLERANCE;
         if from.x.max(to.x) < self.low.x - margin
@@ -166,6 +168,14 @@ impl Obstacle {
         {
             return false;
         }
+        self.segment_enters_near(from, to)
+    }
+
+    /// [`Obstacle::segment_enters`] for a segment that meets the bounding
+    /// box (with its margin).
+    #[inline(never)]
+    fn segment_enters_near(&self, from: Point, to: Point) -> bool {
+        let margin = BOUNDARY_TOLERANCE;
         let direction = Point::new(to.x - from.x, to.y - from.y);
         let length_squared = direction.x * direction.x + direction.y * direction.y;
         if length_squared == 0.0 {
@@ -421,11 +431,15 @@ impl Obstacles {
     }
 
     /// Whether every segment from a point of the box `first` to one of the
-    /// box `second` enters one convex obstacle: true when all sixteen
-    /// corner-to-corner segments enter the same convex obstacle (a segment
-    /// that misses a convex obstacle has a line between them, and that
-    /// line's side holds a corner of each box, whose segment misses it
-    /// too).
+    /// box `second` enters one convex obstacle: true when the four
+    /// segments joining the boxes' corners of the same side (lower left
+    /// to lower left, lower right to lower right, and so on) all enter the
+    /// same convex obstacle. A segment that misses a convex obstacle has a
+    /// line between them; the half-plane of that line away from the
+    /// obstacle holds, of each box, the corner farthest along the line's
+    /// normal, and for both boxes that is the corner of the same side (the
+    /// one the normal's quadrant points to), so the segment joining those
+    /// two corners misses the obstacle too.
     pub fn blocks_boxes(&self, first: (Point, Point), second: (Point, Point)) -> bool {
         let corners = |(low, high): (Point, Point)| {
             [
@@ -440,7 +454,8 @@ impl Obstacles {
             obstacle.is_convex()
                 && from
                     .iter()
-                    .all(|&a| to.iter().all(|&b| obstacle.segment_enters(a, b)))
+                    .zip(&to)
+                    .all(|(&a, &b)| obstacle.segment_enters(a, b))
         })
     }
 

@@ -54,8 +54,7 @@ use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{
-    least_cell_distance, least_cell_pair, least_free_distance, weighted_nearest_where, CellLines,
-    TiledPoints,
+    least_cell_distance, least_cell_pair, least_free_distance, CellLines, TiledPoints,
 };
 use crate::obstacles::Obstacles;
 use crate::ptrm::ReachabilityMap;
@@ -464,9 +463,6 @@ impl Partition {
         let obstacles = &self.obstacles;
         let corners = obstacles.corners();
         let tile = REGION_TILE_CELLS * self.raster.resolution;
-        // One corner per tile (corners are distinct points), so that each
-        // orders the region's tiles by its own distance to them.
-        let corner_tiles = TiledPoints::unweighted(corners, self.raster.resolution);
         let per_region: Vec<(Vec<f64>, TiledPoints, (Point, Point))> = self
             .regions
             .par_iter()
@@ -477,22 +473,24 @@ impl Partition {
                     .iter()
                     .map(|&cell| self.raster.center_of(cell as usize))
                     .collect();
+                let low = points
+                    .iter()
+                    .fold(Point::new(f64::INFINITY, f64::INFINITY), |low, point| {
+                        Point::new(low.x.min(point.x), low.y.min(point.y))
+                    });
+                let high = points.iter().fold(
+                    Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+                    |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
+                );
                 let tiles = TiledPoints::unweighted(&points, tile);
-                // The nearest cell seen from each corner: the tiles nearest
-                // the corner first, a segment tested only for a cell that
-                // would improve the answer (weight 0: the plain distance).
-                let near: Vec<f64> = weighted_nearest_where(
-                    &tiles,
-                    &corner_tiles,
-                    &Deadline::none(),
-                    |cell, corner| obstacles.segment_free(cell, corner),
-                )
-                // Never `None`: there is no deadline within (it is looked
-                // at per region above).
-                .unwrap_or_default()
-                .into_iter()
-                .map(|(length, _)| length)
-                .collect();
+                // The nearest cell seen from each corner.
+                let mut scratch = Vec::with_capacity(points.len());
+                let near: Vec<f64> = corners
+                    .iter()
+                    .map(|&corner| {
+                        least_visible(obstacles, corner, &points, (low, high), &mut scratch)
+                    })
+                    .collect();
                 let via: Vec<f64> = (0..corners.len())
                     .map(|target| {
                         near.iter()
@@ -503,15 +501,6 @@ impl Partition {
                             .fold(f64::INFINITY, f64::min)
                     })
                     .collect();
-                let low = points
-                    .iter()
-                    .fold(Point::new(f64::INFINITY, f64::INFINITY), |low, point| {
-                        Point::new(low.x.min(point.x), low.y.min(point.y))
-                    });
-                let high = points.iter().fold(
-                    Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-                    |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
-                );
                 Ok((via, tiles, (low, high)))
             })
             .collect::<Result<_, PlanError>>()?;
@@ -710,7 +699,13 @@ impl Partition {
                     .iter()
                     .map(|&cell| self.raster.center_of(cell as usize))
                     .collect();
-                let straight = least_visible(&self.obstacles, point, &points);
+                let straight = least_visible(
+                    &self.obstacles,
+                    point,
+                    &points,
+                    reach.boxes[index],
+                    &mut Vec::with_capacity(points.len()),
+                );
                 seen.iter()
                     .map(|&(corner, length)| length + reach.via[index][corner])
                     .fold(straight, f64::min)
@@ -735,21 +730,62 @@ pub struct CornerReach {
 }
 
 /// The least straight distance from `from` to a point of `points` whose
-/// segment to it is free (infinite if none): segments are tested only for
-/// points nearer than the best found so far.
-pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]) -> f64 {
+/// segment to it is free (infinite if none); `bounds` is the points'
+/// bounding box. The points are tested nearest first, so the first free
+/// one is the answer: the nearest untested one is looked for
+/// [`VISIBLE_SCAN_TESTS`] times, and after that many blocked points the
+/// rest are sorted. When the nearest point is blocked, the box is asked
+/// first whether one convex obstacle blocks all of it
+/// ([`Obstacles::blocks_boxes`]). `squared` is scratch space.
+pub(crate) fn least_visible(
+    obstacles: &Obstacles,
+    from: Point,
+    points: &[Point],
+    bounds: (Point, Point),
+    squared: &mut Vec<f64>,
+) -> f64 {
     // Squared distances, one square root at the end: the root is monotone,
     // so the answer is the least `Point::distance` bit for bit.
-    let mut best_squared = f64::INFINITY;
-    for &point in points {
+    squared.clear();
+    squared.extend(points.iter().map(|point| {
         let (dx, dy) = (point.x - from.x, point.y - from.y);
-        let squared = dx * dx + dy * dy;
-        if squared < best_squared && obstacles.segment_free(point, from) {
-            best_squared = squared;
+        dx * dx + dy * dy
+    }));
+    for test in 0..VISIBLE_SCAN_TESTS {
+        let mut nearest = (f64::INFINITY, usize::MAX);
+        for (index, &value) in squared.iter().enumerate() {
+            if value < nearest.0 {
+                nearest = (value, index);
+            }
         }
+        let (value, index) = nearest;
+        if value == f64::INFINITY {
+            return f64::INFINITY;
+        }
+        if obstacles.segment_free(points[index], from) {
+            return value.sqrt();
+        }
+        if test == 0 && obstacles.blocks_boxes((from, from), bounds) {
+            return f64::INFINITY;
+        }
+        squared[index] = f64::INFINITY;
     }
-    best_squared.sqrt()
+    let mut order: Vec<(f64, usize)> = squared
+        .iter()
+        .enumerate()
+        .filter(|&(_, &value)| value < f64::INFINITY)
+        .map(|(index, &value)| (value, index))
+        .collect();
+    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    order
+        .into_iter()
+        .find(|&(_, index)| obstacles.segment_free(points[index], from))
+        .map_or(f64::INFINITY, |(value, _)| value.sqrt())
 }
+
+/// Blocked points after which [`least_visible`] sorts the rest by
+/// distance rather than looking for the nearest one at a time.
+const VISIBLE_SCAN_TESTS: usize = 8;
 
 /// The raster covering the supports of a map's current beliefs.
 fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {

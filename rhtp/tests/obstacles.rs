@@ -10,6 +10,7 @@ use std::path::Path;
 use proptest::prelude::*;
 
 use rhtp::deadline::Deadline;
+use rhtp::obstacles::Obstacles;
 use rhtp::partition::Partition;
 use rhtp::plan::plan_scene;
 use rhtp::ptrm::ReachabilityMap;
@@ -208,6 +209,38 @@ fn assert_region_distances_are_geodesic(scene: &Scene) -> usize {
                 .collect()
         })
         .collect();
+    // Each region's reach of each corner of the visibility graph: the
+    // least geodesic from one of its cells.
+    let reach = partition
+        .corner_reach(&Deadline::none())
+        .unwrap()
+        .expect("the scene has obstacles");
+    for (target, &corner) in scene.obstacles.corners().iter().enumerate() {
+        let index = corners
+            .iter()
+            .position(|&point| point == corner)
+            .expect("a graph corner is a polygon corner");
+        for (region, region_cells) in cells.iter().enumerate() {
+            let brute = region_cells
+                .iter()
+                .map(|(a, seen_a)| {
+                    if scene.obstacles.segment_free(*a, corner) {
+                        a.distance(corner)
+                    } else {
+                        seen_a
+                            .iter()
+                            .map(|&(first, to_first)| to_first + distances[first][index])
+                            .fold(f64::INFINITY, f64::min)
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            let fast = reach.via[region][target];
+            assert!(
+                fast == brute || (fast - brute).abs() <= 1e-12,
+                "region {region} to corner {target}: {fast} vs brute force {brute}"
+            );
+        }
+    }
     let mut detours = 0;
     for first in 0..partition.region_count() {
         for second in first + 1..partition.region_count() {
@@ -438,6 +471,91 @@ fn simulated_runs_stand_only_on_free_positions_and_travel_round_the_obstacles() 
             let straight: f64 = poses.windows(2).map(|leg| leg[0].distance(leg[1])).sum();
             assert!((outcome.path_length - geodesic).abs() < 1e-9, "seed {seed}");
             assert!(geodesic >= straight);
+        }
+    }
+}
+
+/// Points of the box `[low, high]`: a 4 x 4 grid over it, corners
+/// included.
+fn box_points((low, high): (Point, Point)) -> Vec<Point> {
+    let steps = [0.0, 0.3, 0.7, 1.0];
+    steps
+        .iter()
+        .flat_map(|&u| {
+            steps.iter().map(move |&v| {
+                Point::new(low.x + u * (high.x - low.x), low.y + v * (high.y - low.y))
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn a_wall_blocks_two_boxes_only_when_it_blocks_their_upper_corners_too() {
+    let (left, right) = (
+        (Point::new(0.0, 0.0), Point::new(0.1, 1.0)),
+        (Point::new(0.9, 0.0), Point::new(1.0, 1.0)),
+    );
+    // A wall between the boxes up to half their height: the segments
+    // between the lower corners enter it, those between the upper ones
+    // pass above it.
+    let short = Obstacles::new(vec![vec![
+        Point::new(0.45, -1.0),
+        Point::new(0.55, -1.0),
+        Point::new(0.55, 0.5),
+        Point::new(0.45, 0.5),
+    ]]);
+    assert!(short.segment_free(Point::new(0.1, 1.0), Point::new(0.9, 1.0)));
+    assert!(!short.blocks_boxes(left, right));
+    // Taller than both boxes: every segment between them enters it.
+    let tall = Obstacles::new(vec![vec![
+        Point::new(0.45, -1.0),
+        Point::new(0.55, -1.0),
+        Point::new(0.55, 2.0),
+        Point::new(0.45, 2.0),
+    ]]);
+    assert!(tall.blocks_boxes(left, right));
+    // A box and a point (a degenerate box) likewise.
+    let corner = Point::new(1.2, 0.5);
+    assert!(tall.blocks_boxes(left, (corner, corner)));
+    assert!(!short.blocks_boxes(left, (corner, corner)));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// `blocks_boxes` never claims a blocked pair of boxes with a free
+    /// segment between them (points of a grid over each box).
+    #[test]
+    fn blocked_boxes_have_no_free_segment_between_them(
+        triangle in ((0.2..0.8f64, 0.2..0.8f64), (0.2..0.8f64, 0.2..0.8f64), (0.2..0.8f64, 0.2..0.8f64)),
+        first in (0.0..1.0f64, 0.0..1.0f64, 0.0..0.4f64, 0.0..0.4f64),
+        second in (0.0..1.0f64, 0.0..1.0f64, 0.0..0.4f64, 0.0..0.4f64),
+    ) {
+        let (a, b, c) = triangle;
+        let corners = vec![Point::new(a.0, a.1), Point::new(b.0, b.1), Point::new(c.0, c.1)];
+        let area = (corners[1].x - corners[0].x) * (corners[2].y - corners[0].y)
+            - (corners[2].x - corners[0].x) * (corners[1].y - corners[0].y);
+        prop_assume!(area.abs() > 0.01);
+        let obstacles = Obstacles::new(vec![corners]);
+        let as_box = |(x, y, width, height): (f64, f64, f64, f64)| {
+            (Point::new(x - 0.5, y - 0.5), Point::new(x - 0.5 + width, y - 0.5 + height))
+        };
+        // The boxes either side of the triangle's area, so that many
+        // pairs are blocked.
+        let (first, second) = (as_box(first), as_box(second));
+        let second = (
+            Point::new(second.0.x + 1.0, second.0.y + 1.0),
+            Point::new(second.1.x + 1.0, second.1.y + 1.0),
+        );
+        if obstacles.blocks_boxes(first, second) {
+            for from in box_points(first) {
+                for to in box_points(second) {
+                    prop_assert!(
+                        !obstacles.segment_free(from, to),
+                        "{from:?} to {to:?} is free between blocked boxes {first:?} and {second:?}"
+                    );
+                }
+            }
         }
     }
 }
