@@ -45,6 +45,7 @@
 
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 use bitvec::prelude::*;
 use rayon::prelude::*;
@@ -462,8 +463,7 @@ impl Partition {
         }
         let obstacles = &self.obstacles;
         let corners = obstacles.corners();
-        let tile = REGION_TILE_CELLS * self.raster.resolution;
-        let per_region: Vec<(Vec<f64>, TiledPoints, (Point, Point))> = self
+        let per_region: Vec<(Vec<f64>, (Point, Point))> = self
             .regions
             .par_iter()
             .map(|region| {
@@ -482,7 +482,6 @@ impl Partition {
                     Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
                     |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
                 );
-                let tiles = TiledPoints::unweighted(&points, tile);
                 // The nearest cell seen from each corner.
                 let mut scratch = Vec::with_capacity(points.len());
                 let near: Vec<f64> = corners
@@ -501,17 +500,16 @@ impl Partition {
                             .fold(f64::INFINITY, f64::min)
                     })
                     .collect();
-                Ok((via, tiles, (low, high)))
+                Ok((via, (low, high)))
             })
             .collect::<Result<_, PlanError>>()?;
         let mut reach = CornerReach {
             via: Vec::with_capacity(per_region.len()),
-            tiles: Vec::with_capacity(per_region.len()),
+            tiles: (0..per_region.len()).map(|_| OnceLock::new()).collect(),
             boxes: Vec::with_capacity(per_region.len()),
         };
-        for (via, tiles, bounds) in per_region {
+        for (via, bounds) in per_region {
             reach.via.push(via);
-            reach.tiles.push(tiles);
             reach.boxes.push(bounds);
         }
         Ok(Some(reach))
@@ -621,8 +619,8 @@ impl Partition {
                                         through_corner
                                     } else {
                                         least_free_distance(
-                                            &reach.tiles[first],
-                                            &reach.tiles[second],
+                                            self.region_tiles(reach, first),
+                                            self.region_tiles(reach, second),
                                             (straight, through_corner),
                                             &self.obstacles,
                                         )
@@ -642,6 +640,20 @@ impl Partition {
             }
         }
         Ok(())
+    }
+
+    /// A region's cell centres in tiles of [`REGION_TILE_CELLS`] cells,
+    /// for the search of a free pair ([`least_free_distance`]); built once,
+    /// by the first region pair that needs it.
+    fn region_tiles<'a>(&self, reach: &'a CornerReach, region: usize) -> &'a TiledPoints {
+        reach.tiles[region].get_or_init(|| {
+            let points: Vec<Point> = self.regions[region]
+                .cells
+                .iter()
+                .map(|&cell| self.raster.center_of(cell as usize))
+                .collect();
+            TiledPoints::unweighted(&points, REGION_TILE_CELLS * self.raster.resolution)
+        })
     }
 
     /// Pairs `(j, k)`, `j < k`, of regions with cells sharing an edge.
@@ -723,8 +735,9 @@ pub struct CornerReach {
     /// `via[region][corner]`: the least travel distance from a cell of the
     /// region to the corner.
     pub via: Vec<Vec<f64>>,
-    /// Each region's cell centres, in tiles.
-    tiles: Vec<TiledPoints>,
+    /// Each region's cell centres, in tiles, built when a region pair
+    /// first needs them ([`Partition::region_tiles`]).
+    tiles: Vec<OnceLock<TiledPoints>>,
     /// Each region's bounding box of cell centres.
     boxes: Vec<(Point, Point)>,
 }
@@ -747,17 +760,16 @@ pub(crate) fn least_visible(
     // Squared distances, one square root at the end: the root is monotone,
     // so the answer is the least `Point::distance` bit for bit.
     squared.clear();
-    squared.extend(points.iter().map(|point| {
+    let mut nearest = (f64::INFINITY, usize::MAX);
+    for (index, point) in points.iter().enumerate() {
         let (dx, dy) = (point.x - from.x, point.y - from.y);
-        dx * dx + dy * dy
-    }));
-    for test in 0..VISIBLE_SCAN_TESTS {
-        let mut nearest = (f64::INFINITY, usize::MAX);
-        for (index, &value) in squared.iter().enumerate() {
-            if value < nearest.0 {
-                nearest = (value, index);
-            }
+        let value = dx * dx + dy * dy;
+        if value < nearest.0 {
+            nearest = (value, index);
         }
+        squared.push(value);
+    }
+    for test in 0..VISIBLE_SCAN_TESTS {
         let (value, index) = nearest;
         if value == f64::INFINITY {
             return f64::INFINITY;
@@ -769,6 +781,12 @@ pub(crate) fn least_visible(
             return f64::INFINITY;
         }
         squared[index] = f64::INFINITY;
+        nearest = (f64::INFINITY, usize::MAX);
+        for (index, &value) in squared.iter().enumerate() {
+            if value < nearest.0 {
+                nearest = (value, index);
+            }
+        }
     }
     let mut order: Vec<(f64, usize)> = squared
         .iter()
