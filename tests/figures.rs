@@ -10,6 +10,12 @@ use std::process::Command;
 
 use resvg::{tiny_skia, usvg};
 
+/// The legend's obstacle key (`rhtp::draw::OBSTACLE_KEY`).
+const OBSTACLE_KEY: &str = rhtp::draw::OBSTACLE_KEY;
+/// How an obstacle's polygon starts in an SVG of `rhtp::draw`: its grey
+/// (150, 150, 150) at opacity 0.8, then its corners.
+const OBSTACLE_POLYGON: &str = "<polygon opacity=\"0.8\" fill=\"#969696\" points=\"";
+
 /// The figure budget of issue 16.
 const MAX_SVG_BYTES: usize = 300 * 1024;
 
@@ -384,6 +390,8 @@ fn the_field_strip_renders_with_the_runs_stops() {
             .any(|text| text.starts_with("field-thomas-12x1-d3-seed2: sample 0 of 1 (")),
         "{found:?}"
     );
+    // No obstacles, no obstacle key.
+    assert!(!found.iter().any(|text| text == OBSTACLE_KEY), "{found:?}");
     // 12 m of row and the ends: two panels of about 6.5 m.
     assert_eq!(
         found
@@ -493,5 +501,68 @@ fn assert_legend_counts(found: &[String], counts: (usize, usize, usize)) {
         format!("{limited} finished with a plan stopped by the time limit (kept: best"),
     ] {
         assert!(found.contains(&text), "no {text:?} in {found:?}");
+    }
+}
+
+/// `rhtp field --svg` on a row with obstacles draws them as the plan
+/// figure does (grey, outlined, with the legend's obstacle key), and each
+/// move round them as travelled.
+#[test]
+fn the_field_strip_draws_the_obstacles() {
+    let folder = output_folder();
+    let scene = folder.join("obstacle-field.rhtp");
+    rhtp(|command| {
+        command
+            .args(["generate-field", "--length", "4", "--density", "3"])
+            .args(["--obstacles", "3", "--obstacle-size", "0.12"])
+            .args(["--seed", "5", "-o"])
+            .arg(&scene);
+    });
+    let scene_text = std::fs::read_to_string(&scene).unwrap();
+    let obstacles = scene_text.matches("[[obstacles]]").count();
+    assert_eq!(obstacles, 3, "{scene_text}");
+    let svg_path = folder.join("field-obstacles.svg");
+    rhtp(|command| {
+        command
+            .arg("field")
+            .arg(&scene)
+            .args(["--samples", "1", "--json", "--svg"])
+            .arg(&svg_path);
+    });
+    let found = rendered_texts(&svg_path, "field-obstacles");
+    assert!(found.iter().any(|text| text == OBSTACLE_KEY), "{found:?}");
+    // The obstacles' polygons, filled with their grey (plotters writes
+    // the colour as hex; Naive-CAPM's stops and path share the colour but
+    // are circles and polylines): one per obstacle in the one panel of a
+    // 4 m row.
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    let polygons: Vec<Vec<(f64, f64)>> = svg
+        .split(OBSTACLE_POLYGON)
+        .skip(1)
+        .map(|rest| {
+            rest[..rest.find('"').unwrap()]
+                .split_whitespace()
+                .map(|pair| {
+                    let (x, y) = pair.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect();
+    assert_eq!(polygons.len(), obstacles, "{polygons:?}");
+    // And they show: the rendering is that grey, at 0.8 over the row's
+    // light green, at the centre of each.
+    let tree = usvg::Tree::from_str(&svg, &render_options()).unwrap();
+    let pixmap = render(&tree, "field-obstacles-pixels");
+    for polygon in &polygons {
+        let count = polygon.len() as f64;
+        let x = polygon.iter().map(|point| point.0).sum::<f64>() / count;
+        let y = polygon.iter().map(|point| point.1).sum::<f64>() / count;
+        let pixel = pixmap.pixel(x as u32, y as u32).unwrap();
+        let shade = [pixel.red(), pixel.green(), pixel.blue()];
+        assert!(
+            shade.iter().all(|&value| (160..=172).contains(&value)),
+            "{shade:?} at the centre ({x}, {y}) of {polygon:?}"
+        );
     }
 }

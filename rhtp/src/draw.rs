@@ -1161,6 +1161,9 @@ pub const FIELD_PANELS: usize = 10;
 const FIELD_PLOT_WIDTH: u32 = 1100;
 /// Height of a panel of [`field_svg`] with its axes, pixels.
 const FIELD_PANEL_HEIGHT: u32 = 200;
+/// Left edge (pixels) of the obstacles' legend entry of [`field_svg`], on
+/// the line of its note.
+const FIELD_OBSTACLE_KEY_LEFT: i32 = 760;
 /// Height of the title and legend above the panels of [`field_svg`].
 const FIELD_HEADER_HEIGHT: u32 = 92;
 /// Colour of RHTP's path and stops in [`field_svg`].
@@ -1191,14 +1194,41 @@ fn clip_to_columns(from: Point, to: Point, low: f64, high: f64) -> Option<(Point
     Some((start, end))
 }
 
+/// The part of the polygon `corners` with `low <= x <= high` (clipped
+/// against the two lines, Sutherland-Hodgman), empty if none.
+fn polygon_in_columns(corners: &[Point], low: f64, high: f64) -> Vec<Point> {
+    let clip = |corners: Vec<Point>, inside: &dyn Fn(Point) -> bool, edge: f64| {
+        let mut kept = Vec::with_capacity(corners.len() + 2);
+        for (index, &corner) in corners.iter().enumerate() {
+            let previous = corners[(index + corners.len() - 1) % corners.len()];
+            if inside(corner) != inside(previous) {
+                let share = (edge - previous.x) / (corner.x - previous.x);
+                kept.push(Point::new(
+                    edge,
+                    previous.y + share * (corner.y - previous.y),
+                ));
+            }
+            if inside(corner) {
+                kept.push(corner);
+            }
+        }
+        kept
+    };
+    let right_of_low = clip(corners.to_vec(), &|point: Point| point.x >= low, low);
+    clip(right_of_low, &|point: Point| point.x <= high, high)
+}
+
 /// A strip of a field run ([`crate::field::run_shard`] with a traced
 /// sample): the row cut into panels of up to [`FIELD_PANEL_METRES`] (at
 /// most [`FIELD_PANELS`] panels, longer ones for a longer row), each with
 /// axes in metres; the
 /// row, the weeds (TROI centres), the edges of the camera views, the
-/// regenerative points, and the base path and stops of the traced sample's
-/// runs of both planners (RHTP solid, Naive-CAPM grey and thin), with a
-/// title naming the sample and a legend with the counts above the panels.
+/// regenerative points, the obstacles (grey, outlined, as in
+/// [`scene_svg`]), and the base path and stops of the traced sample's
+/// runs of both planners (RHTP solid, Naive-CAPM grey and thin; each move
+/// round the obstacles as travelled), with a title naming the sample and
+/// a legend with the counts above the panels ([`OBSTACLE_KEY`] only for a
+/// scene with obstacles).
 ///
 /// # Errors
 /// [`DrawError`] when the run kept no poses (no traced sample, or it did
@@ -1222,7 +1252,21 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
             let skip = usize::from(poses.last() == trail.poses.first());
             poses.extend(trail.poses.iter().skip(skip));
         }
-        poses
+        if scene.obstacles.is_empty() {
+            return poses;
+        }
+        // Each move as travelled: round the obstacles.
+        let mut path: Vec<Point> = poses.first().copied().into_iter().collect();
+        for pair in poses.windows(2) {
+            path.extend(
+                scene
+                    .obstacles
+                    .travel_path(pair[0], pair[1])
+                    .into_iter()
+                    .skip(1),
+            );
+        }
+        path
     };
     let stops_of = |planner: Planner| -> Vec<Point> {
         field_run
@@ -1365,6 +1409,24 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
                 ("sans-serif", 13).into_font(),
             ))
             .map_err(error)?;
+        if !scene.obstacles.is_empty() {
+            let (x, y) = (FIELD_OBSTACLE_KEY_LEFT, legend_y + 24);
+            header
+                .draw(&Rectangle::new(
+                    [(x, y + 1), (x + 24, y + 13)],
+                    OBSTACLE.mix(0.8).filled(),
+                ))
+                .map_err(error)?;
+            header
+                .draw(&Rectangle::new(
+                    [(x, y + 1), (x + 24, y + 13)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(error)?;
+            header
+                .draw(&Text::new(OBSTACLE_KEY, (x + 32, y), font.clone()))
+                .map_err(error)?;
+        }
         for (index, area) in body.split_evenly((panels, 1)).iter().enumerate() {
             let low = x_low + index as f64 * panel_metres;
             let high = low + panel_metres;
@@ -1401,6 +1463,28 @@ pub fn field_svg(scene: &Scene, field_run: &crate::field::FieldRun) -> Result<St
                     )
                 }))
                 .map_err(error)?;
+            for obstacle in &scene.obstacles.obstacles {
+                let corners = polygon_in_columns(&obstacle.polygon, low, high);
+                if corners.len() < 3 {
+                    continue;
+                }
+                let coordinates: Vec<(f64, f64)> =
+                    corners.iter().map(|corner| (corner.x, corner.y)).collect();
+                let mut outline = coordinates.clone();
+                outline.push(coordinates[0]);
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        coordinates,
+                        OBSTACLE.mix(0.8).filled(),
+                    )))
+                    .map_err(error)?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        outline,
+                        BLACK.stroke_width(1),
+                    )))
+                    .map_err(error)?;
+            }
             for cycle in &field_run.cycles {
                 let edge = cycle.view_min.x;
                 if (low..=high).contains(&edge) {
@@ -1529,6 +1613,39 @@ mod tests {
             let svg = scene_svg(&scene, &map, &partition, None).unwrap();
             assert_eq!(svg.contains(OBSTACLE_KEY), obstacle);
         }
+    }
+
+    #[test]
+    fn a_polygon_is_clipped_to_the_columns_of_a_panel() {
+        let area = |corners: &[Point]| {
+            (0..corners.len())
+                .map(|index| {
+                    let (from, to) = (corners[index], corners[(index + 1) % corners.len()]);
+                    from.x * to.y - to.x * from.y
+                })
+                .sum::<f64>()
+                .abs()
+                / 2.0
+        };
+        let square = [
+            Point::new(0.0, 0.0),
+            Point::new(2.0, 0.0),
+            Point::new(2.0, 1.0),
+            Point::new(0.0, 1.0),
+        ];
+        let middle = polygon_in_columns(&square, 0.5, 1.25);
+        assert!((area(&middle) - 0.75).abs() < 1e-12, "{middle:?}");
+        assert!(middle.iter().all(|corner| (0.5..=1.25).contains(&corner.x)));
+        assert_eq!(polygon_in_columns(&square, -1.0, 3.0), square.to_vec());
+        assert!(polygon_in_columns(&square, 2.5, 3.0).is_empty());
+        // A triangle cut by one line keeps its tip's side.
+        let triangle = [
+            Point::new(0.0, 0.0),
+            Point::new(2.0, 0.0),
+            Point::new(1.0, 2.0),
+        ];
+        let left = polygon_in_columns(&triangle, -1.0, 1.0);
+        assert!((area(&left) - 1.0).abs() < 1e-12, "{left:?}");
     }
 
     #[test]
