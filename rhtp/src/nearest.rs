@@ -9,6 +9,8 @@
 //! distance is not more than the best found so far. The answers are exactly those of the brute-force double loop
 //! (the same floating-point distances, bit for bit), only faster.
 
+use std::collections::HashMap;
+
 use crate::deadline::Deadline;
 use crate::geometry::Point;
 use crate::obstacles::Obstacles;
@@ -38,30 +40,26 @@ pub struct TiledPoints {
 impl TiledPoints {
     /// Buckets points (with one weight each) into tiles of `tile` metres.
     pub fn new(points: &[Point], weights: &[f64], tile: f64) -> TiledPoints {
-        // Each point's tile and index, sorted: tiles in increasing key,
-        // each tile's points in the order given.
-        let mut keyed: Vec<((i64, i64), usize)> = points
-            .iter()
-            .enumerate()
-            .map(|(index, point)| {
-                let key = (
-                    (point.x / tile).floor() as i64,
-                    (point.y / tile).floor() as i64,
-                );
-                (key, index)
-            })
-            .collect();
-        keyed.sort_unstable();
+        let mut buckets: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        for (index, point) in points.iter().enumerate() {
+            let key = (
+                (point.x / tile).floor() as i64,
+                (point.y / tile).floor() as i64,
+            );
+            buckets.entry(key).or_default().push(index);
+        }
+        let mut keys: Vec<(i64, i64)> = buckets.keys().copied().collect();
+        keys.sort_unstable();
         let mut sorted_points = Vec::with_capacity(points.len());
         let mut sorted_weights = Vec::with_capacity(points.len());
         let mut original = Vec::with_capacity(points.len());
-        let mut tiles = Vec::new();
-        for bucket in keyed.chunk_by(|a, b| a.0 == b.0) {
+        let mut tiles = Vec::with_capacity(keys.len());
+        for key in keys {
             let start = sorted_points.len();
             let mut low = Point::new(f64::INFINITY, f64::INFINITY);
             let mut high = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
             let mut min_weight = f64::INFINITY;
-            for &(_, index) in bucket {
+            for &index in &buckets[&key] {
                 let point = points[index];
                 low = Point::new(low.x.min(point.x), low.y.min(point.y));
                 high = Point::new(high.x.max(point.x), high.y.max(point.y));
