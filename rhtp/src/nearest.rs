@@ -222,7 +222,7 @@ pub fn least_free_distance(
     best
 }
 
-/// Point pairs of two tiles above which [`Obstacles::blocks_boxes`] (16
+/// Point pairs of two tiles above which [`Obstacles::blocks_boxes`] (4
 /// segment tests per obstacle) is asked first whether every segment
 /// between them is blocked.
 const BLOCK_CHECK_PAIRS: usize = 16;

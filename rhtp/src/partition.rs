@@ -45,6 +45,7 @@
 
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 use bitvec::prelude::*;
 use rayon::prelude::*;
@@ -54,8 +55,7 @@ use crate::deadline::{Deadline, Stage};
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{
-    least_cell_distance, least_cell_pair, least_free_distance, weighted_nearest_where, CellLines,
-    TiledPoints,
+    least_cell_distance, least_cell_pair, least_free_distance, CellLines, TiledPoints,
 };
 use crate::obstacles::Obstacles;
 use crate::ptrm::ReachabilityMap;
@@ -463,11 +463,7 @@ impl Partition {
         }
         let obstacles = &self.obstacles;
         let corners = obstacles.corners();
-        let tile = REGION_TILE_CELLS * self.raster.resolution;
-        // One corner per tile (corners are distinct points), so that each
-        // orders the region's tiles by its own distance to them.
-        let corner_tiles = TiledPoints::unweighted(corners, self.raster.resolution);
-        let per_region: Vec<(Vec<f64>, TiledPoints, (Point, Point))> = self
+        let per_region: Vec<(Vec<f64>, (Point, Point))> = self
             .regions
             .par_iter()
             .map(|region| {
@@ -476,32 +472,6 @@ impl Partition {
                     .cells
                     .iter()
                     .map(|&cell| self.raster.center_of(cell as usize))
-                    .collect();
-                let tiles = TiledPoints::unweighted(&points, tile);
-                // The nearest cell seen from each corner: the tiles nearest
-                // the corner first, a segment tested only for a cell that
-                // would improve the answer (weight 0: the plain distance).
-                let near: Vec<f64> = weighted_nearest_where(
-                    &tiles,
-                    &corner_tiles,
-                    &Deadline::none(),
-                    |cell, corner| obstacles.segment_free(cell, corner),
-                )
-                // Never `None`: there is no deadline within (it is looked
-                // at per region above).
-                .unwrap_or_default()
-                .into_iter()
-                .map(|(length, _)| length)
-                .collect();
-                let via: Vec<f64> = (0..corners.len())
-                    .map(|target| {
-                        near.iter()
-                            .enumerate()
-                            .map(|(source, &length)| {
-                                length + obstacles.corner_distance(source, target)
-                            })
-                            .fold(f64::INFINITY, f64::min)
-                    })
                     .collect();
                 let low = points
                     .iter()
@@ -512,17 +482,34 @@ impl Partition {
                     Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
                     |high, point| Point::new(high.x.max(point.x), high.y.max(point.y)),
                 );
-                Ok((via, tiles, (low, high)))
+                // The nearest cell seen from each corner.
+                let mut scratch = Vec::with_capacity(points.len());
+                let near: Vec<f64> = corners
+                    .iter()
+                    .map(|&corner| {
+                        least_visible(obstacles, corner, &points, (low, high), &mut scratch)
+                    })
+                    .collect();
+                let via: Vec<f64> = (0..corners.len())
+                    .map(|target| {
+                        near.iter()
+                            .enumerate()
+                            .map(|(source, &length)| {
+                                length + obstacles.corner_distance(source, target)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .collect();
+                Ok((via, (low, high)))
             })
             .collect::<Result<_, PlanError>>()?;
         let mut reach = CornerReach {
             via: Vec::with_capacity(per_region.len()),
-            tiles: Vec::with_capacity(per_region.len()),
+            tiles: (0..per_region.len()).map(|_| OnceLock::new()).collect(),
             boxes: Vec::with_capacity(per_region.len()),
         };
-        for (via, tiles, bounds) in per_region {
+        for (via, bounds) in per_region {
             reach.via.push(via);
-            reach.tiles.push(tiles);
             reach.boxes.push(bounds);
         }
         Ok(Some(reach))
@@ -632,8 +619,8 @@ impl Partition {
                                         through_corner
                                     } else {
                                         least_free_distance(
-                                            &reach.tiles[first],
-                                            &reach.tiles[second],
+                                            self.region_tiles(reach, first),
+                                            self.region_tiles(reach, second),
                                             (straight, through_corner),
                                             &self.obstacles,
                                         )
@@ -653,6 +640,20 @@ impl Partition {
             }
         }
         Ok(())
+    }
+
+    /// A region's cell centres in tiles of [`REGION_TILE_CELLS`] cells,
+    /// for the search of a free pair ([`least_free_distance`]); built once,
+    /// by the first region pair that needs it.
+    fn region_tiles<'a>(&self, reach: &'a CornerReach, region: usize) -> &'a TiledPoints {
+        reach.tiles[region].get_or_init(|| {
+            let points: Vec<Point> = self.regions[region]
+                .cells
+                .iter()
+                .map(|&cell| self.raster.center_of(cell as usize))
+                .collect();
+            TiledPoints::unweighted(&points, REGION_TILE_CELLS * self.raster.resolution)
+        })
     }
 
     /// Pairs `(j, k)`, `j < k`, of regions with cells sharing an edge.
@@ -710,7 +711,13 @@ impl Partition {
                     .iter()
                     .map(|&cell| self.raster.center_of(cell as usize))
                     .collect();
-                let straight = least_visible(&self.obstacles, point, &points);
+                let straight = least_visible(
+                    &self.obstacles,
+                    point,
+                    &points,
+                    reach.boxes[index],
+                    &mut Vec::with_capacity(points.len()),
+                );
                 seen.iter()
                     .map(|&(corner, length)| length + reach.via[index][corner])
                     .fold(straight, f64::min)
@@ -728,28 +735,75 @@ pub struct CornerReach {
     /// `via[region][corner]`: the least travel distance from a cell of the
     /// region to the corner.
     pub via: Vec<Vec<f64>>,
-    /// Each region's cell centres, in tiles.
-    tiles: Vec<TiledPoints>,
+    /// Each region's cell centres, in tiles, built when a region pair
+    /// first needs them ([`Partition::region_tiles`]).
+    tiles: Vec<OnceLock<TiledPoints>>,
     /// Each region's bounding box of cell centres.
     boxes: Vec<(Point, Point)>,
 }
 
 /// The least straight distance from `from` to a point of `points` whose
-/// segment to it is free (infinite if none): segments are tested only for
-/// points nearer than the best found so far.
-pub(crate) fn least_visible(obstacles: &Obstacles, from: Point, points: &[Point]) -> f64 {
+/// segment to it is free (infinite if none); `bounds` is the points'
+/// bounding box. The points are tested nearest first, so the first free
+/// one is the answer: the nearest untested one is looked for
+/// [`VISIBLE_SCAN_TESTS`] times, and after that many blocked points the
+/// rest are sorted. When the nearest point is blocked, the box is asked
+/// first whether one convex obstacle blocks all of it
+/// ([`Obstacles::blocks_boxes`]). `squared` is scratch space.
+pub(crate) fn least_visible(
+    obstacles: &Obstacles,
+    from: Point,
+    points: &[Point],
+    bounds: (Point, Point),
+    squared: &mut Vec<f64>,
+) -> f64 {
     // Squared distances, one square root at the end: the root is monotone,
     // so the answer is the least `Point::distance` bit for bit.
-    let mut best_squared = f64::INFINITY;
-    for &point in points {
+    squared.clear();
+    let mut nearest = (f64::INFINITY, usize::MAX);
+    for (index, point) in points.iter().enumerate() {
         let (dx, dy) = (point.x - from.x, point.y - from.y);
-        let squared = dx * dx + dy * dy;
-        if squared < best_squared && obstacles.segment_free(point, from) {
-            best_squared = squared;
+        let value = dx * dx + dy * dy;
+        if value < nearest.0 {
+            nearest = (value, index);
+        }
+        squared.push(value);
+    }
+    for test in 0..VISIBLE_SCAN_TESTS {
+        let (value, index) = nearest;
+        if value == f64::INFINITY {
+            return f64::INFINITY;
+        }
+        if obstacles.segment_free(points[index], from) {
+            return value.sqrt();
+        }
+        if test == 0 && obstacles.blocks_boxes((from, from), bounds) {
+            return f64::INFINITY;
+        }
+        squared[index] = f64::INFINITY;
+        nearest = (f64::INFINITY, usize::MAX);
+        for (index, &value) in squared.iter().enumerate() {
+            if value < nearest.0 {
+                nearest = (value, index);
+            }
         }
     }
-    best_squared.sqrt()
+    let mut order: Vec<(f64, usize)> = squared
+        .iter()
+        .enumerate()
+        .filter(|&(_, &value)| value < f64::INFINITY)
+        .map(|(index, &value)| (value, index))
+        .collect();
+    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    order
+        .into_iter()
+        .find(|&(_, index)| obstacles.segment_free(points[index], from))
+        .map_or(f64::INFINITY, |(value, _)| value.sqrt())
 }
+
+/// Blocked points after which [`least_visible`] sorts the rest by
+/// distance rather than looking for the nearest one at a time.
+const VISIBLE_SCAN_TESTS: usize = 8;
 
 /// The raster covering the supports of a map's current beliefs.
 fn covering_map(scene: &Scene, map: &ReachabilityMap) -> Raster {
