@@ -226,12 +226,16 @@ struct FieldOptions {
 /// keeps its best stops and is counted in the output).
 const DEFAULT_FIELD_PLAN_SECONDS: f64 = 10.0;
 
-/// The enumeration budget of the plans of `rhtp field`: unlimited. A camera
-/// view needs two to four stops, which the cardinality-bounded enumeration
-/// proves (or bounds at the time limit) in little memory, while the
-/// branch-and-cut of a view of 1,000 to 2,700 regions needs hundreds of MB
-/// for its formulation and does not close the gap.
-const FIELD_ENUMERATION_BUDGET: u64 = u64::MAX;
+/// The enumeration budget of every plan of `rhtp` (`plan`, `bench`,
+/// `field`, `experiment`): unlimited. RHTP instances are paths with
+/// probability targets, where the cardinality-bounded enumeration with its
+/// walk bounds is complete and proves (or bounds at the time limit) in
+/// little memory: a camera view needs two to four stops, and a whole row's
+/// plan keeps improving its bound level by level. The branch-and-cut of a
+/// scene of 1,000 to 3,000 regions needs hundreds of MB to 1.5 GB for its
+/// formulation and does not close the gap (50 % on the 10 m row, against
+/// the enumeration's 2 %).
+const PLAN_ENUMERATION_BUDGET: u64 = u64::MAX;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum SweepArg {
@@ -409,7 +413,9 @@ fn print_plan(plan: &Plan, scene: &Scene) {
 }
 
 fn settings(time_limit: Option<f64>) -> Result<Settings> {
-    let mut settings = Settings::default().with_interrupt(interrupt());
+    let mut settings = Settings::default()
+        .with_interrupt(interrupt())
+        .with_enumeration_budget(PLAN_ENUMERATION_BUDGET);
     if let Some(seconds) = time_limit {
         let limit = Duration::try_from_secs_f64(seconds)
             .ok()
@@ -808,7 +814,7 @@ fn run_view(options: ExperimentOptions) -> Result<()> {
     })?;
     let time_limit = options.time_limit.unwrap_or(view::DEFAULT_PLAN_SECONDS);
     let simulation = rhtp::simulate::SimulationSettings {
-        solver: settings(Some(time_limit))?.with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
+        solver: settings(Some(time_limit))?,
         ..Default::default()
     };
     let scenes = view::experiment_scenes(&fields);
@@ -1223,8 +1229,7 @@ fn run_field(options: FieldOptions) -> Result<()> {
     );
     let scene = load(&options.scene, None, options.coverage_model)?;
     let simulation = rhtp::simulate::SimulationSettings {
-        solver: settings(Some(options.time_limit))?
-            .with_enumeration_budget(FIELD_ENUMERATION_BUDGET),
+        solver: settings(Some(options.time_limit))?,
         ..Default::default()
     };
     let cycles = field::cycles(&scene);
