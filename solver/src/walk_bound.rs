@@ -567,7 +567,8 @@ impl WalkBound {
     /// Per allowed node, the allowed nodes that over-cover a target with
     /// it, `(other, relaxed target, a_iu + a_iv - 1)` by other node: the
     /// terms of `kappa`, listed once per level so that each evaluation
-    /// only weighs them.
+    /// only weighs them. Each list is kept at its exact length: on a row of
+    /// 2,962 regions they are the relaxation's largest part.
     fn link(&mut self, host: &mut dyn WalkHost) -> bool {
         self.links_stale = true;
         for &node in &self.optional {
@@ -588,6 +589,7 @@ impl WalkBound {
             if let Some(edges) = &self.edges {
                 links.retain(|&(other, _, _)| edges.contains(node, other as usize));
             }
+            links.shrink_to_fit();
         }
         self.links_stale = false;
         true
@@ -881,7 +883,9 @@ impl WalkBound {
         // The terms of `kappa` of the pairs that left.
         if let Some(edges) = &self.edges {
             for &node in &self.optional {
-                self.links[node].retain(|&(other, _, _)| edges.contains(node, other as usize));
+                let links = &mut self.links[node];
+                links.retain(|&(other, _, _)| edges.contains(node, other as usize));
+                links.shrink_to_fit();
             }
         }
         true
