@@ -148,6 +148,41 @@ pub struct Enumeration {
     pub too_deep: bool,
 }
 
+/// How a level of the enumeration ended ([`LevelReport`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LevelOutcome {
+    /// Its bound (or an unmet target no kept node covers) excluded it
+    /// before any of its routes was visited.
+    Excluded,
+    /// Its routes that could beat the best objective were all visited (or
+    /// a bound found on the way excluded the rest).
+    Completed,
+    /// The work budget or a limit stopped it.
+    Stopped,
+}
+
+/// A level of the enumeration (the routes with a given number of optional
+/// nodes) as it ends: what a progress log shows, so that a long
+/// enumeration says where its time goes and how its bound rises.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct LevelReport {
+    /// The level: its routes' number of optional nodes.
+    pub optional_nodes: usize,
+    /// How it ended.
+    pub outcome: LevelOutcome,
+    /// The enumeration's lower bound once the level ended (as
+    /// [`Enumeration::bound`]: every route not yet excluded costs at least
+    /// this).
+    pub bound: f64,
+    /// The best objective known then (the incumbent or a better route the
+    /// enumeration found).
+    pub best: f64,
+    /// Seconds the level took, with the passes on later levels it ran.
+    pub seconds: f64,
+}
+
 /// The cheapest edge into `node` from `first` or one of `inner` other than
 /// `node` itself: the least the edge entering `node` costs on any order of a
 /// route over those nodes (infinite when there is no other node).
@@ -1331,6 +1366,28 @@ pub fn enumerate_routes_within(
     max_route_nodes: usize,
     stop: StopCheck,
 ) -> Option<Enumeration> {
+    enumerate_routes_reporting(
+        instance,
+        incumbent,
+        tolerance,
+        budget,
+        max_route_nodes,
+        stop,
+        &mut |_| {},
+    )
+}
+
+/// [`enumerate_routes_within`] that calls `report` as each level ends
+/// ([`LevelReport`]), in order.
+pub fn enumerate_routes_reporting(
+    instance: &Instance,
+    incumbent: f64,
+    tolerance: f64,
+    budget: u64,
+    max_route_nodes: usize,
+    stop: StopCheck,
+    report: &mut dyn FnMut(&LevelReport),
+) -> Option<Enumeration> {
     enumerate_with(
         instance,
         incumbent,
@@ -1339,6 +1396,7 @@ pub fn enumerate_routes_within(
         max_route_nodes,
         stop,
         FIRST_WALK_WORK,
+        report,
     )
 }
 
@@ -1353,6 +1411,7 @@ fn enumerate_with(
     max_route_nodes: usize,
     stop: StopCheck,
     first_walk_work: u64,
+    report: &mut dyn FnMut(&LevelReport),
 ) -> Option<Enumeration> {
     let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
@@ -1587,6 +1646,23 @@ fn enumerate_with(
         if size > limit || size > walker.all_optional.len() {
             break;
         }
+        let started = std::time::Instant::now();
+        let mut level_report = |walker: &Walker<'_>, visited: bool| {
+            let stopped = walker.out_of_work();
+            let outcome = match (stopped, visited) {
+                (true, _) => LevelOutcome::Stopped,
+                (false, true) => LevelOutcome::Completed,
+                (false, false) => LevelOutcome::Excluded,
+            };
+            let level = if stopped { size } else { size + 1 };
+            report(&LevelReport {
+                optional_nodes: size,
+                outcome,
+                bound: walker.result(Some(level)).bound,
+                best: walker.threshold,
+                seconds: started.elapsed().as_secs_f64(),
+            });
+        };
         if walker.required_count + size > max_route_nodes {
             // Too long to enumerate by subsets: only the walk bounds, which
             // exclude the level or visit its better routes as walks, let
@@ -1594,9 +1670,11 @@ fn enumerate_with(
             if walker.walk_bound.is_none() {
                 return Some(walker.result_at(Some(size), !walker.out_of_work()));
             }
-            if walker.prepare_level(size, true) {
+            let visited = walker.prepare_level(size, true);
+            if visited {
                 walker.walk_tightened(size);
             }
+            level_report(&walker, visited);
             if walker.out_of_work() {
                 return Some(walker.result(Some(size)));
             }
@@ -1606,9 +1684,11 @@ fn enumerate_with(
         if walker.stop.check().is_some() {
             return Some(walker.result(Some(size)));
         }
-        if walker.prepare_level(size, false) {
+        let visited = walker.prepare_level(size, false);
+        if visited {
             walker.walk_level(size);
         }
+        level_report(&walker, visited);
         if walker.out_of_work() {
             return Some(walker.result(Some(size)));
         }
@@ -1701,6 +1781,7 @@ mod tests {
                 limit,
                 StopCheck::never(),
                 0,
+                &mut |_| {},
             ) else {
                 continue;
             };

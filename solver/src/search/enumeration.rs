@@ -20,6 +20,10 @@ pub(super) enum EnumerationEnd {
     NotApplicable,
 }
 
+/// A level of the enumeration taking at least this many seconds gets a line
+/// in the log (at verbosity normal).
+pub const LEVEL_LOG_SECONDS: f64 = 0.1;
+
 /// Each retry of an enumeration that spent its budget gets this many times
 /// the previous budget.
 pub const RETRY_BUDGET_FACTOR: u64 = 4;
@@ -87,13 +91,34 @@ impl Search<'_> {
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs();
         let started = std::time::Instant::now();
-        let found = crate::enumerate::enumerate_routes_within(
+        let stop = self.stop.clone();
+        let found = crate::enumerate::enumerate_routes_reporting(
             self.instance,
             upper,
             tolerance,
             budget,
             self.settings.enumeration_route_nodes,
-            self.stop.clone(),
+            stop,
+            &mut |level| {
+                // Levels that take a visible time: a long enumeration shows
+                // where it is and how its bound rises.
+                if level.seconds >= LEVEL_LOG_SECONDS {
+                    self.log_info(|| {
+                        format!(
+                            "enumeration level {}: {} in {:.2} s; bound {:.9}, best {:.9}",
+                            level.optional_nodes,
+                            match level.outcome {
+                                crate::enumerate::LevelOutcome::Excluded => "excluded by its bound",
+                                crate::enumerate::LevelOutcome::Completed => "visited",
+                                _ => "stopped",
+                            },
+                            level.seconds,
+                            level.bound,
+                            level.best
+                        )
+                    });
+                }
+            },
         );
         let Some(found) = found else {
             return EnumerationEnd::NotApplicable;
