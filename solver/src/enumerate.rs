@@ -1388,31 +1388,38 @@ pub fn enumerate_routes_reporting(
     stop: StopCheck,
     report: &mut dyn FnMut(&LevelReport),
 ) -> Option<Enumeration> {
-    enumerate_with(
-        instance,
-        incumbent,
-        tolerance,
+    let work = Work {
         budget,
         max_route_nodes,
-        stop,
-        FIRST_WALK_WORK,
-        report,
-    )
+        first_walk_work: FIRST_WALK_WORK,
+    };
+    enumerate_with(instance, incumbent, tolerance, work, stop, report)
 }
 
-/// [`enumerate_routes_within`] with the work of a level's first walk
-/// before its Lagrangian bound as a parameter (the tests set it to 0, so
-/// that every level is tightened).
+/// The work an enumeration may do ([`enumerate_with`]).
+struct Work {
+    budget: u64,
+    max_route_nodes: usize,
+    /// Work of a level's first walk before its Lagrangian bound (the
+    /// tests set it to 0, so that every level is tightened).
+    first_walk_work: u64,
+}
+
+/// [`enumerate_routes_reporting`] with the work of a level's first walk
+/// before its Lagrangian bound as a parameter ([`Work`]).
 fn enumerate_with(
     instance: &Instance,
     incumbent: f64,
     tolerance: f64,
-    budget: u64,
-    max_route_nodes: usize,
+    work: Work,
     stop: StopCheck,
-    first_walk_work: u64,
     report: &mut dyn FnMut(&LevelReport),
 ) -> Option<Enumeration> {
+    let Work {
+        budget,
+        max_route_nodes,
+        first_walk_work,
+    } = work;
     let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
         return None;
@@ -1777,10 +1784,12 @@ mod tests {
                 &instance,
                 incumbent,
                 1e-9,
-                5_000_000,
-                limit,
+                Work {
+                    budget: 5_000_000,
+                    max_route_nodes: limit,
+                    first_walk_work: 0,
+                },
                 StopCheck::never(),
-                0,
                 &mut |_| {},
             ) else {
                 continue;
