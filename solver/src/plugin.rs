@@ -159,6 +159,10 @@ pub struct HeuristicContext<'a> {
     pub incumbent: Option<(&'a [usize], f64)>,
     /// Depth of the node (0 before the search).
     pub depth: u32,
+    /// The search's limits (time, interrupt, memory); a heuristic that
+    /// loops polls a copy of it ([`StopCheck::check`]) and returns the best
+    /// it has when one is reached, so that a short time limit is kept.
+    pub stop: &'a StopCheck,
 }
 
 /// What a heuristic did.

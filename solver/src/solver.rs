@@ -8,7 +8,7 @@ use crate::cuts::separators::{
 };
 use crate::error::SolveError;
 use crate::heur::plugins::{
-    GreedyCoverHeuristic, IteratedTourHeuristic, RelaxationRoundingHeuristic,
+    CoverSearchHeuristic, GreedyCoverHeuristic, IteratedTourHeuristic, RelaxationRoundingHeuristic,
 };
 use crate::model::Instance;
 use crate::nodesel::NodeSelector;
@@ -82,6 +82,7 @@ impl PluginSet {
         separators.extend(extra_separators);
         let mut heuristics: Vec<Box<dyn PrimalHeuristic>> = vec![
             Box::new(GreedyCoverHeuristic),
+            Box::new(CoverSearchHeuristic::default()),
             Box::new(RelaxationRoundingHeuristic {
                 frequency: settings.heuristic_frequency,
             }),

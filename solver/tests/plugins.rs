@@ -343,7 +343,12 @@ fn time_by_part_accounts_for_the_search() {
             .map(|plugin| plugin.time_seconds)
             .sum()
     };
-    let heuristics = plugin_time(&["greedy-cover", "relaxation-rounding", "iterated-tour"]);
+    let heuristics = plugin_time(&[
+        "greedy-cover",
+        "cover-search",
+        "relaxation-rounding",
+        "iterated-tour",
+    ]);
     let all = plugin_time(
         &searched
             .stats

@@ -20,7 +20,12 @@ use std::collections::VecDeque;
 
 use super::travel_epsilon;
 use crate::generate::Rng;
+use crate::limits::StopCheck;
 use crate::model::Instance;
+
+/// [`iterated_tour_search_until`] looks at its stop check every this many
+/// kicks (a kick and its repair take microseconds).
+pub const KICKS_PER_STOP_CHECK: usize = 16;
 
 /// Neighbours per node that the moves consider.
 pub const ITERATED_NEIGHBOURS: usize = 10;
@@ -270,6 +275,19 @@ pub fn iterated_tour_search(
     kicks: usize,
     seed: u64,
 ) -> Vec<usize> {
+    iterated_tour_search_until(instance, route, kicks, seed, &mut StopCheck::never())
+}
+
+/// [`iterated_tour_search`] that stops kicking when `stop` reports a limit
+/// (looked at every [`KICKS_PER_STOP_CHECK`] kicks), with the best tour so
+/// far.
+pub fn iterated_tour_search_until(
+    instance: &Instance,
+    route: &[usize],
+    kicks: usize,
+    seed: u64,
+    stop: &mut StopCheck,
+) -> Vec<usize> {
     let count = route.len();
     if count < ITERATED_MIN_NODES {
         return route.to_vec();
@@ -299,6 +317,9 @@ pub fn iterated_tour_search(
     let mut random = Rng::new(seed);
     let mut saved = tour.order.clone();
     for kick in 0..kicks {
+        if kick % KICKS_PER_STOP_CHECK == 0 && stop.check().is_some() {
+            break;
+        }
         // Every so often turn the order so that moves near position 0
         // (which Or-opt skips) are tried too.
         if kick % 64 == 63 {

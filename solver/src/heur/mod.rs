@@ -1,6 +1,7 @@
 //! Primal heuristics: routing a fixed node set, building a covering
 //! selection greedily or from a relaxation, and improving a solution by
-//! node-level local search.
+//! node-level local search and by an iterated ruin-and-recreate search over
+//! the selection.
 //!
 //! Every function returns routes that pass [`Instance::check_route`] when the
 //! input is valid; none assumes the triangle inequality (every move is costed
@@ -9,6 +10,7 @@
 //! [`Instance::check_route`]: crate::model::Instance::check_route
 
 mod cover;
+mod cover_search;
 mod iterated;
 mod local;
 pub mod plugins;
@@ -16,11 +18,13 @@ mod route;
 #[cfg(test)]
 mod tests;
 
-pub use cover::{greedy_cover, round_relaxation};
+pub use cover::{greedy_cover, round_relaxation, RECREATE_NOISE};
+pub use cover_search::{iterated_cover_search, ACCEPTANCE_THRESHOLD, RUIN_MAX_STOPS};
 pub use iterated::{
-    iterated_tour_search, ITERATED_MIN_NODES, ITERATED_NEIGHBOURS, KICK_SEGMENT_LENGTH,
+    iterated_tour_search, iterated_tour_search_until, ITERATED_MIN_NODES, ITERATED_NEIGHBOURS,
+    KICKS_PER_STOP_CHECK, KICK_SEGMENT_LENGTH,
 };
-pub use local::local_search;
+pub use local::{local_search, local_search_until};
 pub use route::{improve_route, route_through};
 
 use crate::model::Instance;

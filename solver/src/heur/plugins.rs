@@ -2,13 +2,21 @@
 //!
 //! | name | when | what |
 //! |---|---|---|
-//! | `greedy-cover` | before the search | [`greedy_cover`], then [`local_search`] |
-//! | `relaxation-rounding` | after a node's cut loop (the root, then every [`crate::Settings::heuristic_frequency`]-th node) | [`round_relaxation`] of the node columns, then [`local_search`] |
-//! | `iterated-tour` | whenever the incumbent of a closed tour changed | [`iterated_tour_search`] of its order, then [`local_search`] |
+//! | `greedy-cover` | before the search | [`greedy_cover`], then [`local_search`](super::local_search) |
+//! | `cover-search` | whenever the incumbent changed (first right after `greedy-cover`) | [`iterated_cover_search`] of its selection |
+//! | `relaxation-rounding` | after a node's cut loop (the root, then every [`crate::Settings::heuristic_frequency`]-th node) | [`round_relaxation`] of the node columns, then [`local_search`](super::local_search) |
+//! | `iterated-tour` | whenever the incumbent of a closed tour changed | [`iterated_tour_search`](super::iterated_tour_search) of its order, then [`local_search`](super::local_search) |
+//!
+//! Each polls the search's limits ([`HeuristicContext::stop`]) in its loops
+//! and returns what it has when one is reached; `greedy-cover` always
+//! returns its first route (the construction is one pass).
 
 use super::iterated::ITERATED_MIN_NODES;
 use super::route::is_closed;
-use super::{greedy_cover, iterated_tour_search, local_search, round_relaxation};
+use super::{
+    greedy_cover, iterated_cover_search, iterated_tour_search_until, local_search_until,
+    round_relaxation,
+};
 use crate::plugin::{
     HeuristicContext, HeuristicResult, HeuristicTiming, PrimalHeuristic, Schedule,
 };
@@ -27,9 +35,63 @@ impl PrimalHeuristic for GreedyCoverHeuristic {
         if context.timing != HeuristicTiming::BeforeSearch {
             return HeuristicResult::DidNotRun;
         }
+        let mut stop = context.stop.clone();
         match greedy_cover(context.instance) {
-            Some(route) => HeuristicResult::Found(vec![local_search(context.instance, route)]),
+            Some(route) => {
+                HeuristicResult::Found(vec![local_search_until(context.instance, route, &mut stop)])
+            }
             None => HeuristicResult::NothingFound,
+        }
+    }
+}
+
+/// Rounds of [`CoverSearchHeuristic`] per call (its default effort): on the
+/// RHTP row exports (500 to 3,000 nodes) about 0.1 to 1 s.
+pub const DEFAULT_COVER_SEARCH_ROUNDS: usize = 500;
+
+/// Iterated ruin-and-recreate search on the selection of the incumbent
+/// ([`iterated_cover_search`]); runs at every scheduled call at which the
+/// incumbent is not one it has already worked on, so first right after
+/// `greedy-cover`, before the enumeration and the tree.
+#[derive(Debug)]
+pub struct CoverSearchHeuristic {
+    /// Rounds per call ([`DEFAULT_COVER_SEARCH_ROUNDS`]).
+    pub rounds: usize,
+    /// The incumbent objectives already worked on.
+    tried: Vec<f64>,
+}
+
+impl Default for CoverSearchHeuristic {
+    fn default() -> Self {
+        CoverSearchHeuristic {
+            rounds: DEFAULT_COVER_SEARCH_ROUNDS,
+            tried: Vec::new(),
+        }
+    }
+}
+
+impl PrimalHeuristic for CoverSearchHeuristic {
+    fn name(&self) -> &str {
+        "cover-search"
+    }
+
+    fn run(&mut self, context: &HeuristicContext<'_>) -> HeuristicResult {
+        let instance = context.instance;
+        let Some((route, objective)) = context.incumbent else {
+            return HeuristicResult::DidNotRun;
+        };
+        if self.rounds == 0 || self.tried.contains(&objective) {
+            return HeuristicResult::DidNotRun;
+        }
+        self.tried.push(objective);
+        let seed = 0x2545_f491_4f6c_dd1d ^ self.tried.len() as u64;
+        let mut stop = context.stop.clone();
+        let improved =
+            iterated_cover_search(instance, route.to_vec(), self.rounds, seed, &mut stop);
+        if instance.objective_of(&improved) < objective {
+            HeuristicResult::Found(vec![improved])
+        } else {
+            HeuristicResult::NothingFound
         }
     }
 }
@@ -51,8 +113,11 @@ impl PrimalHeuristic for RelaxationRoundingHeuristic {
         let Some(values) = context.node_values else {
             return HeuristicResult::DidNotRun;
         };
+        let mut stop = context.stop.clone();
         match round_relaxation(context.instance, values) {
-            Some(route) => HeuristicResult::Found(vec![local_search(context.instance, route)]),
+            Some(route) => {
+                HeuristicResult::Found(vec![local_search_until(context.instance, route, &mut stop)])
+            }
             None => HeuristicResult::NothingFound,
         }
     }
@@ -70,8 +135,8 @@ impl PrimalHeuristic for RelaxationRoundingHeuristic {
 pub const DEFAULT_KICKS_PER_NODE: usize = 20;
 
 /// Iterated local search on the order of the incumbent of a closed tour
-/// ([`iterated_tour_search`], 2-opt and Or-opt with double-bridge kicks),
-/// then [`local_search`] (which re-chooses the members of exactly-one
+/// ([`iterated_tour_search`](super::iterated_tour_search), 2-opt and Or-opt with double-bridge kicks),
+/// then [`local_search`](super::local_search) (which re-chooses the members of exactly-one
 /// clusters); runs at every scheduled call at which the incumbent is not
 /// one it has already worked on, on tours of at least
 /// [`ITERATED_MIN_NODES`] nodes.
@@ -111,8 +176,9 @@ impl PrimalHeuristic for IteratedTourHeuristic {
         self.tried.push(objective);
         let seed = 0x9e37_79b9_7f4a_7c15 ^ self.tried.len() as u64;
         let kicks = self.kicks_per_node.saturating_mul(route.len());
-        let ordered = iterated_tour_search(instance, route, kicks, seed);
-        let improved = local_search(instance, ordered);
+        let mut stop = context.stop.clone();
+        let ordered = iterated_tour_search_until(instance, route, kicks, seed, &mut stop);
+        let improved = local_search_until(instance, ordered, &mut stop);
         if instance.objective_of(&improved) < objective {
             HeuristicResult::Found(vec![improved])
         } else {

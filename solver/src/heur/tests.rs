@@ -2,6 +2,7 @@ use proptest::prelude::*;
 
 use super::*;
 use crate::exact::{solve_exact, ExactLimits};
+use crate::limits::StopCheck;
 use crate::model::{Demand, Distances, Instance, Node, RouteKind, Target};
 use crate::test_support::{instance_strategy, Rng};
 use crate::Status;
@@ -265,4 +266,139 @@ fn kicks_beat_plain_local_search_on_a_random_tour() {
         kicked_travel < plain_travel * 0.99,
         "{kicked_travel} vs {plain_travel}"
     );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// The iterated cover search returns a legal route never worse than
+    /// its input, from the greedy route and from the route through every
+    /// node alike.
+    #[test]
+    fn iterated_cover_search_is_legal_and_never_worse(
+        instance in instance_strategy(1, 14),
+        seed in any::<u64>(),
+        rounds in 0usize..60,
+    ) {
+        let everything: Vec<usize> = (0..instance.node_count()).collect();
+        let mut starts = vec![route_through(&instance, &everything)];
+        starts.extend(greedy_cover(&instance));
+        for start in starts {
+            if instance.check_route(&start).is_err() {
+                continue;
+            }
+            let before = instance.objective_of(&start);
+            let mut stop = StopCheck::never();
+            let found = iterated_cover_search(&instance, start, rounds, seed, &mut stop);
+            prop_assert_eq!(instance.check_route(&found), Ok(()));
+            prop_assert!(instance.objective_of(&found) <= before + 1e-9);
+        }
+    }
+}
+
+/// Over random small (non-metric) instances of every kind, the iterated
+/// cover search from the greedy route is never worse than local search
+/// alone and never below the reference optimum, and ends at the optimum
+/// more often (163 against 152 of 211 cases when this was written).
+#[test]
+fn iterated_cover_search_finds_reference_optima() {
+    let (mut cases, mut local_optimal, mut searched_optimal) = (0, 0, 0);
+    for seed in 0..300u64 {
+        let instance =
+            crate::generate::random_instance(4 + (seed % 8) as usize, (seed % 3) as u8, seed);
+        let exact = solve_exact(&instance, &ExactLimits::default()).unwrap();
+        let (Some(optimum), Some(greedy)) = (exact.objective, greedy_cover(&instance)) else {
+            continue;
+        };
+        cases += 1;
+        let tolerance = 1e-9 * optimum.abs().max(1.0);
+        let local = local_search(&instance, greedy.clone());
+        let mut stop = StopCheck::never();
+        let searched = iterated_cover_search(&instance, greedy, 200, seed, &mut stop);
+        let value = instance.objective_of(&searched);
+        assert!(
+            value >= optimum - tolerance,
+            "seed {seed}: {value} below {optimum}"
+        );
+        assert!(
+            value <= instance.objective_of(&local) + tolerance,
+            "seed {seed}"
+        );
+        local_optimal += usize::from(instance.objective_of(&local) <= optimum + tolerance);
+        searched_optimal += usize::from(value <= optimum + tolerance);
+    }
+    assert!(cases >= 200, "only {cases} feasible cases");
+    assert!(
+        searched_optimal > local_optimal,
+        "optimal in {searched_optimal} of {cases} cases, local search alone {local_optimal}"
+    );
+}
+
+/// A merge: two stops that each cover one target give way to one stop
+/// that covers both, which the reference solver confirms is optimal.
+#[test]
+fn local_search_merges_two_stops_into_one() {
+    let nodes = vec![
+        Node::with_cost(1.0),
+        Node::with_cost(1.0),
+        Node::with_cost(1.0),
+        Node::with_cost(1.0),
+        Node::with_cost(1.2),
+    ];
+    // On a line 0 - 1 - 2 - 3; node 4 sits just beside the middle.
+    let points = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.5, 0.2)];
+    let nodes = nodes
+        .into_iter()
+        .zip(points)
+        .map(|(node, position)| Node {
+            position: Some(position),
+            ..node
+        })
+        .collect();
+    let targets = vec![
+        Target {
+            demand: Demand::Probability(0.9),
+            cover: vec![(1, 0.95), (4, 0.95)],
+        },
+        Target {
+            demand: Demand::Probability(0.9),
+            cover: vec![(2, 0.95), (4, 0.95)],
+        },
+    ];
+    let instance = Instance::new(
+        "merge",
+        RouteKind::Path { start: 0, end: 3 },
+        nodes,
+        Distances::Euclidean,
+        1.0,
+        targets,
+    )
+    .unwrap();
+    let start = vec![0, 1, 2, 3];
+    assert_eq!(instance.check_route(&start), Ok(()));
+    let merged = local_search(&instance, start.clone());
+    assert_eq!(merged, vec![0, 4, 3]);
+    let optimum = solve_exact(&instance, &ExactLimits::default()).unwrap();
+    assert!((instance.objective_of(&merged) - optimum.objective.unwrap()).abs() < 1e-9);
+}
+
+/// A limit already reached stops the searches at once, with a legal route
+/// no worse than the input.
+#[test]
+fn searches_stop_at_a_reached_limit() {
+    let (instance, greedy) = (0..100u64)
+        .find_map(|seed| {
+            let instance = crate::generate::random_instance(12, (seed % 3) as u8, seed);
+            greedy_cover(&instance).map(|route| (instance, route))
+        })
+        .expect("a feasible random instance");
+    let before = instance.objective_of(&greedy);
+    let mut stop = StopCheck::new(Some(std::time::Instant::now()), None, None);
+    let searched = iterated_cover_search(&instance, greedy.clone(), 1_000_000, 1, &mut stop);
+    assert_eq!(instance.check_route(&searched), Ok(()));
+    assert!(instance.objective_of(&searched) <= before + 1e-9);
+    let mut stop = StopCheck::new(Some(std::time::Instant::now()), None, None);
+    let local = local_search_until(&instance, greedy, &mut stop);
+    assert_eq!(instance.check_route(&local), Ok(()));
+    assert!(stop.reached().is_some());
 }

@@ -48,6 +48,7 @@ impl Search<'_> {
                 node_values,
                 incumbent,
                 depth,
+                stop: &self.stop,
             };
             let result = entry.plugin.run(&context);
             entry.stats.time_seconds += started.elapsed().as_secs_f64();
