@@ -18,7 +18,7 @@
 //! Run: `cargo run --release --example custom_plugins`. It checks that the
 //! plugins leave the optimum unchanged, prints their statistics and exits 0.
 
-use covertour::heur::route_through;
+use covertour::heur::{local_search_until, route_through};
 use covertour::model::{Demand, Distances, Instance, Node, RouteKind, Target};
 use covertour::plugin::{
     Event, HeuristicContext, HeuristicResult, HeuristicTiming, Observer, PrimalHeuristic,
@@ -95,7 +95,8 @@ impl Separator for CardinalityCuts {
     }
 }
 
-/// Best waypoints per asset, routed by the crate's insertion and 2-opt.
+/// Best waypoints per asset, routed by the crate's insertion and 2-opt,
+/// then improved by its local search within the search's limits.
 struct BestWaypoints;
 
 impl PrimalHeuristic for BestWaypoints {
@@ -122,7 +123,11 @@ impl PrimalHeuristic for BestWaypoints {
             }
         }
         let nodes: Vec<usize> = (0..selected.len()).filter(|&node| selected[node]).collect();
-        HeuristicResult::Found(vec![route_through(instance, &nodes)])
+        // Anything that loops polls the search's limits through a copy of
+        // its stop check, so that a short time limit is kept.
+        let mut stop = context.stop.clone();
+        let route = local_search_until(instance, route_through(instance, &nodes), &mut stop);
+        HeuristicResult::Found(vec![route])
     }
 }
 
