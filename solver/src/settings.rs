@@ -229,7 +229,8 @@ pub struct Settings {
     /// Per-plugin schedules by plugin name (separators and heuristics, the
     /// built-in ones included: `coverage`, `subtour`, `node-cluster`,
     /// `blossom`, `edge-node`, `coverage-connectivity` (off unless
-    /// scheduled), `greedy-cover`, `relaxation-rounding`),
+    /// scheduled), `greedy-cover`, `cover-search`, `relaxation-rounding`,
+    /// `iterated-tour`),
     /// replacing the plugin's own [`crate::plugin::Schedule`]. A name that
     /// no plugin has is an error when the solve starts. Default: none.
     #[serde(default)]
