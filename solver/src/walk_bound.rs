@@ -1332,14 +1332,7 @@ mod tests {
                             );
                         }
                     }
-                    let plain: f64 = {
-                        let mut costs: Vec<f64> = optional
-                            .iter()
-                            .map(|&node| instance.nodes()[node].cost)
-                            .collect();
-                        costs.sort_by(f64::total_cmp);
-                        fixed + costs[..size].iter().sum::<f64>()
-                    };
+                    let plain = plain_bound(&instance, &optional, fixed, size);
                     compared += 1;
                     if found.lower > plain + 1e-6 {
                         raised += 1;
@@ -1353,6 +1346,17 @@ mod tests {
             raised > compared / 4,
             "the bound beat the plain cost bound {raised} of {compared} times"
         );
+    }
+
+    /// The fixed cost plus the `size` cheapest costs of `optional`: the
+    /// bound the walk bounds must beat to be of use.
+    fn plain_bound(instance: &Instance, optional: &[usize], fixed: f64, size: usize) -> f64 {
+        let mut costs: Vec<f64> = optional
+            .iter()
+            .map(|&node| instance.nodes()[node].cost)
+            .collect();
+        costs.sort_by(f64::total_cmp);
+        fixed + costs[..size].iter().sum::<f64>()
     }
 
     /// The cheapest feasible route through `size` optional nodes of
@@ -1416,14 +1420,7 @@ mod tests {
                         "seed {seed} level {size}: sweep bound {lower} above the route {}",
                         cheapest[size]
                     );
-                    let plain: f64 = {
-                        let mut costs: Vec<f64> = optional
-                            .iter()
-                            .map(|&node| instance.nodes()[node].cost)
-                            .collect();
-                        costs.sort_by(f64::total_cmp);
-                        fixed + costs[..size].iter().sum::<f64>()
-                    };
+                    let plain = plain_bound(&instance, &optional, fixed, size);
                     if lower > plain + 1e-6 {
                         raised += 1;
                     }
