@@ -47,6 +47,13 @@ pub const WALK_BOUND_ITERATIONS: usize = 100;
 /// Iterations without a better bound after which the step factor halves.
 const STALL_ITERATIONS: usize = 12;
 
+/// The ascent steps towards the threshold raised by this fraction of it.
+/// On the 30-weed row, started from a route 4.5 % above the optimum, a
+/// target at the threshold itself left the 6-stop level's bound at 13.10
+/// and its walks spent the enumeration's budget (18 s in all); 0.005 did
+/// the same, 0.01 and 0.02 proved it in 6.2-6.5 s.
+const STEP_TARGET_OVERSHOOT: f64 = 0.02;
+
 /// The first iteration at which the nodes and the consecutive pairs whose
 /// bound reaches the threshold leave the level's walks; the filter runs
 /// again every [`FILTER_INTERVAL`] iterations after it.
@@ -497,7 +504,11 @@ impl WalkBound {
             if norm <= 0.0 || !value.is_finite() {
                 break;
             }
-            let length = step * (threshold - value).max(margin) / norm;
+            // Polyak's step towards a target a little above the threshold:
+            // with the threshold itself, a good incumbent (close to the
+            // bound) makes the steps too short to converge.
+            let target = threshold + STEP_TARGET_OVERSHOOT * threshold.abs();
+            let length = step * (target - value).max(margin) / norm;
             for (multiplier, direction) in self.multipliers.iter_mut().zip(&subgradient) {
                 *multiplier = (*multiplier + length * direction).max(0.0);
             }
