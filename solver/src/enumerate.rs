@@ -110,8 +110,10 @@ const MAX_SKIPPED_IN_BOUND: usize = 64;
 const FIRST_WALK_WORK: u64 = 200_000;
 
 /// Subgradient iterations of the short ascents that bound the levels
-/// after one whose routes are visited ([`WalkBound::bound_only`]).
-const BOUND_PASS_ITERATIONS: usize = 20;
+/// after one whose routes are visited ([`WalkBound::bound_only`]); the
+/// sweeps after each pass bound the deeper levels, so 10 are enough (20
+/// were no better on the row exports).
+const BOUND_PASS_ITERATIONS: usize = 10;
 
 /// A walk of the Lagrangian ascent that is not a feasible route is
 /// repaired into one (a greedy completion and a local search) once per this

@@ -59,8 +59,10 @@ const STEP_TARGET_OVERSHOOT: f64 = 0.02;
 /// again every [`FILTER_INTERVAL`] iterations after it.
 const FIRST_FILTER: usize = 2;
 
-/// Iterations between two filters of the level's nodes and pairs.
-const FILTER_INTERVAL: usize = 4;
+/// Iterations between two filters of the level's nodes and pairs (2: the
+/// programme on fewer pairs pays for the filter's runs; 4 was 7-10 %
+/// slower on the row exports).
+const FILTER_INTERVAL: usize = 2;
 
 /// Rows of the programme over at least this many nodes are computed in
 /// parallel (rayon), in chunks of [`PARALLEL_CHUNK_NODES`] nodes.
