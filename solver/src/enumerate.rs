@@ -185,6 +185,14 @@ pub struct LevelReport {
     pub seconds: f64,
 }
 
+/// The largest number of optional nodes a route below `threshold` can
+/// have: `cheapest_costs[k]` is the sum of the `k` cheapest optional costs.
+fn max_size(fixed_cost: f64, cheapest_costs: &[f64], threshold: f64) -> Option<usize> {
+    (0..cheapest_costs.len())
+        .take_while(|&size| fixed_cost + cheapest_costs[size] < threshold)
+        .last()
+}
+
 /// The cheapest edge into `node` from `first` or one of `inner` other than
 /// `node` itself: the least the edge entering `node` costs on any order of a
 /// route over those nodes (infinite when there is no other node).
@@ -547,26 +555,29 @@ impl Walker<'_> {
     /// cheapest-cost bound grows with the level, so the next level's
     /// stands for all later ones that were not prepared).
     fn result_at(&self, level: Option<usize>, too_deep: bool) -> Enumeration {
-        let mut bound = self.threshold;
-        if let Some(size) = level {
-            let mut later = size + 1;
-            while later < self.level_lower.len() && self.level_lower[later].is_finite() {
-                bound = bound.min(self.level_bound(later));
-                later += 1;
-            }
-            bound = bound
-                .min(self.level_bound(size))
-                .min(self.level_bound(later));
-        }
         Enumeration {
             improved: self.best.clone(),
             proven: level.is_none(),
             subsets: self.subsets,
             routes: self.routes,
             stopped: self.stop.reached(),
-            bound,
+            bound: level.map_or(self.threshold, |size| self.bound_from(size)),
             too_deep,
         }
+    }
+
+    /// The enumeration's bound when level `size` is the first not
+    /// completed ([`Walker::result_at`]).
+    fn bound_from(&self, size: usize) -> f64 {
+        let mut bound = self.threshold;
+        let mut later = size + 1;
+        while later < self.level_lower.len() && self.level_lower[later].is_finite() {
+            bound = bound.min(self.level_bound(later));
+            later += 1;
+        }
+        bound
+            .min(self.level_bound(size))
+            .min(self.level_bound(later))
     }
 
     /// Prepares level `size` (subsets of `size` optional nodes): with
@@ -687,21 +698,9 @@ impl Walker<'_> {
         };
         // One run of the programme at the level's multipliers bounds every
         // later level, and often excludes most of them at once.
-        let mut deepest = size;
-        while deepest + 1 < self.cheapest_costs.len()
-            && self.fixed_cost + self.cheapest_costs[deepest + 1] < self.threshold
-        {
-            deepest += 1;
-        }
-        if deepest > size {
-            let threshold = self.threshold;
-            if let Some(bounds) = relaxed.sweep(self.instance, size + 1..=deepest, threshold, self)
-            {
-                for (later, lower) in bounds {
-                    self.raise_level_lower(later, lower);
-                }
-            }
-        }
+        let deepest =
+            max_size(self.fixed_cost, &self.cheapest_costs, self.threshold).unwrap_or(size);
+        self.sweep_after(&mut relaxed, size, deepest);
         let mut later = size + 1;
         while later < self.cheapest_costs.len()
             && self.fixed_cost + self.cheapest_costs[later] < self.threshold
@@ -717,22 +716,28 @@ impl Walker<'_> {
                     BOUND_PASS_ITERATIONS,
                 );
                 self.raise_level_lower(later, lower);
-                if later < deepest {
-                    let threshold = self.threshold;
-                    if let Some(bounds) =
-                        relaxed.sweep(self.instance, later + 1..=deepest, threshold, self)
-                    {
-                        for (deeper, lower) in bounds {
-                            self.raise_level_lower(deeper, lower);
-                        }
-                    }
-                }
+                self.sweep_after(&mut relaxed, later, deepest);
             }
             later += 1;
         }
         let threshold = self.threshold;
         relaxed.enumerate_walks(self.instance, size, threshold, self);
         self.walk_bound = Some(relaxed);
+    }
+
+    /// Raises the bounds of the levels after `size` up to `deepest` by one
+    /// [`WalkBound::sweep`] (nothing when there are none, or the host said
+    /// stop).
+    fn sweep_after(&mut self, relaxed: &mut WalkBound, size: usize, deepest: usize) {
+        if deepest <= size {
+            return;
+        }
+        let threshold = self.threshold;
+        if let Some(bounds) = relaxed.sweep(self.instance, size + 1..=deepest, threshold, self) {
+            for (later, lower) in bounds {
+                self.raise_level_lower(later, lower);
+            }
+        }
     }
 
     /// Whether `remaining` more nodes could still cover every probability
@@ -1446,12 +1451,6 @@ fn enumerate_with(
     for &cost in &costs {
         cheapest_costs.push(cheapest_costs[cheapest_costs.len() - 1] + cost);
     }
-    // The largest number of optional nodes a route below `threshold` can have.
-    fn max_size(fixed_cost: f64, cheapest_costs: &[f64], threshold: f64) -> Option<usize> {
-        (0..cheapest_costs.len())
-            .take_while(|&size| fixed_cost + cheapest_costs[size] < threshold)
-            .last()
-    }
     let cutoff = incumbent - tolerance;
     let Some(first_limit) = max_size(fixed_cost, &cheapest_costs, cutoff) else {
         // The required nodes alone cost the incumbent: nothing can beat it.
@@ -1655,50 +1654,36 @@ fn enumerate_with(
         if size > limit || size > walker.all_optional.len() {
             break;
         }
+        // Too long to enumerate by subsets: only the walk bounds, which
+        // exclude the level or visit its better routes as walks, let the
+        // enumeration go on.
+        let too_long = walker.required_count + size > max_route_nodes;
+        if too_long && walker.walk_bound.is_none() {
+            return Some(walker.result_at(Some(size), !walker.out_of_work()));
+        }
+        if !too_long && walker.stop.check().is_some() {
+            return Some(walker.result(Some(size)));
+        }
         let started = std::time::Instant::now();
-        let mut level_report = |walker: &Walker<'_>, visited: bool| {
-            let stopped = walker.out_of_work();
-            let outcome = match (stopped, visited) {
+        let visited = walker.prepare_level(size, too_long);
+        if visited && too_long {
+            walker.walk_tightened(size);
+        } else if visited {
+            walker.walk_level(size);
+        }
+        let stopped = walker.out_of_work();
+        report(&LevelReport {
+            optional_nodes: size,
+            outcome: match (stopped, visited) {
                 (true, _) => LevelOutcome::Stopped,
                 (false, true) => LevelOutcome::Completed,
                 (false, false) => LevelOutcome::Excluded,
-            };
-            let level = if stopped { size } else { size + 1 };
-            report(&LevelReport {
-                optional_nodes: size,
-                outcome,
-                bound: walker.result(Some(level)).bound,
-                best: walker.threshold,
-                seconds: started.elapsed().as_secs_f64(),
-            });
-        };
-        if walker.required_count + size > max_route_nodes {
-            // Too long to enumerate by subsets: only the walk bounds, which
-            // exclude the level or visit its better routes as walks, let
-            // the enumeration go on.
-            if walker.walk_bound.is_none() {
-                return Some(walker.result_at(Some(size), !walker.out_of_work()));
-            }
-            let visited = walker.prepare_level(size, true);
-            if visited {
-                walker.walk_tightened(size);
-            }
-            level_report(&walker, visited);
-            if walker.out_of_work() {
-                return Some(walker.result(Some(size)));
-            }
-            size += 1;
-            continue;
-        }
-        if walker.stop.check().is_some() {
-            return Some(walker.result(Some(size)));
-        }
-        let visited = walker.prepare_level(size, false);
-        if visited {
-            walker.walk_level(size);
-        }
-        level_report(&walker, visited);
-        if walker.out_of_work() {
+            },
+            bound: walker.bound_from(if stopped { size } else { size + 1 }),
+            best: walker.threshold,
+            seconds: started.elapsed().as_secs_f64(),
+        });
+        if stopped {
             return Some(walker.result(Some(size)));
         }
         size += 1;

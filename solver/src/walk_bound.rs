@@ -1214,12 +1214,6 @@ mod tests {
         all
     }
 
-    /// On random paths and depot tours (non-metric distances, zero costs,
-    /// partial coverage, exactly-one targets), the level bound never
-    /// exceeds the cheapest feasible route of the level, and the bound
-    /// through a node never exceeds the cheapest feasible route of the
-    /// level through it, whatever threshold the ascent aims at; and the
-    /// bounds are not vacuous (they exceed the plain cost bound often).
     /// The relaxation's inputs for a random instance with fixed ends and
     /// no required inner node: `(first, last, optional, fixed, needs)`.
     #[allow(clippy::type_complexity)]
@@ -1272,6 +1266,12 @@ mod tests {
         Some((first, last, optional, fixed, needs))
     }
 
+    /// On random paths and depot tours (non-metric distances, zero costs,
+    /// partial coverage, exactly-one targets), the level bound never
+    /// exceeds the cheapest feasible route of the level, and the bound
+    /// through a node never exceeds the cheapest feasible route of the
+    /// level through it, whatever threshold the ascent aims at; and the
+    /// bounds are not vacuous (they exceed the plain cost bound often).
     #[test]
     fn level_bounds_never_exceed_a_feasible_route() {
         let mut compared = 0;

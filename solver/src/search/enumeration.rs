@@ -3,6 +3,7 @@
 //! enumeration, whose verdict decides whether branch-and-cut follows.
 
 use super::{Search, PRUNE_TOLERANCE};
+use crate::enumerate::LevelOutcome;
 use crate::model::RouteKind;
 use crate::solution::Status;
 
@@ -108,9 +109,9 @@ impl Search<'_> {
                             "enumeration level {}: {} in {:.2} s; bound {:.9}, best {:.9}",
                             level.optional_nodes,
                             match level.outcome {
-                                crate::enumerate::LevelOutcome::Excluded => "excluded by its bound",
-                                crate::enumerate::LevelOutcome::Completed => "visited",
-                                _ => "stopped",
+                                LevelOutcome::Excluded => "excluded by its bound",
+                                LevelOutcome::Completed => "visited",
+                                LevelOutcome::Stopped => "stopped",
                             },
                             level.seconds,
                             level.bound,
