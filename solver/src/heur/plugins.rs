@@ -49,6 +49,23 @@ impl PrimalHeuristic for GreedyCoverHeuristic {
 /// RHTP row exports (500 to 3,000 nodes) about 0.1 to 1 s.
 pub const DEFAULT_COVER_SEARCH_ROUNDS: usize = 500;
 
+/// The incumbent objectives a heuristic has already worked on (it runs
+/// once per incumbent).
+#[derive(Debug, Default)]
+struct WorkedOn(Vec<f64>);
+
+impl WorkedOn {
+    /// Records `objective` and returns how many incumbents have been
+    /// worked on with it, or `None` when it was worked on before.
+    fn first_time(&mut self, objective: f64) -> Option<usize> {
+        if self.0.contains(&objective) {
+            return None;
+        }
+        self.0.push(objective);
+        Some(self.0.len())
+    }
+}
+
 /// Iterated ruin-and-recreate search on the selection of the incumbent
 /// ([`iterated_cover_search`]); runs at every scheduled call at which the
 /// incumbent is not one it has already worked on, so first right after
@@ -58,14 +75,14 @@ pub struct CoverSearchHeuristic {
     /// Rounds per call ([`DEFAULT_COVER_SEARCH_ROUNDS`]).
     pub rounds: usize,
     /// The incumbent objectives already worked on.
-    tried: Vec<f64>,
+    tried: WorkedOn,
 }
 
 impl Default for CoverSearchHeuristic {
     fn default() -> Self {
         CoverSearchHeuristic {
             rounds: DEFAULT_COVER_SEARCH_ROUNDS,
-            tried: Vec::new(),
+            tried: WorkedOn::default(),
         }
     }
 }
@@ -80,11 +97,13 @@ impl PrimalHeuristic for CoverSearchHeuristic {
         let Some((route, objective)) = context.incumbent else {
             return HeuristicResult::DidNotRun;
         };
-        if self.rounds == 0 || self.tried.contains(&objective) {
+        if self.rounds == 0 {
             return HeuristicResult::DidNotRun;
         }
-        self.tried.push(objective);
-        let seed = 0x2545_f491_4f6c_dd1d ^ self.tried.len() as u64;
+        let Some(worked) = self.tried.first_time(objective) else {
+            return HeuristicResult::DidNotRun;
+        };
+        let seed = 0x2545_f491_4f6c_dd1d ^ worked as u64;
         let mut stop = context.stop.clone();
         let improved =
             iterated_cover_search(instance, route.to_vec(), self.rounds, seed, &mut stop);
@@ -145,14 +164,14 @@ pub struct IteratedTourHeuristic {
     /// Kicks per node of the tour ([`DEFAULT_KICKS_PER_NODE`]).
     pub kicks_per_node: usize,
     /// The incumbent objectives already worked on.
-    tried: Vec<f64>,
+    tried: WorkedOn,
 }
 
 impl Default for IteratedTourHeuristic {
     fn default() -> Self {
         IteratedTourHeuristic {
             kicks_per_node: DEFAULT_KICKS_PER_NODE,
-            tried: Vec::new(),
+            tried: WorkedOn::default(),
         }
     }
 }
@@ -167,14 +186,13 @@ impl PrimalHeuristic for IteratedTourHeuristic {
         let Some((route, objective)) = context.incumbent else {
             return HeuristicResult::DidNotRun;
         };
-        if !is_closed(instance)
-            || route.len() < ITERATED_MIN_NODES
-            || self.tried.contains(&objective)
-        {
+        if !is_closed(instance) || route.len() < ITERATED_MIN_NODES {
             return HeuristicResult::DidNotRun;
         }
-        self.tried.push(objective);
-        let seed = 0x9e37_79b9_7f4a_7c15 ^ self.tried.len() as u64;
+        let Some(worked) = self.tried.first_time(objective) else {
+            return HeuristicResult::DidNotRun;
+        };
+        let seed = 0x9e37_79b9_7f4a_7c15 ^ worked as u64;
         let kicks = self.kicks_per_node.saturating_mul(route.len());
         let mut stop = context.stop.clone();
         let ordered = iterated_tour_search_until(instance, route, kicks, seed, &mut stop);
