@@ -306,7 +306,10 @@ impl HopBounds {
                     if walk >= best {
                         break;
                     }
-                    if via != node {
+                    // A pair whose lower bound cannot improve the walk is
+                    // not computed (a lazy instance's oracle); the least
+                    // is the same.
+                    if via != node && walk + instance.distance_lower_bound(via, node) < best {
                         best = best.min(walk + instance.distance(via, node));
                     }
                 }
@@ -1485,13 +1488,7 @@ fn enumerate_with(
     }
 
     let cheapest_edge: Vec<f64> = (0..count)
-        .map(|node| {
-            (0..count)
-                .filter(|&other| other != node)
-                .map(|other| instance.distance(node, other))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .map(|value| if value.is_finite() { value } else { 0.0 })
+        .map(|node| instance.least_distance_from(node))
         .collect();
     // Every route node but the first is entered by its own edge; the ends of
     // a path and the depot count through their own cheapest edge where they

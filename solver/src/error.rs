@@ -82,6 +82,11 @@ pub enum SolveError {
         /// The name.
         name: String,
     },
+    /// A lazy instance's distance oracle gave a value against its contract
+    /// ([`crate::model::DistanceOracle`]) during the solve, so its answer is
+    /// not returned.
+    #[error("the distance oracle broke its contract: {0}")]
+    InvalidDistance(ModelError),
 }
 
 /// An instance that cannot be built: each variant names the offending item.

@@ -77,6 +77,7 @@ pub mod io;
 pub mod limits;
 pub mod model;
 pub mod nodesel;
+pub mod oracle;
 pub mod plugin;
 pub mod relax;
 pub mod search;

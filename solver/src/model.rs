@@ -7,7 +7,11 @@
 //! ([`Instance::coverage_satisfied`]) and the log-transformed, capped
 //! coverage rows ([`Instance::coverage_rows`]).
 
+use std::sync::Arc;
+
 use crate::error::{ModelError, RouteError};
+pub use crate::oracle::DistanceOracle;
+use crate::oracle::LazyDistances;
 
 /// The one tolerance of "covered", relative to each target's demand.
 ///
@@ -150,8 +154,8 @@ pub struct Instance {
     route: RouteKind,
     nodes: Vec<Node>,
     travel_weight: f64,
-    /// Row-major `n x n` symmetric travel costs.
-    distances: Vec<f64>,
+    /// The symmetric travel costs.
+    distances: DistanceTable,
     targets: Vec<Target>,
     /// Per target: the log-space requirement `b_i` (infinite for delta 1).
     requirements: Vec<f64>,
@@ -170,11 +174,22 @@ pub struct Instance {
     distance_spec: DistanceSpec,
 }
 
+/// Where an instance keeps its travel costs.
+#[derive(Debug, Clone)]
+enum DistanceTable {
+    /// Row-major `n x n`.
+    Dense(Vec<f64>),
+    /// Computed on demand, shared by the instance's clones.
+    Lazy(Arc<LazyDistances>),
+}
+
 /// How the travel costs of an instance were specified.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DistanceSpec {
     /// An explicit matrix, as given.
     Matrix,
+    /// A [`DistanceOracle`], asked on demand (written to files as a matrix).
+    Oracle,
     /// Plain Euclidean distance between node positions (no rounding).
     Euclidean,
     /// A TSPLIB rule over node positions.
@@ -257,7 +272,7 @@ impl TsplibRule {
 }
 
 /// The travel costs handed to [`Instance::new`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum Distances {
     /// An explicit full `n x n` matrix (must be symmetric, zero diagonal not
     /// required but ignored).
@@ -270,6 +285,25 @@ pub enum Distances {
     Euclidean,
     /// A TSPLIB rule over node positions (every node needs one).
     Tsplib(TsplibRule),
+    /// An oracle asked for each pair when the solver first needs it, with
+    /// cheap lower bounds that let it skip pairs that cannot matter (see
+    /// [`crate::oracle`]). Nothing of size `n x n` is computed up front,
+    /// and the values are kept in half the memory of a full matrix.
+    Lazy(Arc<dyn DistanceOracle>),
+}
+
+impl PartialEq for Distances {
+    /// Matrices and rules compare by value, oracles by identity.
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Distances::Matrix(first), Distances::Matrix(second)) => first == second,
+            (Distances::RowMajor(first), Distances::RowMajor(second)) => first == second,
+            (Distances::Euclidean, Distances::Euclidean) => true,
+            (Distances::Tsplib(first), Distances::Tsplib(second)) => first == second,
+            (Distances::Lazy(first), Distances::Lazy(second)) => Arc::ptr_eq(first, second),
+            _ => false,
+        }
+    }
 }
 
 /// Relative tolerance used to decide whether an explicit matrix is symmetric
@@ -480,15 +514,13 @@ fn matrix_from_positions(nodes: &[Node], rule: Option<TsplibRule>) -> Result<Vec
 }
 
 /// Every route's objective is at most the sum of all costs plus `count + 1`
-/// edges of the largest distance; it must stay finite. Returns the largest
-/// distance.
+/// edges of the largest distance; it must stay finite.
 fn check_objective_bound(
     nodes: &[Node],
     travel_weight: f64,
-    matrix: &[f64],
-) -> Result<f64, ModelError> {
+    largest_distance: f64,
+) -> Result<(), ModelError> {
     let count = nodes.len();
-    let largest_distance = matrix.iter().copied().fold(0.0, f64::max);
     let total_cost: f64 = nodes.iter().map(|node| node.cost).sum();
     let worst_objective = total_cost + travel_weight * largest_distance * (count as f64 + 1.0);
     if !worst_objective.is_finite() {
@@ -499,7 +531,7 @@ fn check_objective_bound(
             edges: count + 1,
         });
     }
-    Ok(largest_distance)
+    Ok(())
 }
 
 /// Per target, the log-space requirement `b_i` and the coverage terms of its
@@ -615,8 +647,48 @@ impl Instance {
                 matrix_from_positions(&nodes, Some(rule))?,
                 DistanceSpec::Tsplib(rule),
             ),
+            Distances::Lazy(oracle) => {
+                let table = LazyDistances::new(oracle, count)?;
+                let largest = table.largest();
+                let matrix = DistanceTable::Lazy(Arc::new(table));
+                check_objective_bound(&nodes, travel_weight, largest)?;
+                return Self::assemble(
+                    name,
+                    route,
+                    nodes,
+                    travel_weight,
+                    (matrix, DistanceSpec::Oracle, largest),
+                    targets,
+                );
+            }
         };
-        let largest_distance = check_objective_bound(&nodes, travel_weight, &matrix)?;
+        let largest_distance = matrix.iter().copied().fold(0.0, f64::max);
+        check_objective_bound(&nodes, travel_weight, largest_distance)?;
+        Self::assemble(
+            name,
+            route,
+            nodes,
+            travel_weight,
+            (
+                DistanceTable::Dense(matrix),
+                distance_spec,
+                largest_distance,
+            ),
+            targets,
+        )
+    }
+
+    /// The instance from its checked parts (the distances with how they were
+    /// given and their largest value).
+    fn assemble(
+        name: String,
+        route: RouteKind,
+        nodes: Vec<Node>,
+        travel_weight: f64,
+        (matrix, distance_spec, largest_distance): (DistanceTable, DistanceSpec, f64),
+        targets: Vec<Target>,
+    ) -> Result<Self, ModelError> {
+        let count = nodes.len();
         let (requirements, coverage_terms) = coverage_rows(&targets, count)?;
         let largest_cost = nodes.iter().map(|node| node.cost).fold(0.0, f64::max);
         let objective_scale = match largest_cost.max(travel_weight * largest_distance) {
@@ -682,15 +754,88 @@ impl Instance {
     /// Travel cost between two nodes (unweighted).
     #[inline]
     pub fn distance(&self, from: usize, to: usize) -> f64 {
-        self.distances[from * self.nodes.len() + to]
+        match &self.distances {
+            DistanceTable::Dense(matrix) => matrix[from * self.nodes.len() + to],
+            DistanceTable::Lazy(table) => table.distance(from, to),
+        }
     }
 
-    /// Every travel cost as a full matrix (row `from`, column `to`).
+    /// A lower bound on [`Instance::distance`] that costs no more than
+    /// reading a matrix: the distance itself, except for a pair of a lazy
+    /// instance ([`Distances::Lazy`]) not computed yet, whose oracle's
+    /// bound it is.
+    #[inline]
+    pub fn distance_lower_bound(&self, from: usize, to: usize) -> f64 {
+        match &self.distances {
+            DistanceTable::Dense(matrix) => matrix[from * self.nodes.len() + to],
+            DistanceTable::Lazy(table) => table.lower_bound(from, to),
+        }
+    }
+
+    /// The least travel cost from `node` to any other node (0 for a single
+    /// node). On a lazy instance only the pairs whose lower bound is below
+    /// the least value found are computed.
+    pub fn least_distance_from(&self, node: usize) -> f64 {
+        let others = (0..self.nodes.len()).filter(|&other| other != node);
+        let least = match &self.distances {
+            DistanceTable::Dense(_) => others
+                .map(|other| self.distance(node, other))
+                .fold(f64::INFINITY, f64::min),
+            DistanceTable::Lazy(table) => {
+                let Some(closest) = others.clone().min_by(|&a, &b| {
+                    table
+                        .lower_bound(node, a)
+                        .total_cmp(&table.lower_bound(node, b))
+                }) else {
+                    return 0.0;
+                };
+                let mut least = table.distance(node, closest);
+                for other in others {
+                    if table.lower_bound(node, other) < least {
+                        least = least.min(table.distance(node, other));
+                    }
+                }
+                least
+            }
+        };
+        if least.is_finite() {
+            least
+        } else {
+            0.0
+        }
+    }
+
+    /// How many pairs a lazy instance has computed, of how many: `None`
+    /// for an instance with a full matrix.
+    pub fn computed_distances(&self) -> Option<(usize, usize)> {
+        match &self.distances {
+            DistanceTable::Dense(_) => None,
+            DistanceTable::Lazy(table) => Some((table.computed(), table.pairs())),
+        }
+    }
+
+    /// The first distance a lazy instance's oracle gave against its
+    /// contract ([`DistanceOracle`]), if any: an answer found with such an
+    /// oracle is not to be trusted. [`crate::Solver::solve`] checks it.
+    pub fn distance_violation(&self) -> Option<ModelError> {
+        match &self.distances {
+            DistanceTable::Dense(_) => None,
+            DistanceTable::Lazy(table) => table.violation(),
+        }
+    }
+
+    /// Every travel cost as a full matrix (row `from`, column `to`); on a
+    /// lazy instance this computes every pair.
     pub fn distance_matrix(&self) -> Vec<Vec<f64>> {
-        self.distances
-            .chunks(self.nodes.len().max(1))
-            .map(<[f64]>::to_vec)
-            .collect()
+        let count = self.nodes.len();
+        match &self.distances {
+            DistanceTable::Dense(matrix) => {
+                matrix.chunks(count.max(1)).map(<[f64]>::to_vec).collect()
+            }
+            DistanceTable::Lazy(_) => (0..count)
+                .map(|from| (0..count).map(|to| self.distance(from, to)).collect())
+                .collect(),
+        }
     }
 
     /// Whether a node must be on every route: mandatory, or an end of a path,

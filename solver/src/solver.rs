@@ -222,7 +222,8 @@ impl<'a> Solver<'a> {
     ///
     /// # Errors
     /// [`SolveError`] for invalid settings, a schedule naming no plugin, two
-    /// plugins of one kind with one name, or an illegal starting route.
+    /// plugins of one kind with one name, an illegal starting route, or a
+    /// lazy instance's distance oracle that broke its contract.
     /// Infeasibility and limits are a [`crate::Status`] on the solution.
     pub fn solve(self) -> Result<Solution, SolveError> {
         let Solver {
@@ -264,6 +265,10 @@ impl<'a> Solver<'a> {
                 }
             }
         }
-        Ok(Search::new(instance, &settings, plugins, extras).run())
+        let solution = Search::new(instance, &settings, plugins, extras).run();
+        match instance.distance_violation() {
+            Some(violation) => Err(SolveError::InvalidDistance(violation)),
+            None => Ok(solution),
+        }
     }
 }

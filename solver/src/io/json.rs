@@ -147,6 +147,10 @@ impl Serialize for JsonDistance {
                 map.serialize_entry("matrix", &rows)?;
                 map.end()
             }
+            // Never built here: an oracle's instance is written as its matrix.
+            Distances::Lazy(_) => Err(serde::ser::Error::custom(
+                "a distance oracle has no file form; write its matrix",
+            )),
         }
     }
 }
@@ -290,7 +294,9 @@ fn distances_of(instance: &Instance) -> Distances {
     match instance.distance_spec() {
         DistanceSpec::Euclidean => Distances::Euclidean,
         DistanceSpec::Tsplib(rule) => Distances::Tsplib(*rule),
-        DistanceSpec::Matrix => Distances::Matrix(instance.distance_matrix()),
+        DistanceSpec::Matrix | DistanceSpec::Oracle => {
+            Distances::Matrix(instance.distance_matrix())
+        }
     }
 }
 
