@@ -805,6 +805,14 @@ impl Instance {
         }
     }
 
+    /// Whether the travel costs come from an oracle ([`Distances::Lazy`]):
+    /// then reading a pair not computed yet is expensive, and
+    /// [`Instance::distance_lower_bound`] is worth asking first.
+    #[inline]
+    pub fn has_lazy_distances(&self) -> bool {
+        matches!(self.distances, DistanceTable::Lazy(_))
+    }
+
     /// How many pairs a lazy instance has computed, of how many: `None`
     /// for an instance with a full matrix.
     pub fn computed_distances(&self) -> Option<(usize, usize)> {

@@ -481,6 +481,8 @@ impl Insertions {
         let before = route[position - 1];
         let after = route[(position + 1) % route.len()];
         let distance = |from: usize, to: usize| instance.distance(from, to);
+        let lazy = instance.has_lazy_distances();
+        let lower = |from: usize, to: usize| instance.distance_lower_bound(from, to);
         for &other in &self.priced {
             let Some((delta, place)) = self.best[other] else {
                 continue;
@@ -491,6 +493,10 @@ impl Insertions {
             }
             let mut best = (delta, place);
             for (from, to) in [(before, node), (node, after)] {
+                // A split whose lower bound is no cheaper is not computed.
+                if lazy && lower(from, other) + lower(other, to) - distance(from, to) >= best.0 {
+                    continue;
+                }
                 let split = distance(from, other) + distance(other, to) - distance(from, to);
                 if split < best.0 {
                     best = (split, from);

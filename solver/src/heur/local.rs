@@ -2,7 +2,7 @@
 //! unselected one, or merge two selected nodes into one unselected node.
 
 use super::cover::CoverState;
-use super::route::{improve_route, is_closed, removal_saving};
+use super::route::{first_least, improve_route, is_closed, removal_saving};
 use super::{objective_epsilon, LOCAL_SEARCH_MAX_PASSES};
 use crate::limits::StopCheck;
 use crate::model::Instance;
@@ -122,6 +122,9 @@ impl RouteDistances {
         skip: &[usize],
         node: usize,
     ) -> (f64, usize) {
+        if instance.has_lazy_distances() {
+            return self.lazy_insertion(instance, route, skip, node);
+        }
         if self.rows[node].is_empty() && !route.is_empty() {
             let row = &mut self.rows[node];
             row.extend(route.iter().map(|&entry| instance.distance(entry, node)));
@@ -168,6 +171,93 @@ impl RouteDistances {
             return (row[first], 1);
         }
         best
+    }
+
+    /// A lower bound on [`RouteDistances::insertion`]'s travel increase
+    /// that computes no distance on a lazy instance (the least over the
+    /// places of the distances' lower bounds); on a full matrix, minus
+    /// infinity (the exact price is as cheap).
+    fn insertion_lower_bound(
+        instance: &Instance,
+        route: &[usize],
+        skip: &[usize],
+        node: usize,
+    ) -> f64 {
+        if !instance.has_lazy_distances() {
+            return f64::NEG_INFINITY;
+        }
+        let length = route.len();
+        let kept: Vec<usize> = (0..length)
+            .filter(|position| !skip.contains(position))
+            .collect();
+        let (Some(&first), Some(&last)) = (kept.first(), kept.last()) else {
+            return 0.0;
+        };
+        let lower = |position: usize| instance.distance_lower_bound(route[position], node);
+        let split = |from: usize, to: usize| {
+            lower(from) + lower(to) - instance.distance(route[from], route[to])
+        };
+        let mut least = kept
+            .windows(2)
+            .map(|pair| split(pair[0], pair[1]))
+            .fold(f64::INFINITY, f64::min);
+        if is_closed(instance) {
+            least = least.min(split(last, first));
+        } else if kept.len() == 1 {
+            least = lower(first);
+        }
+        least
+    }
+
+    /// [`RouteDistances::insertion`] on a lazy instance: no rows (the
+    /// instance keeps what it computed), and a place's distances are
+    /// computed only where their lower bounds leave it a chance
+    /// ([`first_least`]), with the same answer.
+    fn lazy_insertion(
+        &self,
+        instance: &Instance,
+        route: &[usize],
+        skip: &[usize],
+        node: usize,
+    ) -> (f64, usize) {
+        let length = route.len();
+        let kept: Vec<usize> = (0..length)
+            .filter(|position| !skip.contains(position))
+            .collect();
+        let (Some(&first), Some(&last)) = (kept.first(), kept.last()) else {
+            return (0.0, 0);
+        };
+        // Each place: the kept entries it goes between, and the reduced
+        // index it gets; a tour's closing place comes last.
+        let mut places: Vec<(usize, usize, usize)> = kept
+            .windows(2)
+            .enumerate()
+            .map(|(index, pair)| (pair[0], pair[1], index + 1))
+            .collect();
+        if is_closed(instance) {
+            places.push((last, first, kept.len()));
+        } else if kept.len() == 1 {
+            return (instance.distance(route[first], node), 1);
+        }
+        let between = |from: usize, to: usize| {
+            if to == (from + 1) % length {
+                self.edges[from]
+            } else {
+                instance.distance(route[from], route[to])
+            }
+        };
+        let split = |place: usize, distance: &dyn Fn(usize, usize) -> f64| {
+            let (from, to, _) = places[place];
+            distance(route[from], node) + distance(route[to], node) - between(from, to)
+        };
+        first_least(
+            places.len(),
+            |place| split(place, &|a, b| instance.distance_lower_bound(a, b)),
+            |place| split(place, &|a, b| instance.distance(a, b)),
+        )
+        .map_or((f64::INFINITY, 0), |(delta, place)| {
+            (delta, places[place].2)
+        })
     }
 }
 
@@ -263,6 +353,19 @@ impl Search<'_, '_> {
                     .replacement_candidates(&self.unmet, &mut replacements);
             }
             for &into in &replacements {
+                // A move that cannot pay even at its distances' lower
+                // bounds is passed over before they are computed.
+                let least = RouteDistances::insertion_lower_bound(
+                    self.instance,
+                    &self.route,
+                    &[position - 1],
+                    into,
+                );
+                if self.instance.nodes()[into].cost + weight * least - saving
+                    >= -objective_epsilon(self.instance)
+                {
+                    continue;
+                }
                 let (insertion, at) =
                     self.distances
                         .insertion(self.instance, &self.route, &[position - 1], into);
@@ -380,6 +483,15 @@ impl Search<'_, '_> {
                     + weight * (travel - instance.route_travel(&self.reduced));
                 let mut found = false;
                 for &into in &replacements {
+                    let least = RouteDistances::insertion_lower_bound(
+                        instance,
+                        &self.route,
+                        &[first, second],
+                        into,
+                    );
+                    if instance.nodes()[into].cost + weight * least - saving >= -epsilon {
+                        continue;
+                    }
                     let (insertion, at) =
                         self.distances
                             .insertion(instance, &self.route, &[first, second], into);

@@ -39,14 +39,56 @@ pub(crate) fn cheapest_insertion(
     if edges == 0 {
         return (instance.distance(at(0), node), length);
     }
+    let ends = |edge: usize| (at(edge), at(if edge + 1 == length { 0 } else { edge + 1 }));
+    if instance.has_lazy_distances() {
+        let split = |edge: usize, distance: &dyn Fn(usize, usize) -> f64| {
+            let (from, to) = ends(edge);
+            distance(from, node) + distance(node, to) - instance.distance(from, to)
+        };
+        return first_least(
+            edges,
+            |edge| split(edge, &|a, b| instance.distance_lower_bound(a, b)),
+            |edge| split(edge, &|a, b| instance.distance(a, b)),
+        )
+        .map_or((f64::INFINITY, length), |(delta, edge)| (delta, edge + 1));
+    }
     let mut best = (f64::INFINITY, length);
     for edge in 0..edges {
-        let from = at(edge);
-        let to = at(if edge + 1 == length { 0 } else { edge + 1 });
+        let (from, to) = ends(edge);
         let delta = instance.distance(from, node) + instance.distance(node, to)
             - instance.distance(from, to);
         if delta < best.0 {
             best = (delta, edge + 1);
+        }
+    }
+    best
+}
+
+/// The first strict least of `count` values below infinity, as a scan that
+/// keeps `(value, index)` whenever a value is below the best so far would
+/// find it, but computing `exact(index)` only where `lower(index)` (a lower
+/// bound on it, cheap) does not already exceed a value found: first at the
+/// index of the least bound, then wherever the bound is at most that value.
+/// Every index whose value could be the least is computed, so the answer is
+/// the scan's, ties included.
+pub(crate) fn first_least(
+    count: usize,
+    lower: impl Fn(usize) -> f64,
+    mut exact: impl FnMut(usize) -> f64,
+) -> Option<(f64, usize)> {
+    let closest = (0..count).min_by(|&a, &b| lower(a).total_cmp(&lower(b)))?;
+    let reference = exact(closest);
+    let mut best: Option<(f64, usize)> = None;
+    for index in 0..count {
+        let value = if index == closest {
+            reference
+        } else if lower(index) > reference {
+            continue;
+        } else {
+            exact(index)
+        };
+        if value < best.map_or(f64::INFINITY, |entry| entry.0) {
+            best = Some((value, index));
         }
     }
     best

@@ -402,3 +402,40 @@ fn searches_stop_at_a_reached_limit() {
     assert_eq!(instance.check_route(&local), Ok(()));
     assert!(stop.reached().is_some());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// `first_least` finds what a plain scan for the first strict least
+    /// finds (ties included), computing no value whose bound exceeds the
+    /// value it started from.
+    #[test]
+    fn first_least_is_the_plain_scan(
+        values in proptest::collection::vec(0u8..6, 0..12),
+        shares in proptest::collection::vec(0u8..=4, 12),
+    ) {
+        let exact: Vec<f64> = values.iter().map(|&value| f64::from(value)).collect();
+        let lower: Vec<f64> = exact
+            .iter()
+            .zip(&shares)
+            .map(|(&value, &share)| value * f64::from(share) / 4.0)
+            .collect();
+        let mut scan: Option<(f64, usize)> = None;
+        for (index, &value) in exact.iter().enumerate() {
+            if value < scan.map_or(f64::INFINITY, |entry| entry.0) {
+                scan = Some((value, index));
+            }
+        }
+        let mut computed = Vec::new();
+        let found = route::first_least(exact.len(), |index| lower[index], |index| {
+            computed.push(index);
+            exact[index]
+        });
+        prop_assert_eq!(found, scan);
+        if let Some(&first) = computed.first() {
+            for &index in &computed[1..] {
+                prop_assert!(lower[index] <= exact[first]);
+            }
+        }
+    }
+}
