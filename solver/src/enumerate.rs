@@ -300,6 +300,7 @@ impl HopBounds {
                 .collect();
             vias.sort_by(|a, b| a.0.total_cmp(&b.0));
             let mut next: Vec<f64> = row.iter().map(|&value| capped(value)).collect();
+            let lazy = instance.has_lazy_distances();
             for &node in optional {
                 let mut best = next[node];
                 for &(walk, via) in &vias {
@@ -309,7 +310,9 @@ impl HopBounds {
                     // A pair whose lower bound cannot improve the walk is
                     // not computed (a lazy instance's oracle); the least
                     // is the same.
-                    if via != node && walk + instance.distance_lower_bound(via, node) < best {
+                    if via != node
+                        && !(lazy && walk + instance.distance_lower_bound(via, node) >= best)
+                    {
                         best = best.min(walk + instance.distance(via, node));
                     }
                 }

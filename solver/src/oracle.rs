@@ -131,8 +131,9 @@ impl LazyDistances {
 
     /// The exact distance, computed and kept on the first request. A value
     /// breaking the contract is recorded and replaced by the nearest legal
-    /// one (0 for NaN), so that the search stays finite.
-    #[inline]
+    /// one (0 for NaN), so that the search stays finite. Never inlined, so
+    /// that [`crate::Instance::distance`] stays a plain read on a matrix.
+    #[inline(never)]
     pub(crate) fn distance(&self, from: usize, to: usize) -> f64 {
         if from == to {
             return 0.0;
@@ -166,7 +167,7 @@ impl LazyDistances {
 
     /// A lower bound on the distance: the exact value when it is known,
     /// else the oracle's bound (never below 0).
-    #[inline]
+    #[inline(never)]
     pub(crate) fn lower_bound(&self, from: usize, to: usize) -> f64 {
         if from == to {
             return 0.0;

@@ -924,6 +924,11 @@ impl Steps<'_> {
     /// node from the least previous value on) whose previous value is
     /// below the cutoff, which starts at `cutoff` and is what `visit`
     /// returns. `extra` is zero scratch of the node count, left zero.
+    ///
+    /// Every `visit` acts only on a candidate below the cutoff, so on a
+    /// lazy instance a pair whose candidate at the distance's lower bound
+    /// already reaches the cutoff is passed over uncomputed: the same
+    /// visits.
     fn scan(
         &self,
         node: usize,
@@ -934,10 +939,15 @@ impl Steps<'_> {
         for &(other, kappa) in &self.pairs[node] {
             extra[other as usize] = kappa;
         }
+        let lazy = self.instance.has_lazy_distances();
+        let passed_over = |via: usize, value: f64, cutoff: f64, extra: &[f64]| {
+            lazy && value + self.weight * self.instance.distance_lower_bound(node, via) + extra[via]
+                >= cutoff
+        };
         if let Some(edges) = self.edges {
             edges.for_each_neighbour(node, |via| {
                 let value = self.previous[via];
-                if value < cutoff {
+                if value < cutoff && !passed_over(via, value, cutoff, extra) {
                     let candidate =
                         value + self.weight * self.instance.distance(node, via) + extra[via];
                     cutoff = visit(via, candidate);
@@ -948,7 +958,7 @@ impl Steps<'_> {
                 if value >= cutoff {
                     break;
                 }
-                if via != node {
+                if via != node && !passed_over(via, value, cutoff, extra) {
                     let candidate =
                         value + self.weight * self.instance.distance(node, via) + extra[via];
                     cutoff = visit(via, candidate);
@@ -1194,6 +1204,47 @@ mod tests {
                     .collect::<Vec<_>>()
             };
             assert_eq!(run(0), run(usize::MAX), "seed {seed}");
+        }
+    }
+
+    /// A lazy instance ([`crate::model::Distances::Lazy`]) gives the same
+    /// bounds and kept pairs, bit for bit, as its matrix, with fewer pairs
+    /// computed (random instances of 300 nodes, random lower bounds).
+    #[test]
+    fn lazy_distances_give_the_same_bounds() {
+        for seed in 0..4u64 {
+            let dense = random_instance(300, (seed % 2) as u8, seed);
+            let lazy = crate::test_support::lazy_copy(&dense, seed + 17);
+            let optional: Vec<usize> = (2..300).collect();
+            let needs: Vec<(usize, f64)> = (0..dense.targets().len())
+                .filter(|&target| matches!(dense.targets()[target].demand, Demand::Probability(_)))
+                .map(|target| (target, 0.9))
+                .collect();
+            if needs.is_empty() {
+                continue;
+            }
+            let run = |instance: &Instance| {
+                let mut relaxed = WalkBound::new(instance, 0, 1, &optional, 0.0, &needs);
+                (1..=4)
+                    .map(|size| {
+                        let found = relaxed.level(instance, size, 60.0, &optional, &mut NeverStop);
+                        let pairs = relaxed.edges.as_ref().map(|edges| edges.bits.clone());
+                        let through = found.through.map(|through| {
+                            through
+                                .iter()
+                                .map(|value| value.to_bits())
+                                .collect::<Vec<_>>()
+                        });
+                        (pairs, found.lower.to_bits(), through)
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(run(&dense), run(&lazy), "seed {seed}");
+            let (computed, pairs) = lazy.computed_distances().expect("lazy");
+            assert!(
+                computed < pairs,
+                "seed {seed}: {computed} of {pairs} computed"
+            );
         }
     }
 
