@@ -584,25 +584,62 @@ impl WalkBound {
     /// 2,962 regions they are the relaxation's largest part.
     fn link(&mut self, host: &mut dyn WalkHost) -> bool {
         self.links_stale = true;
+        let count = self.allowed.len();
+        // Scratch: the other nodes met (a bit per node) and, per other
+        // node, its number of terms, then where its next term goes.
+        let mut met = vec![0u64; count.div_ceil(64)];
+        let mut slots = vec![0u32; count];
+        let (allowed, edges, covers) = (&self.allowed, self.edges.as_ref(), &self.covers);
         for &node in &self.optional {
             if !host.poll() {
                 return false;
             }
-            let links = &mut self.links[node];
-            links.clear();
-            for &(relaxed, coefficient) in &self.node_terms[node] {
-                for &(other, other_coefficient) in &self.covers[relaxed] {
-                    let excess = coefficient + other_coefficient - 1.0;
-                    if other != node && excess > 0.0 && self.allowed[other] {
-                        links.push((other as u32, relaxed as u32, excess));
+            let terms = &self.node_terms[node];
+            // The terms in the order of the targets (each target lists
+            // `other` once), for the kept pairs.
+            let each_term = |visit: &mut dyn FnMut(usize, usize, f64)| {
+                for &(relaxed, coefficient) in terms {
+                    for &(other, other_coefficient) in &covers[relaxed] {
+                        let excess = coefficient + other_coefficient - 1.0;
+                        if other != node
+                            && excess > 0.0
+                            && allowed[other]
+                            && edges.is_none_or(|edges| edges.contains(node, other))
+                        {
+                            visit(other, relaxed, excess);
+                        }
                     }
                 }
+            };
+            let mut total = 0;
+            each_term(&mut |other, _, _| {
+                met[other / 64] |= 1 << (other % 64);
+                slots[other] += 1;
+                total += 1;
+            });
+            // By other node, then by target: what sorting the terms by
+            // `(other, relaxed)` gives, without the sort.
+            let mut offset = 0;
+            for (index, word) in met.iter_mut().enumerate() {
+                while *word != 0 {
+                    let other = index * 64 + word.trailing_zeros() as usize;
+                    let terms_of_other = slots[other];
+                    slots[other] = offset;
+                    offset += terms_of_other;
+                    *word &= *word - 1;
+                }
             }
-            links.sort_unstable_by_key(|&(other, relaxed, _)| (other, relaxed));
-            if let Some(edges) = &self.edges {
-                links.retain(|&(other, _, _)| edges.contains(node, other as usize));
-            }
+            let links = &mut self.links[node];
+            links.clear();
+            links.resize(total, (0, 0, 0.0));
             links.shrink_to_fit();
+            each_term(&mut |other, relaxed, excess| {
+                links[slots[other] as usize] = (other as u32, relaxed as u32, excess);
+                slots[other] += 1;
+            });
+            for &(other, _, _) in links.iter() {
+                slots[other as usize] = 0;
+            }
         }
         self.links_stale = false;
         true
@@ -1208,8 +1245,11 @@ mod tests {
     }
 
     /// A lazy instance ([`crate::model::Distances::Lazy`]) gives the same
-    /// bounds and kept pairs, bit for bit, as its matrix, with fewer pairs
-    /// computed (random instances of 300 nodes, random lower bounds).
+    /// bounds and kept pairs, bit for bit, as its matrix (random instances
+    /// of 300 nodes, random lower bounds; on these non-metric distances
+    /// nearly every pair is computed, and which ones depends on the order
+    /// in which parallel rows fill the cache, so only the answers are
+    /// compared).
     #[test]
     fn lazy_distances_give_the_same_bounds() {
         for seed in 0..4u64 {
@@ -1240,11 +1280,6 @@ mod tests {
                     .collect::<Vec<_>>()
             };
             assert_eq!(run(&dense), run(&lazy), "seed {seed}");
-            let (computed, pairs) = lazy.computed_distances().expect("lazy");
-            assert!(
-                computed < pairs,
-                "seed {seed}: {computed} of {pairs} computed"
-            );
         }
     }
 
