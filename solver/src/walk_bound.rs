@@ -557,22 +557,35 @@ impl WalkBound {
                 .sum();
             self.weights[node] = self.costs[node] - prize;
         }
-        for &node in &self.optional {
-            let pairs = &mut self.pairs[node];
+        let (links, multipliers) = (&self.links, &self.multipliers);
+        let kappa_of = |node: usize, pairs: &mut Vec<(u32, f64)>| {
             pairs.clear();
-            let links = &self.links[node];
+            let links = &links[node];
             let mut index = 0;
             while index < links.len() {
                 let other = links[index].0;
                 let mut kappa = 0.0;
                 while index < links.len() && links[index].0 == other {
                     let (_, relaxed, excess) = links[index];
-                    kappa += self.multipliers[relaxed as usize] * excess;
+                    kappa += multipliers[relaxed as usize] * excess;
                     index += 1;
                 }
                 if kappa > 0.0 {
                     pairs.push((other, kappa));
                 }
+            }
+        };
+        if self.optional.len() >= self.parallel_from {
+            // The nodes are independent: the same lists as in order.
+            let in_level = membership(&self.optional, self.pairs.len());
+            self.pairs
+                .par_iter_mut()
+                .enumerate()
+                .filter(|(node, _)| in_level[*node])
+                .for_each(|(node, pairs)| kappa_of(node, pairs));
+        } else {
+            for &node in &self.optional {
+                kappa_of(node, &mut self.pairs[node]);
             }
         }
     }
@@ -585,16 +598,14 @@ impl WalkBound {
     fn link(&mut self, host: &mut dyn WalkHost) -> bool {
         self.links_stale = true;
         let count = self.allowed.len();
-        // Scratch: the other nodes met (a bit per node) and, per other
-        // node, its number of terms, then where its next term goes.
-        let mut met = vec![0u64; count.div_ceil(64)];
-        let mut slots = vec![0u32; count];
         let (allowed, edges, covers) = (&self.allowed, self.edges.as_ref(), &self.covers);
-        for &node in &self.optional {
-            if !host.poll() {
-                return false;
-            }
-            let terms = &self.node_terms[node];
+        let node_terms = &self.node_terms;
+        // `met` (a bit per node) and `slots` (per other node, its number of
+        // terms, then where its next term goes) are zero scratch, left zero.
+        let link_node = |node: usize,
+                         links: &mut Vec<(u32, u32, f64)>,
+                         (met, slots): &mut (Vec<u64>, Vec<u32>)| {
+            let terms = &node_terms[node];
             // The terms in the order of the targets (each target lists
             // `other` once), for the kept pairs.
             let each_term = |visit: &mut dyn FnMut(usize, usize, f64)| {
@@ -629,7 +640,6 @@ impl WalkBound {
                     *word &= *word - 1;
                 }
             }
-            let links = &mut self.links[node];
             links.clear();
             links.resize(total, (0, 0, 0.0));
             links.shrink_to_fit();
@@ -639,6 +649,32 @@ impl WalkBound {
             });
             for &(other, _, _) in links.iter() {
                 slots[other as usize] = 0;
+            }
+        };
+        let scratch = || (vec![0u64; count.div_ceil(64)], vec![0u32; count]);
+        if self.optional.len() >= self.parallel_from {
+            // The nodes are independent: the same lists as in order. The
+            // host is polled once per node, as in order.
+            let in_level = membership(&self.optional, count);
+            self.links
+                .par_iter_mut()
+                .enumerate()
+                .filter(|(node, _)| in_level[*node])
+                .for_each_init(scratch, |scratch, (node, links)| {
+                    link_node(node, links, scratch)
+                });
+            for _ in &self.optional {
+                if !host.poll() {
+                    return false;
+                }
+            }
+        } else {
+            let mut scratch = scratch();
+            for &node in &self.optional {
+                if !host.poll() {
+                    return false;
+                }
+                link_node(node, &mut self.links[node], &mut scratch);
             }
         }
         self.links_stale = false;
@@ -1031,6 +1067,15 @@ impl Steps<'_> {
             room
         });
     }
+}
+
+/// Which of `count` nodes are among `nodes`.
+fn membership(nodes: &[usize], count: usize) -> Vec<bool> {
+    let mut member = vec![false; count];
+    for &node in nodes {
+        member[node] = true;
+    }
+    member
 }
 
 /// `nodes` with a finite value, by increasing value.
