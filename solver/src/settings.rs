@@ -158,7 +158,7 @@ pub struct Settings {
     /// Maximum cut rounds at other nodes. Default: 10.
     pub max_node_rounds: u32,
     /// Maximum cuts of each family (subtour, node-cluster, blossom,
-    /// two-node) added per round. Default: 100.
+    /// two-node) added per round. Default: 300.
     pub max_cuts_per_round: usize,
     /// Number of strong-branching observations after which a variable's
     /// pseudocost counts as reliable (reliability branching). Default: 4.
@@ -265,7 +265,7 @@ impl Default for Settings {
             heuristics: true,
             max_root_rounds: 200,
             max_node_rounds: 10,
-            max_cuts_per_round: 100,
+            max_cuts_per_round: 300,
             reliability_threshold: 4,
             strong_candidates: 8,
             heuristic_frequency: 10,

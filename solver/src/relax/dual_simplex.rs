@@ -27,6 +27,11 @@
 //!   simplex stops optimal with such a variable still there, a **primal
 //!   simplex** (phase 2, the basis is then primal feasible for the true
 //!   bounds) finishes the job.
+//! - Against **dual degeneracy** (long runs of zero dual steps on the cut
+//!   LPs of the branch-and-cut), the costs of the nonbasic columns are
+//!   perturbed once per solve after [`STALL_ITERATIONS`] degenerate steps
+//!   in a row; once the perturbed problem is optimal the true costs come
+//!   back and the dual simplex finishes from that basis.
 //! - An infeasibility claim is **verified** by a Farkas certificate over the
 //!   true bounds ([`DualSimplex::farkas_slope`]); a claim that fails the
 //!   check is retried from the slack basis once and otherwise reported as
@@ -112,6 +117,20 @@ const BREAKPOINT_BATCH: usize = 32;
 
 /// Smallest dual steepest-edge weight kept after an update.
 const MINIMUM_WEIGHT: f64 = 1e-8;
+
+/// A dual step `theta` at most this (absolute) is degenerate: the
+/// objective does not move.
+pub const DEGENERATE_STEP: f64 = 1e-12;
+
+/// After this many degenerate dual steps in a row the costs of the nonbasic
+/// columns are perturbed (once per solve), see [`COST_PERTURBATION`].
+pub const STALL_ITERATIONS: u32 = 200;
+
+/// Scale of the cost perturbation against dual degeneracy: a nonbasic
+/// column's cost moves away from dual infeasibility by between half and
+/// all of this times `1 + |cost|`. The costs are restored before a solve
+/// returns, and an optimal answer is always optimal for them.
+pub const COST_PERTURBATION: f64 = 1e-7;
 
 /// What a solve found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -742,6 +761,7 @@ pub struct Snapshot {
     factor: Option<Factor>,
     values_stale: bool,
     status: Option<SimplexStatus>,
+    column_removals: u64,
 }
 
 /// A bounded revised dual simplex, re-solvable after edits. See the module
@@ -767,6 +787,15 @@ pub struct DualSimplex {
     status: Option<SimplexStatus>,
     /// The verified Farkas ray of the last infeasible solve.
     ray: Option<Vec<f64>>,
+    /// Number of [`DualSimplex::remove_columns`] calls that removed
+    /// columns (a snapshot from before one cannot be restored).
+    column_removals: u64,
+    /// The true costs while they are perturbed (only within a solve).
+    true_costs: Option<Vec<f64>>,
+    /// Whether the costs were perturbed in the current solve.
+    perturbed: bool,
+    /// Degenerate steps in a row before the perturbation.
+    stall_iterations: u32,
 }
 
 impl Default for DualSimplex {
@@ -900,11 +929,15 @@ impl DualSimplex {
             factor: None,
             values_stale: true,
             iteration_limit: DEFAULT_ITERATION_LIMIT,
+            stall_iterations: STALL_ITERATIONS,
             iterations: 0,
             total_iterations: 0,
             stop: StopCheck::never(),
             status: None,
             ray: None,
+            column_removals: 0,
+            true_costs: None,
+            perturbed: false,
         }
     }
 
@@ -929,6 +962,14 @@ impl DualSimplex {
     /// [`DEFAULT_ITERATION_LIMIT`]).
     pub fn with_iteration_limit(mut self, limit: u64) -> Self {
         self.iteration_limit = limit;
+        self
+    }
+
+    /// Sets the number of degenerate dual steps in a row after which the
+    /// costs are perturbed (default [`STALL_ITERATIONS`]; 0 perturbs at the
+    /// start of every solve).
+    pub fn with_stall_iterations(mut self, steps: u32) -> Self {
+        self.stall_iterations = steps;
         self
     }
 
@@ -1087,6 +1128,60 @@ impl DualSimplex {
         self.status = None;
     }
 
+    /// Removes the listed columns that are nonbasic at the value 0 (the
+    /// others stay) and renumbers the rest in order. The basis, its
+    /// factorisation, the values and the duals stay as they were (a column
+    /// at 0 outside the basis takes part in none of them), so an optimal
+    /// solve stays optimal for the smaller problem. Returns, per column
+    /// before the removal, its new index (`None`: removed). A
+    /// [`Snapshot`] taken before cannot be restored afterwards.
+    pub fn remove_columns(&mut self, columns: &[usize]) -> Vec<Option<usize>> {
+        let count = self.costs.len();
+        let mut keep = vec![true; count];
+        for &column in columns {
+            let removable = !matches!(self.structural.state[column], State::Basic(_))
+                && self.structural.value[column] == 0.0;
+            if removable {
+                keep[column] = false;
+            }
+        }
+        let mut new_index = vec![None; count];
+        let mut next = 0;
+        for column in 0..count {
+            if keep[column] {
+                new_index[column] = Some(next);
+                next += 1;
+            }
+        }
+        if next == count {
+            return new_index;
+        }
+        let mut index = 0;
+        self.costs.retain(|_| {
+            index += 1;
+            keep[index - 1]
+        });
+        let mut index = 0;
+        self.columns.retain(|_| {
+            index += 1;
+            keep[index - 1]
+        });
+        self.structural.retain(&keep);
+        for row in &mut self.rows {
+            row.terms.retain(|&(column, _)| keep[column]);
+            for term in row.terms.iter_mut() {
+                term.0 = new_index[term.0].unwrap_or(0);
+            }
+        }
+        for var in &mut self.basis {
+            if let Var::Column(column) = var {
+                *column = new_index[*column].expect("basic columns are kept");
+            }
+        }
+        self.column_removals += 1;
+        new_index
+    }
+
     /// Changes a column's bounds.
     pub fn set_bounds(&mut self, column: usize, lower: f64, upper: f64) {
         if self.structural.lower[column] == lower && self.structural.upper[column] == upper {
@@ -1117,16 +1212,20 @@ impl DualSimplex {
             factor: self.factor.clone(),
             values_stale: self.values_stale,
             status: self.status,
+            column_removals: self.column_removals,
         }
     }
 
     /// Restores a [`Snapshot`] taken with the same rows. Columns added
     /// since stay, nonbasic at the bound their reduced cost (at the restored
     /// duals) asks for. Returns false (and changes nothing) when rows were
-    /// added or removed since.
+    /// added or removed since, or columns removed.
     pub fn restore(&mut self, snapshot: Snapshot) -> bool {
         let old_columns = snapshot.structural.state.len();
-        if old_columns > self.costs.len() || snapshot.logical.state.len() != self.rows.len() {
+        if old_columns > self.costs.len()
+            || snapshot.logical.state.len() != self.rows.len()
+            || snapshot.column_removals != self.column_removals
+        {
             return false;
         }
         let added = old_columns..self.costs.len();
@@ -1618,7 +1717,13 @@ impl DualSimplex {
     pub fn solve(&mut self) -> SimplexStatus {
         self.iterations = 0;
         self.ray = None;
+        self.perturbed = false;
         let status = self.run();
+        if self.restore_true_costs() && self.factor.is_some() {
+            // Left early (a limit, a failure): the reduced costs follow the
+            // true costs again.
+            self.recompute_duals();
+        }
         self.total_iterations += self.iterations;
         self.status = Some(status);
         status
@@ -1630,6 +1735,11 @@ impl DualSimplex {
         for _ in 0..16 {
             let phase = self.dual_phase();
             match phase {
+                Phase::Optimal if self.restore_true_costs() => {
+                    // Optimal for the perturbed costs: on with the true ones.
+                    self.refresh();
+                    continue;
+                }
                 Phase::Optimal => {}
                 Phase::Infeasible { row_ray } => {
                     if self.farkas_slope(&row_ray) > FARKAS_TOLERANCE {
@@ -1679,6 +1789,43 @@ impl DualSimplex {
             }
         }
         SimplexStatus::Numerical
+    }
+
+    /// Perturbs the cost of every nonbasic boxed column away from dual
+    /// infeasibility (by [`COST_PERTURBATION`], a deterministic spread per
+    /// column), keeping the true costs to restore.
+    fn perturb_costs(&mut self) {
+        self.true_costs = Some(self.costs.clone());
+        self.perturbed = true;
+        for column in 0..self.costs.len() {
+            let direction = match self.structural.state[column] {
+                _ if self.structural.lower[column] == self.structural.upper[column] => continue,
+                State::Lower => 1.0,
+                State::Upper => -1.0,
+                State::Basic(_) | State::Between => continue,
+            };
+            // splitmix64 of the column: a spread in [0.5, 1).
+            let mut hash = (column as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+            hash = (hash ^ (hash >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            hash = (hash ^ (hash >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            hash ^= hash >> 31;
+            let spread = 0.5 + 0.5 * (hash >> 11) as f64 / (1u64 << 53) as f64;
+            let shift = direction * COST_PERTURBATION * (1.0 + self.costs[column].abs()) * spread;
+            self.costs[column] += shift;
+            self.structural.reduced[column] += shift;
+        }
+    }
+
+    /// Puts the true costs back after a perturbation; returns whether there
+    /// was one (the reduced costs are then stale).
+    fn restore_true_costs(&mut self) -> bool {
+        match self.true_costs.take() {
+            Some(costs) => {
+                self.costs = costs;
+                true
+            }
+            None => false,
+        }
     }
 
     /// Factorises if needed and recomputes values and reduced costs from
@@ -1848,7 +1995,11 @@ impl DualSimplex {
     fn dual_phase(&mut self) -> Phase {
         let mut pivot_row = PivotRow::new(self.costs.len());
         let mut retried_consistency = false;
+        let mut degenerate_steps = 0u32;
         loop {
+            if degenerate_steps >= self.stall_iterations && !self.perturbed {
+                self.perturb_costs();
+            }
             if self.iterations >= self.iteration_limit {
                 return Phase::IterationLimit;
             }
@@ -1883,6 +2034,11 @@ impl DualSimplex {
             };
             let entering = breakpoints[chosen].var;
             let theta = breakpoints[chosen].ratio;
+            if theta.abs() <= DEGENERATE_STEP {
+                degenerate_steps += 1;
+            } else {
+                degenerate_steps = 0;
+            }
             let flips: Vec<Var> = breakpoints[..start].iter().map(|point| point.var).collect();
             let alpha = self.ftran(&self.dense_column(entering));
             let pivot_from_row = match entering {

@@ -33,6 +33,16 @@ pub const PRICING_TOLERANCE: f64 = 1e-9;
 /// reduced costs first).
 pub const MAX_PRICED_PER_ROUND: usize = 500;
 
+/// A column priced in leaves the simplex again (back to 0 outside it) once
+/// it was nonbasic at 0 with a reduced cost above
+/// [`PURGE_REDUCED_COST`] after this many optimal solves in a row; the
+/// initially active columns stay.
+pub const COLUMN_PURGE_AGE: u32 = 5;
+
+/// The reduced cost above which a priced-in column at 0 ages
+/// ([`COLUMN_PURGE_AGE`]).
+pub const PURGE_REDUCED_COST: f64 = 1e-6;
+
 /// Warm-started bounded dual simplex with duals and column pricing.
 #[derive(Debug, Default)]
 pub struct DualSimplexBackend {
@@ -50,6 +60,11 @@ pub struct DualSimplexBackend {
     /// `(row, coefficient)` (kept only when pricing).
     model_columns: Vec<Vec<(usize, f64)>>,
     priced: u64,
+    /// Per simplex column, the optimal solves in a row it could have left
+    /// ([`COLUMN_PURGE_AGE`]).
+    ages: Vec<u32>,
+    /// Number of columns purged so far.
+    purged: u64,
     /// The search's limits, handed to every simplex built.
     stop: StopCheck,
     /// Iterations of the simplexes dropped so far (cold rebuilds).
@@ -98,6 +113,11 @@ impl DualSimplexBackend {
         self.priced
     }
 
+    /// Number of priced-in columns purged again so far.
+    pub fn purged_columns(&self) -> u64 {
+        self.purged
+    }
+
     /// Number of columns in the simplex.
     pub fn active_columns(&self) -> usize {
         self.model_column.len()
@@ -126,6 +146,54 @@ impl DualSimplexBackend {
         self.model_column.push(column);
     }
 
+    /// Ages the priced-in columns after an optimal solve and removes those
+    /// nonbasic at 0 with a reduced cost above [`PURGE_REDUCED_COST`] for
+    /// [`COLUMN_PURGE_AGE`] solves in a row (and at a lower bound of 0 in
+    /// `model`); they are priced in again when their reduced cost turns
+    /// negative. The simplex stays optimal.
+    fn purge_columns(&mut self, model: &LpModel) {
+        let Some(candidates) = self.candidates.as_ref() else {
+            return;
+        };
+        let simplex = self.simplex.as_mut().expect("loaded");
+        let values = simplex.values();
+        let reduced = simplex.reduced_costs();
+        self.ages.resize(self.model_column.len(), 0);
+        let mut stale = Vec::new();
+        for (index, &column) in self.model_column.iter().enumerate() {
+            let ages_out = !candidates[column]
+                && model.lower[column] == 0.0
+                && values[index] == 0.0
+                && reduced[index] > PURGE_REDUCED_COST;
+            self.ages[index] = if ages_out { self.ages[index] + 1 } else { 0 };
+            if self.ages[index] >= COLUMN_PURGE_AGE {
+                stale.push(index);
+            }
+        }
+        if stale.is_empty() {
+            return;
+        }
+        let new_index = simplex.remove_columns(&stale);
+        let mut model_column = Vec::with_capacity(self.model_column.len());
+        let mut ages = Vec::with_capacity(self.ages.len());
+        for (index, slot) in new_index.iter().enumerate() {
+            let column = self.model_column[index];
+            match slot {
+                Some(new) => {
+                    self.active[column] = Some(*new);
+                    model_column.push(column);
+                    ages.push(self.ages[index]);
+                }
+                None => {
+                    self.active[column] = None;
+                    self.purged += 1;
+                }
+            }
+        }
+        self.model_column = model_column;
+        self.ages = ages;
+    }
+
     /// Builds the simplex from the model; false when a limit stopped the
     /// row loading (see [`DualSimplexBackend::load_rows`]).
     fn cold_load(&mut self, model: &LpModel, replaced: Override) -> bool {
@@ -143,6 +211,7 @@ impl DualSimplexBackend {
         simplex.set_stop(self.stop.clone());
         self.active = vec![None; count];
         self.model_column.clear();
+        self.ages.clear();
         for column in 0..count {
             let bounds = bounds_with(model, replaced, column);
             let wanted = !pricing
@@ -321,8 +390,10 @@ impl Relaxation for DualSimplexBackend {
             return RelaxationOutcome::Stopped(self.stop.reached().unwrap_or(Status::TimeLimit));
         }
         let result = self.evaluate(model, None, true);
-        if matches!(result, RelaxationOutcome::Unreliable(_)) {
-            self.retire_simplex();
+        match result {
+            RelaxationOutcome::Unreliable(_) => self.retire_simplex(),
+            RelaxationOutcome::Optimal { .. } => self.purge_columns(model),
+            _ => {}
         }
         result
     }
@@ -460,6 +531,32 @@ mod tests {
     #[test]
     fn fixings_rows_and_probes_follow_the_model() {
         exercise(DualSimplexBackend::new());
+    }
+
+    #[test]
+    fn a_priced_column_left_at_zero_is_purged_and_priced_in_again() {
+        let mut model = two_columns();
+        let mut backend = DualSimplexBackend::with_candidates(vec![true, false]);
+        assert!((bound(backend.solve(&model)).unwrap() - 1.0).abs() < 1e-9);
+        assert_eq!(backend.active_columns(), 1);
+        // Column 0 fixed at 0: column 1 enters.
+        model.upper[0] = 0.0;
+        assert!((bound(backend.solve(&model)).unwrap() - 2.0).abs() < 1e-9);
+        assert_eq!(backend.active_columns(), 2);
+        // Column 0 back (with room above 1, so that it enters the basis
+        // rather than sit at its bound): column 1 leaves the basis for 0
+        // with reduced cost 1, and the simplex after the purge age.
+        model.upper[0] = 2.0;
+        for solve in 1..=COLUMN_PURGE_AGE {
+            assert_eq!(backend.active_columns(), 2, "before solve {solve}");
+            assert!((bound(backend.solve(&model)).unwrap() - 1.0).abs() < 1e-9);
+        }
+        assert_eq!(backend.active_columns(), 1);
+        assert_eq!(backend.purged_columns(), 1);
+        model.upper[0] = 0.0;
+        assert!((bound(backend.solve(&model)).unwrap() - 2.0).abs() < 1e-9);
+        assert_eq!(backend.active_columns(), 2);
+        assert_eq!(backend.cold_builds(), 1);
     }
 
     #[test]

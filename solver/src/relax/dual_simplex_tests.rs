@@ -305,6 +305,120 @@ proptest! {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// With the costs perturbed at the start of every solve (the
+    /// anti-degeneracy step taken at once), cold solves and warm re-solves
+    /// after an added row still reach the true optimum.
+    #[test]
+    fn perturbed_solves_agree_with_microlp(
+        model in prop_oneof![random_model(), random_model_of(20..60, 10..40)],
+        coefficients in proptest::collection::vec(-3i32..=3, 60),
+        sense in 0u8..3,
+        rhs in -4i32..=4,
+    ) {
+        let mut simplex = DualSimplex::from_model(&model).with_stall_iterations(0);
+        compare(&model, &mut simplex)?;
+        let terms: Vec<(usize, f64)> = coefficients[..model.column_count()]
+            .iter()
+            .enumerate()
+            .filter(|&(_, &value)| value != 0)
+            .map(|(column, &value)| (column, value as f64))
+            .collect();
+        let sense = [RowSense::GreaterEqual, RowSense::LessEqual, RowSense::Equal][sense as usize];
+        let mut changed = model.clone();
+        changed.rows.push(row(&terms, sense, rhs as f64));
+        simplex.add_row(&terms, sense, rhs as f64);
+        compare(&changed, &mut simplex)?;
+        // The costs are the true ones again after each solve.
+        let objective: f64 = (0..changed.column_count())
+            .map(|column| changed.costs[column] * simplex.values()[column])
+            .sum();
+        prop_assert!((simplex.objective() - objective).abs() <= AGREEMENT);
+    }
+}
+
+/// `model` without the columns whose `new_index` is `None`, the others
+/// renumbered.
+fn without_columns(model: &LpModel, new_index: &[Option<usize>]) -> LpModel {
+    let mut smaller = LpModel::default();
+    for column in 0..model.column_count() {
+        if new_index[column].is_some() {
+            smaller.add_column(
+                model.costs[column],
+                model.lower[column],
+                model.upper[column],
+            );
+        }
+    }
+    for data in &model.rows {
+        let terms = data
+            .terms
+            .iter()
+            .filter_map(|&(column, value)| new_index[column].map(|index| (index, value)))
+            .collect();
+        smaller.rows.push(LpRow {
+            terms,
+            sense: data.sense,
+            rhs: data.rhs,
+        });
+    }
+    smaller
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// Removing columns keeps only the nonbasic ones at 0 out, leaves an
+    /// optimal solve optimal with the same objective, and later edits (a
+    /// row over the renumbered columns, bound changes) agree with microlp.
+    #[test]
+    fn removing_columns_at_zero_keeps_the_optimum(
+        model in random_model_of(2..12, 1..8),
+        removed in proptest::collection::vec(0usize..12, 1..6),
+        coefficients in proptest::collection::vec(-3i32..=3, 12),
+        rhs in -4i32..=4,
+    ) {
+        let mut simplex = DualSimplex::from_model(&model);
+        let status = simplex.solve();
+        let objective = simplex.objective();
+        let before: Vec<f64> = simplex.values().to_vec();
+        let snapshot = simplex.snapshot();
+        let removed: Vec<usize> = removed.iter().map(|column| column % model.column_count()).collect();
+        let new_index = simplex.remove_columns(&removed);
+        let mut smaller = without_columns(&model, &new_index);
+        for column in 0..model.column_count() {
+            if new_index[column].is_none() {
+                prop_assert!(removed.contains(&column));
+                prop_assert_eq!(before[column], 0.0);
+            }
+        }
+        prop_assert_eq!(simplex.column_count(), smaller.column_count());
+        if status == SimplexStatus::Optimal {
+            prop_assert_eq!(simplex.status(), Some(SimplexStatus::Optimal));
+            prop_assert!((simplex.objective() - objective).abs() <= AGREEMENT);
+            compare(&smaller, &mut simplex)?;
+        }
+        let changed_columns = new_index.iter().any(Option::is_none);
+        prop_assert_eq!(simplex.restore(snapshot), !changed_columns);
+        let terms: Vec<(usize, f64)> = coefficients[..smaller.column_count()]
+            .iter()
+            .enumerate()
+            .filter(|&(_, &value)| value != 0)
+            .map(|(column, &value)| (column, value as f64))
+            .collect();
+        smaller.rows.push(row(&terms, RowSense::GreaterEqual, rhs as f64));
+        simplex.add_row(&terms, RowSense::GreaterEqual, rhs as f64);
+        compare(&smaller, &mut simplex)?;
+        if smaller.column_count() > 0 {
+            smaller.upper[0] = smaller.lower[0];
+            simplex.set_bounds(0, smaller.lower[0], smaller.lower[0]);
+            compare(&smaller, &mut simplex)?;
+        }
+    }
+}
+
+proptest! {
     #![proptest_config(ProptestConfig { cases: 60, ..ProptestConfig::default() })]
 
     /// Larger LPs (refactorisation, eta files, repairs) through a sequence
