@@ -72,6 +72,13 @@ impl StopCheck {
         self
     }
 
+    /// The same limits with the deadline brought forward to `deadline`
+    /// when that is earlier (a part of the search with a time of its own).
+    pub fn with_deadline_by(mut self, deadline: Instant) -> Self {
+        self.deadline = Some(self.deadline.map_or(deadline, |own| own.min(deadline)));
+        self
+    }
+
     /// Whether any limit is set at all (a loop may skip the bookkeeping
     /// when none is).
     pub fn is_active(&self) -> bool {

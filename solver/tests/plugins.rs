@@ -370,3 +370,33 @@ fn time_by_part_accounts_for_the_search() {
     assert!(enumerated.stats.timings.enumeration > 0.0);
     within_wall(&enumerated);
 }
+
+/// Calls of the heuristic named `name` in a solution's plugin table.
+fn heuristic_calls(solution: &covertour::Solution, name: &str) -> u64 {
+    solution
+        .stats
+        .plugins
+        .iter()
+        .find(|stats| stats.name == name)
+        .map_or(0, |stats| stats.calls)
+}
+
+/// The short enumeration after the first route proves an RHTP scene at
+/// once, so the improvement heuristics do not run; without an enumeration
+/// they do, and both find the same optimum.
+#[test]
+fn a_probe_that_proves_skips_the_improvement_heuristics() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../instances/reference/rhtp/partition-levels-scene-4.json");
+    let instance = covertour::io::read_instance_file(&path).expect("a reference instance");
+    let probed = Solver::new(&instance, Settings::default()).solve().expect("solves");
+    assert_eq!(probed.status, Status::Optimal);
+    assert_eq!(heuristic_calls(&probed, "greedy-cover"), 1);
+    assert_eq!(heuristic_calls(&probed, "cover-search"), 0);
+    let without = Solver::new(&instance, Settings::default().with_enumeration_budget(0))
+        .solve()
+        .expect("solves");
+    assert_eq!(without.status, Status::Optimal);
+    assert_eq!(heuristic_calls(&without, "cover-search"), 1);
+    assert!((probed.objective.unwrap() - without.objective.unwrap()).abs() <= 1e-9);
+}

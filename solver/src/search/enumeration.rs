@@ -86,13 +86,27 @@ impl Search<'_> {
     /// work; when it spends them, schedules its retry
     /// ([`Search::enumeration_retry`]).
     pub(super) fn enumerate(&mut self, budget: u64) -> EnumerationEnd {
+        self.enumerate_until(budget, None)
+    }
+
+    /// [`Search::enumerate`] stopped also at `probe_deadline`, if given: a
+    /// probe that ends there has spent its budget (no limit of the search
+    /// is hit, and no retry is planned).
+    pub(super) fn enumerate_until(
+        &mut self,
+        budget: u64,
+        probe_deadline: Option<std::time::Instant>,
+    ) -> EnumerationEnd {
         self.enumeration_retry = None;
         let Some(upper) = self.incumbent.as_ref().map(|incumbent| incumbent.objective) else {
             return EnumerationEnd::NotApplicable;
         };
         let tolerance = PRUNE_TOLERANCE * upper.abs();
         let started = std::time::Instant::now();
-        let stop = self.stop.clone();
+        let stop = match probe_deadline {
+            Some(deadline) => self.stop.clone().with_deadline_by(deadline),
+            None => self.stop.clone(),
+        };
         let found = crate::enumerate::enumerate_routes_reporting(
             self.instance,
             upper,
@@ -149,6 +163,10 @@ impl Search<'_> {
         if found.proven {
             self.stats.root_bound = self.upper();
             return EnumerationEnd::Proven;
+        }
+        if probe_deadline.is_some() && self.stop.clone().check().is_none() {
+            // The probe's own time or budget, not a limit of the search.
+            return EnumerationEnd::BudgetSpent;
         }
         match found.stopped {
             Some(status) => {

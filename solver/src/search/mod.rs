@@ -27,7 +27,7 @@ mod plugins;
 mod tree;
 mod units;
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::branch::BranchingRule;
 use crate::cuts::pool::CutPool;
@@ -51,6 +51,16 @@ pub const PROGRESS_INTERVAL_SECONDS: f64 = 1.0;
 /// "optimal" route is optimal within this relative tolerance, whatever the
 /// units of the input (objectives of `1e-9` as well as `1e9`).
 pub const PRUNE_TOLERANCE: f64 = 1e-6;
+
+/// Work units of the short enumeration between the first route and the
+/// other heuristics before the search (see `Search::run`; at most
+/// [`crate::Settings::enumeration_budget`]): about a hundredth of the
+/// default budget, a few milliseconds.
+pub const PROBE_ENUMERATION_BUDGET: u64 = 150_000;
+
+/// Longest time that short enumeration may take (the walk bounds' set-up
+/// on a long route's instance would take more than its budget says).
+pub const PROBE_ENUMERATION_TIME: Duration = Duration::from_millis(20);
 
 /// A bound within this relative distance below an integer is rounded up to
 /// it when every objective coefficient is an integer.
@@ -311,6 +321,16 @@ impl<'a> Search<'a> {
 
     /// Runs the search: the small tours, the starting route and the
     /// heuristics before the search, the enumeration, then branch-and-cut.
+    ///
+    /// The heuristics before the search run in registration order, but
+    /// once the first route is known (a starting route, or the first
+    /// heuristic that found one, `greedy-cover` by default) the enumeration
+    /// gets a short try ([`PROBE_ENUMERATION_BUDGET`], at most
+    /// [`PROBE_ENUMERATION_TIME`]) before the others: on instances it proves
+    /// at once (the 1 m x 1 m RHTP scenes: a few dozen subsets) the
+    /// improvement heuristics would cost a hundred times the proof. When it
+    /// proves nothing, the rest run and the enumeration starts again with
+    /// its full budget.
     pub(crate) fn run(mut self) -> Solution {
         let instance = self.instance;
         self.log_header();
@@ -318,9 +338,28 @@ impl<'a> Search<'a> {
         if let Some(start) = self.extras.start.take() {
             self.offer(start, "starting route");
         }
-        self.run_heuristics(HeuristicTiming::BeforeSearch, None, 0);
         let is_tour = !matches!(instance.route(), RouteKind::Path { .. });
-        let (status, bound) = if is_tour && instance.node_count() < 3 {
+        let small_tour = is_tour && instance.node_count() < 3;
+        let heuristics = self.plugins.heuristics.len();
+        let mut next = 0;
+        while next < heuristics && self.incumbent.is_none() && self.settings.heuristics {
+            self.run_heuristics_in(HeuristicTiming::BeforeSearch, None, 0, next..next + 1);
+            next += 1;
+        }
+        let probe = PROBE_ENUMERATION_BUDGET.min(self.settings.enumeration_budget);
+        if next < heuristics && self.settings.heuristics && probe > 0 && !small_tour {
+            let deadline = Instant::now() + PROBE_ENUMERATION_TIME;
+            match self.enumerate_until(probe, Some(deadline)) {
+                EnumerationEnd::Proven => {
+                    let bound = self.upper();
+                    return self.finish(Status::Optimal, bound);
+                }
+                EnumerationEnd::Stopped(status, bound) => return self.finish(status, bound),
+                EnumerationEnd::BudgetSpent | EnumerationEnd::NotApplicable => {}
+            }
+        }
+        self.run_heuristics_in(HeuristicTiming::BeforeSearch, None, 0, next..heuristics);
+        let (status, bound) = if small_tour {
             (self.exhausted_status(), self.upper())
         } else {
             match self.enumerate(self.settings.enumeration_budget) {

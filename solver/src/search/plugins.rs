@@ -22,12 +22,24 @@ impl Search<'_> {
         node_values: Option<&[f64]>,
         depth: u32,
     ) {
+        self.run_heuristics_in(timing, node_values, depth, 0..self.plugins.heuristics.len());
+    }
+
+    /// [`Search::run_heuristics`] for the heuristics at the registration
+    /// indices `indices` only.
+    pub(super) fn run_heuristics_in(
+        &mut self,
+        timing: HeuristicTiming,
+        node_values: Option<&[f64]>,
+        depth: u32,
+        indices: std::ops::Range<usize>,
+    ) {
         if !self.settings.heuristics {
             return;
         }
         let instance = self.instance;
         let processed = self.stats.nodes;
-        for index in 0..self.plugins.heuristics.len() {
+        for index in indices {
             if !self.plugins.heuristics[index]
                 .schedule
                 .runs_at(depth, processed)
