@@ -3,6 +3,7 @@
 //! computation as the `rhtp` command with the same defaults.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use covertour::error::display_number;
@@ -314,7 +315,7 @@ fn numpy_array<'py>(
 pub struct Plan {
     plan: rhtp::plan::Plan,
     map: ReachabilityMap,
-    partition: Partition,
+    partition: Arc<Partition>,
 }
 
 #[pymethods]

@@ -55,6 +55,7 @@
 
 pub mod coverage;
 pub mod deadline;
+pub mod distances;
 pub mod draw;
 pub mod error;
 pub mod experiment;

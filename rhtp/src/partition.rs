@@ -446,8 +446,8 @@ impl Partition {
     pub fn region_distances(&self, deadline: &Deadline) -> Result<Vec<Vec<f64>>, PlanError> {
         let count = self.regions.len();
         let mut matrix = vec![0.0; count * count];
-        let reach = self.corner_reach(deadline)?;
-        self.fill_region_distances(&mut matrix, count, reach.as_ref(), deadline)?;
+        let shapes = self.region_shapes(deadline)?;
+        self.fill_region_distances(&mut matrix, count, &shapes, deadline)?;
         Ok(matrix.chunks(count.max(1)).map(<[f64]>::to_vec).collect())
     }
 
@@ -515,27 +515,16 @@ impl Partition {
         Ok(Some(reach))
     }
 
-    /// Writes `e_d` into the first `count x count` block of a zeroed
-    /// row-major matrix whose rows have `stride >= count` entries (`count`
-    /// regions; the planner's matrix has two more rows and columns, for the
-    /// start and the goal): the upper
-    /// triangle row by row in parallel, then its mirror. With obstacles
-    /// (`reach` from [`Partition::corner_reach`]) each entry is the least
-    /// geodesic distance over the regions' cell pairs: the least straight
-    /// distance over the pairs whose segment is free, or the least
-    /// `d_j(v) + d_k(v)` over the corners `v`, whichever is less (a shortest
-    /// path that is not straight turns at a corner). A pair of regions whose
-    /// bounding box meets no obstacle's has every segment free and is
-    /// measured as without obstacles.
-    pub(crate) fn fill_region_distances(
-        &self,
-        matrix: &mut [f64],
-        stride: usize,
-        reach: Option<&CornerReach>,
-        deadline: &Deadline,
-    ) -> Result<(), PlanError> {
-        let count = self.regions.len();
-        debug_assert!(stride >= count && matrix.len() >= count * stride);
+    /// What the region distances need of each region, built once: its
+    /// outline ([`CellLines`]), how it reaches the obstacles' corners
+    /// ([`Partition::corner_reach`], with obstacles) and which regions it
+    /// touches ([`Partition::adjacent_pairs`]).
+    ///
+    /// # Errors
+    /// [`PlanError::TimeLimit`] or [`PlanError::Interrupted`] when the
+    /// deadline passes.
+    pub fn region_shapes(&self, deadline: &Deadline) -> Result<RegionShapes, PlanError> {
+        let reach = self.corner_reach(deadline)?;
         let outlines: Vec<CellLines> = self
             .regions
             .par_iter()
@@ -547,90 +536,111 @@ impl Partition {
             })
             .collect();
         deadline.check(Stage::Distances)?;
-        // Two cells sharing an edge: the least distance between distinct
-        // cell centres. Every other pair is measured (distinct regions are
-        // never at distance 0, so a zero entry is one still to measure).
         // With obstacles a thin wall may stand between two neighbours: a
         // pair of regions counts as adjacent only through two cells whose
         // segment is free.
-        if reach.is_none() {
-            for (first, second) in self.adjacent_pairs() {
-                matrix[first as usize * stride + second as usize] = self.raster.resolution;
-            }
+        let adjacent = if reach.is_none() {
+            self.adjacent_pairs()
         } else {
-            for (first, second) in self.adjacent_pairs_where(|from, to| {
+            self.adjacent_pairs_where(|from, to| {
                 self.obstacles
                     .segment_free(self.raster.center_of(from), self.raster.center_of(to))
-            }) {
-                matrix[first as usize * stride + second as usize] = self.raster.resolution;
-            }
+            })
+        };
+        deadline.check(Stage::Distances)?;
+        Ok(RegionShapes {
+            outlines,
+            reach,
+            adjacent,
+        })
+    }
+
+    /// `e_d(Q_first, Q_second)`, `first != second`, from the regions'
+    /// [`RegionShapes`]: the one measure of a region pair, which both the
+    /// full matrix ([`crate::distances::RegionOracle::dense_matrix`]) and the lazy
+    /// oracle ([`crate::distances::RegionOracle`]) use.
+    ///
+    /// Two regions with cells sharing an edge are at the least distance
+    /// between distinct cell centres, `raster.resolution`. With obstacles
+    /// the value is the least geodesic distance over the regions' cell
+    /// pairs: the least straight distance over the pairs whose segment is
+    /// free, or the least `d_j(v) + d_k(v)` over the corners `v`, whichever
+    /// is less (a shortest path that is not straight turns at a corner). A
+    /// pair of regions whose bounding box meets no obstacle's has every
+    /// segment free and is measured as without obstacles.
+    pub fn region_pair_distance(&self, shapes: &RegionShapes, first: usize, second: usize) -> f64 {
+        let key = (first.min(second) as u32, first.max(second) as u32);
+        if shapes.adjacent.contains(&key) {
+            return self.raster.resolution;
         }
+        let outlines = &shapes.outlines;
+        let Some(reach) = shapes.reach.as_ref() else {
+            return least_cell_distance(&self.raster, &outlines[first], &outlines[second]);
+        };
+        let (low_a, high_a) = reach.boxes[first];
+        let (low_b, high_b) = reach.boxes[second];
+        let low = Point::new(low_a.x.min(low_b.x), low_a.y.min(low_b.y));
+        let high = Point::new(high_a.x.max(high_b.x), high_a.y.max(high_b.y));
+        if !self.obstacles.meets_box(low, high) {
+            return least_cell_distance(&self.raster, &outlines[first], &outlines[second]);
+        }
+        let (straight, near_a, near_b) =
+            least_cell_pair(&self.raster, &outlines[first], &outlines[second]);
+        // A free nearest pair is the answer: no geodesic is shorter than
+        // the straight least.
+        if self.obstacles.segment_free(near_a, near_b) {
+            return straight;
+        }
+        let through_corner = reach.via[first]
+            .iter()
+            .zip(&reach.via[second])
+            .map(|(a, b)| a + b)
+            .fold(f64::INFINITY, f64::min);
+        // One convex obstacle blocking every segment between the regions'
+        // boxes leaves no free straight pair (the search below would return
+        // its upper bound, `through_corner`).
+        if through_corner <= straight
+            || self
+                .obstacles
+                .blocks_boxes(reach.boxes[first], reach.boxes[second])
+        {
+            through_corner
+        } else {
+            least_free_distance(
+                self.region_tiles(reach, first),
+                self.region_tiles(reach, second),
+                (straight, through_corner),
+                &self.obstacles,
+            )
+        }
+    }
+
+    /// Writes `e_d` ([`Partition::region_pair_distance`]) into the first
+    /// `count x count` block of a row-major matrix whose rows have
+    /// `stride >= count` entries (`count` regions; the planner's matrix has
+    /// two more rows and columns, for the start and the goal): the upper
+    /// triangle row by row in parallel, then its mirror; the diagonal is
+    /// set to 0.
+    pub(crate) fn fill_region_distances(
+        &self,
+        matrix: &mut [f64],
+        stride: usize,
+        shapes: &RegionShapes,
+        deadline: &Deadline,
+    ) -> Result<(), PlanError> {
+        let count = self.regions.len();
+        debug_assert!(stride >= count && matrix.len() >= count * stride);
         matrix
             .par_chunks_mut(stride.max(1))
             .take(count)
             .enumerate()
             .try_for_each(|(first, row)| {
-                for second in first + 1..count {
+                row[first] = 0.0;
+                for (second, entry) in row.iter_mut().enumerate().take(count).skip(first + 1) {
                     if (second - first) % PAIRS_PER_CHECK == 1 {
                         deadline.check(Stage::Distances)?;
                     }
-                    if row[second] != 0.0 {
-                        continue;
-                    }
-                    row[second] = match reach {
-                        None => {
-                            least_cell_distance(&self.raster, &outlines[first], &outlines[second])
-                        }
-                        Some(reach) => {
-                            let (low_a, high_a) = reach.boxes[first];
-                            let (low_b, high_b) = reach.boxes[second];
-                            let low = Point::new(low_a.x.min(low_b.x), low_a.y.min(low_b.y));
-                            let high = Point::new(high_a.x.max(high_b.x), high_a.y.max(high_b.y));
-                            if !self.obstacles.meets_box(low, high) {
-                                least_cell_distance(
-                                    &self.raster,
-                                    &outlines[first],
-                                    &outlines[second],
-                                )
-                            } else {
-                                let (straight, near_a, near_b) = least_cell_pair(
-                                    &self.raster,
-                                    &outlines[first],
-                                    &outlines[second],
-                                );
-                                // A free nearest pair is the answer: no
-                                // geodesic is shorter than the straight least.
-                                if !self.obstacles.segment_free(near_a, near_b) {
-                                    let through_corner = reach.via[first]
-                                        .iter()
-                                        .zip(&reach.via[second])
-                                        .map(|(a, b)| a + b)
-                                        .fold(f64::INFINITY, f64::min);
-                                    // One convex obstacle blocking every
-                                    // segment between the regions' boxes
-                                    // leaves no free straight pair (the
-                                    // search below would return its upper
-                                    // bound, `through_corner`).
-                                    if through_corner <= straight
-                                        || self
-                                            .obstacles
-                                            .blocks_boxes(reach.boxes[first], reach.boxes[second])
-                                    {
-                                        through_corner
-                                    } else {
-                                        least_free_distance(
-                                            self.region_tiles(reach, first),
-                                            self.region_tiles(reach, second),
-                                            (straight, through_corner),
-                                            &self.obstacles,
-                                        )
-                                    }
-                                } else {
-                                    straight
-                                }
-                            }
-                        }
-                    };
+                    *entry = self.region_pair_distance(shapes, first, second);
                 }
                 Ok::<(), PlanError>(())
             })?;
@@ -740,6 +750,29 @@ pub struct CornerReach {
     tiles: Vec<OnceLock<TiledPoints>>,
     /// Each region's bounding box of cell centres.
     boxes: Vec<(Point, Point)>,
+}
+
+/// What the region distances need of each region, built once
+/// ([`Partition::region_shapes`]) and read by every pair
+/// ([`Partition::region_pair_distance`]).
+#[derive(Debug)]
+pub struct RegionShapes {
+    /// Each region's cells as runs along rows and columns.
+    outlines: Vec<CellLines>,
+    /// How the regions reach the obstacles' corners (`None` without
+    /// obstacles).
+    reach: Option<CornerReach>,
+    /// Pairs `(j, k)`, `j < k`, of regions with two cells sharing an edge
+    /// (with obstacles: whose segment is free).
+    adjacent: HashSet<(u32, u32)>,
+}
+
+impl RegionShapes {
+    /// How the regions reach the obstacles' corners (`None` without
+    /// obstacles).
+    pub fn corner_reach(&self) -> Option<&CornerReach> {
+        self.reach.as_ref()
+    }
 }
 
 /// The least straight distance from `from` to a point of `points` whose

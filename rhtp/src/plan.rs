@@ -35,6 +35,7 @@
 //! the remaining poses greedily ([`PoseSearch::Greedy`]), so that a plan the
 //! solver found is never thrown away.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
@@ -44,6 +45,7 @@ use covertour::{Instance, ModelError, Settings, Status};
 
 use crate::coverage::{joint_success, meets_delta, CoverageModel};
 use crate::deadline::Deadline;
+use crate::distances::{Enclosure, RegionOracle};
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::nearest::{weighted_nearest, weighted_nearest_where, TiledPoints, TILE_CELLS};
@@ -82,14 +84,22 @@ impl<'a> Request<'a> {
 /// The planning instance with what is needed to read its solution back.
 #[derive(Debug, Clone)]
 pub struct PlanningInstance {
-    /// The partition it was built from.
-    pub partition: Partition,
+    /// The partition it was built from (shared with the instance's
+    /// distance oracle).
+    pub partition: Arc<Partition>,
     /// The `covertour` instance: regions `0..r`, then start `r`, goal `r + 1`.
     pub instance: Instance,
-    /// Seconds spent on `e_d`.
+    /// Seconds spent on the distances before the solve: the set-up of the
+    /// [`RegionOracle`] (the regions' shapes, the start's and the goal's
+    /// rows, the largest distance), and under [`DistanceMode::Matrix`]
+    /// every region pair; under [`DistanceMode::Lazy`] the pairs are
+    /// measured inside the solve.
     pub distance_seconds: f64,
     /// Seconds spent on the partition (raster, signatures, `P`).
     pub partition_seconds: f64,
+    /// Region pairs the oracle measured before the solve, to find the
+    /// largest distance ([`RegionOracle::measured_pairs`]).
+    pub oracle_pairs: usize,
 }
 
 /// Share of the time limit kept back from the solver for the pose search.
@@ -114,6 +124,31 @@ pub fn build_instance(
     request: &Request<'_>,
     deadline: &Deadline,
 ) -> Result<PlanningInstance, PlanError> {
+    build_instance_with(request, deadline, DistanceMode::Lazy)
+}
+
+/// How [`build_instance_with`] hands the distances to the solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DistanceMode {
+    /// A [`RegionOracle`] ([`Distances::Lazy`]): each region pair measured
+    /// when the solver first asks for it (the default, [`build_instance`]).
+    #[default]
+    Lazy,
+    /// The full matrix ([`Distances::RowMajor`]), every pair measured
+    /// before the solve (`rhtp export`, and the tests that compare both).
+    Matrix,
+}
+
+/// [`build_instance`] with the distances handed over as `mode` says; the
+/// values, and so the plans, are the same either way.
+///
+/// # Errors
+/// See [`build_instance`].
+pub fn build_instance_with(
+    request: &Request<'_>,
+    deadline: &Deadline,
+    mode: DistanceMode,
+) -> Result<PlanningInstance, PlanError> {
     let clock = Instant::now();
     let partition = Partition::build(request.scene, request.map, deadline)?;
     let partition_seconds = clock.elapsed().as_secs_f64();
@@ -128,42 +163,23 @@ pub fn build_instance(
             });
         }
     }
-    // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS, which
-    // Partition::build checked before anything of this size was allocated.
-    // Row-major, handed to the instance as it is (no second copy).
     let (start, goal) = (regions, regions + 1);
-    let size = regions + 2;
-    let mut matrix = vec![0.0; size * size];
-    let reach = partition.corner_reach(deadline)?;
-    partition.fill_region_distances(&mut matrix, size, reach.as_ref(), deadline)?;
-    let from_start = partition.point_distances(request.start, reach.as_ref());
-    let from_goal = partition.point_distances(request.scene.robot.goal, reach.as_ref());
-    for row in 0..regions {
-        matrix[row * size + start] = from_start[row];
-        matrix[start * size + row] = from_start[row];
-        matrix[row * size + goal] = from_goal[row];
-        matrix[goal * size + row] = from_goal[row];
-    }
-    let direct = partition
-        .obstacles
-        .travel_distance(request.start, request.scene.robot.goal);
-    if !partition.obstacles.is_empty() {
-        // Obstacles may enclose a region, the start or the goal.
-        let enclosed = (0..size)
-            .find(|&node| {
-                matrix[node * size..(node + 1) * size]
-                    .iter()
-                    .any(|d| !d.is_finite())
-            })
-            .or((!direct.is_finite()).then_some(start));
-        if let Some(node) = enclosed {
+    let partition = Arc::new(partition);
+    let oracle = match RegionOracle::new(
+        Arc::clone(&partition),
+        request.start,
+        request.scene.robot.goal,
+        deadline,
+    )? {
+        Ok(oracle) => oracle,
+        Err(enclosure) => {
             return Err(PlanError::Enclosed {
-                what: match node {
-                    node if node == start => {
+                what: match enclosure {
+                    Enclosure::Start => {
                         format!("the start {:?}", [request.start.x, request.start.y])
                     }
-                    node if node == goal => "the goal".to_string(),
-                    region => format!(
+                    Enclosure::Goal => "the goal".to_string(),
+                    Enclosure::Region(region) => format!(
                         "partition region {region} (of targets {:?})",
                         partition.regions[region]
                             .parents
@@ -172,11 +188,17 @@ pub fn build_instance(
                             .collect::<Vec<_>>()
                     ),
                 },
-            });
+            })
         }
-    }
-    matrix[start * size + goal] = direct;
-    matrix[goal * size + start] = direct;
+    };
+    let oracle_pairs = oracle.measured_pairs().1;
+    let distances = match mode {
+        DistanceMode::Lazy => Distances::Lazy(Arc::new(oracle)),
+        // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS,
+        // which Partition::build checked before anything of this size was
+        // allocated; row-major, handed to the instance as it is.
+        DistanceMode::Matrix => Distances::RowMajor(oracle.dense_matrix(deadline)?),
+    };
     let distance_seconds = clock.elapsed().as_secs_f64();
 
     let mut nodes: Vec<Node> = partition
@@ -221,7 +243,7 @@ pub fn build_instance(
         request.scene.name.clone(),
         RouteKind::Path { start, end: goal },
         nodes,
-        Distances::RowMajor(matrix),
+        distances,
         request.scene.planning.gamma,
         targets,
     )
@@ -242,6 +264,7 @@ pub fn build_instance(
     Ok(PlanningInstance {
         partition,
         instance,
+        oracle_pairs,
         distance_seconds,
         partition_seconds,
     })
@@ -284,7 +307,9 @@ pub struct StageTimes {
     pub ptrm: f64,
     /// Raster, signatures, regions and `P`.
     pub partition: f64,
-    /// Region distances `e_d`.
+    /// Region distances `e_d` before the solve ([`PlanningInstance::distance_seconds`]:
+    /// the oracle's set-up; the pairs the solver asks for are measured
+    /// within `solve`).
     pub distances: f64,
     /// The `covertour` solve.
     pub solve: f64,
@@ -373,6 +398,12 @@ pub struct Plan {
     pub pose_search: PoseSearch,
     /// Time per stage.
     pub times: StageTimes,
+    /// Distances measured and pairs of nodes, `[measured, pairs]`: the
+    /// pairs the solver computed plus those the oracle measured for its
+    /// largest distance (a pair measured by both counts twice), of the
+    /// `(r + 2)(r + 1) / 2` pairs of distinct nodes; `None` for an instance
+    /// built with its full matrix ([`DistanceMode::Matrix`]).
+    pub distance_pairs: Option<(usize, usize)>,
 }
 
 /// Plans a request: partition, instance, solve, poses, all within the
@@ -540,6 +571,10 @@ pub fn plan_built(
             solve: solve_seconds,
             poses: poses_seconds,
         },
+        distance_pairs: built
+            .instance
+            .computed_distances()
+            .map(|(computed, pairs)| (computed + built.oracle_pairs, pairs)),
     })
 }
 

@@ -14,7 +14,9 @@ use covertour::Settings;
 use errors::{interrupt, one_line};
 use rhtp::coverage::CoverageModel;
 use rhtp::deadline::{Deadline, DEFAULT_TIME_LIMIT_SECONDS};
-use rhtp::plan::{build_instance, plan, plan_built, Plan, PoseSearch, Request};
+use rhtp::plan::{
+    build_instance, build_instance_with, plan, plan_built, DistanceMode, Plan, PoseSearch, Request,
+};
 use rhtp::ptrm::ReachabilityMap;
 use rhtp::refinement::Refinement;
 use rhtp::scene::Scene;
@@ -615,8 +617,13 @@ fn run(cli: Cli) -> Result<()> {
             let deadline = Deadline::none();
             let cannot_build = || format!("{}: cannot build the instance", path.display());
             let map = ReachabilityMap::initial(&scene, &deadline).with_context(cannot_build)?;
-            let built = build_instance(&Request::initial(&scene, &map), &deadline)
-                .with_context(cannot_build)?;
+            // The full matrix: the file holds every distance.
+            let built = build_instance_with(
+                &Request::initial(&scene, &map),
+                &deadline,
+                DistanceMode::Matrix,
+            )
+            .with_context(cannot_build)?;
             covertour::io::write_json_file(&built.instance, &output)?;
         }
     }
