@@ -23,8 +23,9 @@
 //! Memory is paid for before it is spent: the raster is checked against
 //! `planning.max_raster_cells` (as the scene file was), the candidate
 //! regions of the scan against [`MAX_SIGNATURE_BYTES`], and the regions kept
-//! against [`MAX_REGIONS`] before their boundaries and the
-//! `(regions + 2)^2` distance matrix are made. Every row of the scan and of
+//! against [`MAX_REGIONS`] before their boundaries and the distances are
+//! made (handed to the solver lazily, [`crate::distances::RegionOracle`],
+//! or as the `(regions + 2)^2` matrix of `rhtp export`). Every row of the scan and of
 //! the distances looks at the [`Deadline`].
 //!
 //! `P_ij` is the mean of `p_i` over the cells of `Q_j` (all cells have the
