@@ -139,3 +139,65 @@ fn plans_with_the_oracle_and_with_the_full_matrix_are_the_same() {
         assert_eq!(dense.distance_pairs, None, "{name}");
     }
 }
+
+/// Two weeds in a 1 m field, planned at 5 cm from 1 m left of it to 1 m
+/// right of it (farther than a base reaches a weed from), with the given
+/// obstacles.
+fn walled(obstacles: &[[[f64; 2]; 4]]) -> Scene {
+    let mut text = String::from(
+        r#"
+name = "walled"
+[field]
+min = [0.0, 0.0]
+max = [1.0, 1.0]
+[robot]
+start = [-1.0, 0.5]
+goal = [2.0, 0.5]
+[planning]
+resolution = 0.05
+[[targets]]
+center = [0.3, 0.4]
+radius = 0.2
+[[targets]]
+center = [0.7, 0.6]
+radius = 0.2
+"#,
+    );
+    for polygon in obstacles {
+        text.push_str(&format!("[[obstacles]]\npolygon = {polygon:?}\n"));
+    }
+    Scene::from_toml(&text, Path::new("walled.rhtp")).unwrap()
+}
+
+/// Four overlapping walls round the point `(x, y)`, 0.2 m from it.
+fn ring(x: f64, y: f64) -> Vec<[[f64; 2]; 4]> {
+    let (low, high, thick) = (-0.2, 0.2, 0.05);
+    let rectangle = |x0: f64, y0: f64, x1: f64, y1: f64| {
+        [
+            [x + x0, y + y0],
+            [x + x1, y + y0],
+            [x + x1, y + y1],
+            [x + x0, y + y1],
+        ]
+    };
+    vec![
+        rectangle(low - thick, low - thick, low, high + thick),
+        rectangle(high, low - thick, high + thick, high + thick),
+        rectangle(low - thick, low - thick, high + thick, low),
+        rectangle(low - thick, high, high + thick, high + thick),
+    ]
+}
+
+#[test]
+fn an_enclosed_start_or_goal_is_found_from_their_rows() {
+    let settings = covertour::Settings::default();
+    let enclosed = |scene: &Scene| match rhtp::plan::plan_scene(scene, &settings) {
+        Err(rhtp::PlanError::Enclosed { what }) => what,
+        other => panic!("expected an enclosure, got {other:?}"),
+    };
+    assert_eq!(enclosed(&walled(&ring(-1.0, 0.5))), "the start [-1.0, 0.5]");
+    assert_eq!(enclosed(&walled(&ring(2.0, 0.5))), "the goal");
+    // The same walls away from both: a plan.
+    let open = walled(&ring(-1.0, 2.0));
+    assert!(rhtp::plan::plan_scene(&open, &settings).is_ok());
+}
