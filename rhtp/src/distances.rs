@@ -271,24 +271,44 @@ impl RegionOracle {
             .region_pair_distance(&self.shapes, first, second)
     }
 
-    /// A cheap upper bound on a region pair's distance (before the margin):
-    /// the distance between the regions' representative cells when their
-    /// segment is free, else (with obstacles) the shortest path through
-    /// the corners.
-    fn pair_upper_bound(&self, first: usize, second: usize) -> f64 {
-        let (a, b) = (self.representatives[first], self.representatives[second]);
-        let straight = a.distance(b);
-        let Some(reach) = self.shapes.corner_reach() else {
-            return straight;
-        };
-        if self.partition.obstacles.segment_free(a, b) {
-            return straight;
+    /// A cheap upper bound on a region pair's distance, raised by
+    /// [`UPPER_BOUND_MARGIN`], when it reaches `threshold` (`None` when the
+    /// distance is certainly below it): the distance between the regions'
+    /// representative cells when their segment is free, and with obstacles
+    /// at most the shortest path through the corners; no pair is farther
+    /// than its path through the start or the goal, the first test. With obstacles the
+    /// corner path, a sum over the corners, is looked at before the
+    /// segment test, which it often makes unnecessary.
+    fn pair_upper_bound(&self, first: usize, second: usize, threshold: f64) -> Option<f64> {
+        let raise = |bound: f64| bound * (1.0 + UPPER_BOUND_MARGIN);
+        // A region's nearest cell to the start, the start, the other's
+        // nearest cell: a path between the two regions (so for the goal).
+        let via_ends = (self.from_start[first] + self.from_start[second])
+            .min(self.from_goal[first] + self.from_goal[second]);
+        if raise(via_ends) < threshold {
+            return None;
         }
-        reach.via[first]
-            .iter()
-            .zip(&reach.via[second])
-            .map(|(a, b)| a + b)
-            .fold(f64::INFINITY, f64::min)
+        let (a, b) = (self.representatives[first], self.representatives[second]);
+        let straight = raise(a.distance(b));
+        let Some(reach) = self.shapes.corner_reach() else {
+            return (straight >= threshold).then_some(straight);
+        };
+        let through_corner = raise(
+            reach.via[first]
+                .iter()
+                .zip(&reach.via[second])
+                .map(|(a, b)| a + b)
+                .fold(f64::INFINITY, f64::min),
+        );
+        if through_corner < threshold {
+            return None;
+        }
+        let bound = if self.partition.obstacles.segment_free(a, b) {
+            straight.min(through_corner)
+        } else {
+            through_corner
+        };
+        (bound >= threshold).then_some(bound)
     }
 
     /// The largest distance of the instance, exactly (see the module
@@ -300,14 +320,14 @@ impl RegionOracle {
             .chain(&self.from_goal)
             .fold(self.direct, |largest, &value| largest.max(value));
         let regions = self.partition.region_count();
-        let bound = |first: usize, second: usize| {
-            self.pair_upper_bound(first, second) * (1.0 + UPPER_BOUND_MARGIN)
-        };
         // A first value: the pair of the largest bound, measured.
         let widest = (0..regions)
             .into_par_iter()
             .flat_map_iter(|first| {
-                (first + 1..regions).map(move |second| (bound(first, second), first, second))
+                (first + 1..regions).filter_map(move |second| {
+                    self.pair_upper_bound(first, second, rows)
+                        .map(|bound| (bound, first, second))
+                })
             })
             .max_by(|a, b| a.0.total_cmp(&b.0));
         let mut largest = match widest {
@@ -320,8 +340,8 @@ impl RegionOracle {
             .into_par_iter()
             .flat_map_iter(|first| {
                 (first + 1..regions).filter_map(move |second| {
-                    let bound = bound(first, second);
-                    (bound >= largest).then_some((bound, first as u32, second as u32))
+                    self.pair_upper_bound(first, second, largest)
+                        .map(|bound| (bound, first as u32, second as u32))
                 })
             })
             .collect();
