@@ -389,7 +389,9 @@ fn a_probe_that_proves_skips_the_improvement_heuristics() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../instances/reference/rhtp/partition-levels-scene-4.json");
     let instance = covertour::io::read_instance_file(&path).expect("a reference instance");
-    let probed = Solver::new(&instance, Settings::default()).solve().expect("solves");
+    let probed = Solver::new(&instance, Settings::default())
+        .solve()
+        .expect("solves");
     assert_eq!(probed.status, Status::Optimal);
     assert_eq!(heuristic_calls(&probed, "greedy-cover"), 1);
     assert_eq!(heuristic_calls(&probed, "cover-search"), 0);
