@@ -124,15 +124,30 @@ pub fn build_instance(
     request: &Request<'_>,
     deadline: &Deadline,
 ) -> Result<PlanningInstance, PlanError> {
-    build_instance_with(request, deadline, DistanceMode::Lazy)
+    build_instance_with(request, deadline, DistanceMode::Auto)
 }
+
+/// Partitions of at most this many regions get their distances lazily
+/// under [`DistanceMode::Auto`], larger ones as a full matrix. Measured
+/// (one `rhtp plan` process per run, CPU time): on the 1 m x 1 m 7-weed
+/// scenes at 1 cm (100-280 regions) and the obstacle scenes (about 300) the
+/// solver reads 20-60 % of the pairs and the lazy plans take 20-30 % less
+/// CPU (`row-7` 19 against 24 ms, `obstacles-3` 17-22 against 23-35 ms);
+/// on whole rows (470 regions and more) its walk bounds read every pair,
+/// and the matrix is faster (`row-10` 0.19 against 0.27 s, `row-20` 1.0
+/// against 1.7 s wall).
+pub const LAZY_REGION_LIMIT: usize = 400;
 
 /// How [`build_instance_with`] hands the distances to the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DistanceMode {
-    /// A [`RegionOracle`] ([`Distances::Lazy`]): each region pair measured
-    /// when the solver first asks for it (the default, [`build_instance`]).
+    /// [`DistanceMode::Lazy`] for partitions of at most
+    /// [`LAZY_REGION_LIMIT`] regions, else [`DistanceMode::Matrix`] (the
+    /// default, [`build_instance`]).
     #[default]
+    Auto,
+    /// A [`RegionOracle`] ([`Distances::Lazy`]): each region pair measured
+    /// when the solver first asks for it.
     Lazy,
     /// The full matrix ([`Distances::RowMajor`]), every pair measured
     /// before the solve (`rhtp export`, and the tests that compare both).
@@ -192,12 +207,18 @@ pub fn build_instance_with(
         }
     };
     let oracle_pairs = oracle.measured_pairs().1;
-    let distances = match mode {
-        DistanceMode::Lazy => Distances::Lazy(Arc::new(oracle)),
+    let lazy = match mode {
+        DistanceMode::Auto => regions <= LAZY_REGION_LIMIT,
+        DistanceMode::Lazy => true,
+        DistanceMode::Matrix => false,
+    };
+    let distances = if lazy {
+        Distances::Lazy(Arc::new(oracle))
+    } else {
         // One matrix of (regions + 2)^2 numbers, bounded by MAX_REGIONS,
         // which Partition::build checked before anything of this size was
         // allocated; row-major, handed to the instance as it is.
-        DistanceMode::Matrix => Distances::RowMajor(oracle.dense_matrix(deadline)?),
+        Distances::RowMajor(oracle.dense_matrix(deadline)?)
     };
     let distance_seconds = clock.elapsed().as_secs_f64();
 

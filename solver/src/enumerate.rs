@@ -300,7 +300,6 @@ impl HopBounds {
                 .collect();
             vias.sort_by(|a, b| a.0.total_cmp(&b.0));
             let mut next: Vec<f64> = row.iter().map(|&value| capped(value)).collect();
-            let lazy = instance.has_lazy_distances();
             for &node in optional {
                 let mut best = next[node];
                 for &(walk, via) in &vias {
@@ -310,11 +309,17 @@ impl HopBounds {
                     // A pair whose lower bound cannot improve the walk is
                     // not computed (a lazy instance's oracle); the least
                     // is the same.
-                    if via != node
-                        && !(lazy && walk + instance.distance_lower_bound(via, node) >= best)
-                    {
-                        best = best.min(walk + instance.distance(via, node));
+                    if via == node {
+                        continue;
                     }
+                    let distance = match instance.known_distance(via, node) {
+                        Some(distance) => distance,
+                        None if walk + instance.distance_lower_bound(via, node) >= best => {
+                            continue;
+                        }
+                        None => instance.distance(via, node),
+                    };
+                    best = best.min(walk + distance);
                 }
                 next[node] = capped(best);
                 spend();
@@ -634,6 +639,9 @@ impl Walker<'_> {
         let mut route_bounds = None;
         if tighten && possible && size > 0 && hops.depth() >= size {
             if let Some(mut relaxed) = self.walk_bound.take() {
+                // The ascent reads nearly every pair (99.9 % on the RHTP
+                // row exports): a lazy instance computes them at once.
+                self.instance.complete_distances();
                 let threshold = self.threshold;
                 let through = &self.through;
                 let candidates: Vec<usize> = all_optional

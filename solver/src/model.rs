@@ -772,6 +772,18 @@ impl Instance {
         }
     }
 
+    /// The travel cost if it costs no more than reading a matrix: always on
+    /// a full matrix, on a lazy instance ([`Distances::Lazy`]) once the
+    /// pair was computed. A search that can settle a pair from its lower
+    /// bound asks this first, so that a known pair is read once.
+    #[inline]
+    pub fn known_distance(&self, from: usize, to: usize) -> Option<f64> {
+        match &self.distances {
+            DistanceTable::Dense(matrix) => Some(matrix[from * self.nodes.len() + to]),
+            DistanceTable::Lazy(table) => table.known(from, to),
+        }
+    }
+
     /// The least travel cost from `node` to any other node (0 for a single
     /// node). On a lazy instance only the pairs whose lower bound is below
     /// the least value found are computed.
@@ -811,6 +823,15 @@ impl Instance {
     #[inline]
     pub fn has_lazy_distances(&self) -> bool {
         matches!(self.distances, DistanceTable::Lazy(_))
+    }
+
+    /// Computes every pair of a lazy instance not computed yet, in parallel
+    /// (nothing on a full matrix): for a part of the search that reads
+    /// nearly every pair (the walk bounds' ascent).
+    pub fn complete_distances(&self) {
+        if let DistanceTable::Lazy(table) = &self.distances {
+            table.complete();
+        }
     }
 
     /// How many pairs a lazy instance has computed, of how many: `None`

@@ -13,6 +13,8 @@
 //! and statuses, only with fewer distances computed.
 
 use std::fmt;
+
+use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 
@@ -79,6 +81,8 @@ pub(crate) struct LazyDistances {
     oracle: Arc<dyn DistanceOracle>,
     /// The lower triangle `(high, low)`, `high > low`, row by row.
     known: Vec<AtomicU64>,
+    /// The number of nodes.
+    count: usize,
     computed: AtomicUsize,
     largest: f64,
     violation: OnceLock<(usize, usize, f64)>,
@@ -111,6 +115,7 @@ impl LazyDistances {
         Ok(LazyDistances {
             oracle,
             known: (0..pairs).map(|_| AtomicU64::new(UNKNOWN)).collect(),
+            count,
             computed: AtomicUsize::new(0),
             largest,
             violation: OnceLock::new(),
@@ -131,9 +136,8 @@ impl LazyDistances {
 
     /// The exact distance, computed and kept on the first request. A value
     /// breaking the contract is recorded and replaced by the nearest legal
-    /// one (0 for NaN), so that the search stays finite. Never inlined, so
-    /// that [`crate::Instance::distance`] stays a plain read on a matrix.
-    #[inline(never)]
+    /// one (0 for NaN), so that the search stays finite.
+    #[inline]
     pub(crate) fn distance(&self, from: usize, to: usize) -> f64 {
         if from == to {
             return 0.0;
@@ -147,6 +151,7 @@ impl LazyDistances {
     }
 
     #[cold]
+    #[inline(never)]
     fn compute(&self, slot: usize, low: usize, high: usize) -> f64 {
         let value = self.oracle.distance(low, high);
         let legal = if value.is_nan() {
@@ -163,6 +168,19 @@ impl LazyDistances {
         self.known[slot].store(legal.to_bits() + 1, Ordering::Relaxed);
         self.computed.fetch_add(1, Ordering::Relaxed);
         legal
+    }
+
+    /// The distance if it is known already (computed before).
+    #[inline]
+    pub(crate) fn known(&self, from: usize, to: usize) -> Option<f64> {
+        if from == to {
+            return Some(0.0);
+        }
+        let (slot, _, _) = Self::slot(from, to);
+        match self.known[slot].load(Ordering::Relaxed) {
+            UNKNOWN => None,
+            stored => Some(f64::from_bits(stored - 1)),
+        }
     }
 
     /// A lower bound on the distance: the exact value when it is known,
@@ -183,6 +201,23 @@ impl LazyDistances {
         } else {
             0.0
         }
+    }
+
+    /// Computes every pair not known yet, rows of the triangle in parallel
+    /// (rayon): for a search about to read nearly all of them, at once and
+    /// in order beats one by one behind lower bounds.
+    pub(crate) fn complete(&self) {
+        if self.computed() >= self.pairs() {
+            return;
+        }
+        (1..self.count).into_par_iter().for_each(|high| {
+            for low in 0..high {
+                let slot = high * (high - 1) / 2 + low;
+                if self.known[slot].load(Ordering::Relaxed) == UNKNOWN {
+                    self.compute(slot, low, high);
+                }
+            }
+        });
     }
 
     /// Number of pairs computed so far (a pair two threads computed at

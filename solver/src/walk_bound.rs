@@ -1012,18 +1012,22 @@ impl Steps<'_> {
         for &(other, kappa) in &self.pairs[node] {
             extra[other as usize] = kappa;
         }
-        let lazy = self.instance.has_lazy_distances();
-        let passed_over = |via: usize, value: f64, cutoff: f64, extra: &[f64]| {
-            lazy && value + self.weight * self.instance.distance_lower_bound(node, via) + extra[via]
-                >= cutoff
+        // The step into `node` from `via`, or `None` for a pair passed over.
+        let step = |via: usize, value: f64, cutoff: f64, extra: &[f64]| {
+            if let Some(distance) = self.instance.known_distance(node, via) {
+                return Some(distance);
+            }
+            let lower = self.instance.distance_lower_bound(node, via);
+            (value + self.weight * lower + extra[via] < cutoff)
+                .then(|| self.instance.distance(node, via))
         };
         if let Some(edges) = self.edges {
             edges.for_each_neighbour(node, |via| {
                 let value = self.previous[via];
-                if value < cutoff && !passed_over(via, value, cutoff, extra) {
-                    let candidate =
-                        value + self.weight * self.instance.distance(node, via) + extra[via];
-                    cutoff = visit(via, candidate);
+                if value < cutoff {
+                    if let Some(distance) = step(via, value, cutoff, extra) {
+                        cutoff = visit(via, value + self.weight * distance + extra[via]);
+                    }
                 }
             });
         } else {
@@ -1031,10 +1035,10 @@ impl Steps<'_> {
                 if value >= cutoff {
                     break;
                 }
-                if via != node && !passed_over(via, value, cutoff, extra) {
-                    let candidate =
-                        value + self.weight * self.instance.distance(node, via) + extra[via];
-                    cutoff = visit(via, candidate);
+                if via != node {
+                    if let Some(distance) = step(via, value, cutoff, extra) {
+                        cutoff = visit(via, value + self.weight * distance + extra[via]);
+                    }
                 }
             }
         }
