@@ -784,6 +784,16 @@ impl Instance {
         }
     }
 
+    /// The row-major `n x n` matrix, when the instance has one (hot loops
+    /// read it directly).
+    #[inline]
+    pub(crate) fn dense_matrix(&self) -> Option<&[f64]> {
+        match &self.distances {
+            DistanceTable::Dense(matrix) => Some(matrix),
+            DistanceTable::Lazy(_) => None,
+        }
+    }
+
     /// The least travel cost from `node` to any other node (0 for a single
     /// node). On a lazy instance only the pairs whose lower bound is below
     /// the least value found are computed.

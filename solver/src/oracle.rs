@@ -139,15 +139,10 @@ impl LazyDistances {
     /// one (0 for NaN), so that the search stays finite.
     #[inline]
     pub(crate) fn distance(&self, from: usize, to: usize) -> f64 {
-        if from == to {
-            return 0.0;
-        }
-        let (slot, low, high) = Self::slot(from, to);
-        let stored = self.known[slot].load(Ordering::Relaxed);
-        if stored != UNKNOWN {
-            return f64::from_bits(stored - 1);
-        }
-        self.compute(slot, low, high)
+        self.known(from, to).unwrap_or_else(|| {
+            let (slot, low, high) = Self::slot(from, to);
+            self.compute(slot, low, high)
+        })
     }
 
     #[cold]
@@ -184,23 +179,13 @@ impl LazyDistances {
     }
 
     /// A lower bound on the distance: the exact value when it is known,
-    /// else the oracle's bound (never below 0).
+    /// else the oracle's bound (never below 0; 0 for NaN).
     #[inline(never)]
     pub(crate) fn lower_bound(&self, from: usize, to: usize) -> f64 {
-        if from == to {
-            return 0.0;
-        }
-        let (slot, low, high) = Self::slot(from, to);
-        let stored = self.known[slot].load(Ordering::Relaxed);
-        if stored != UNKNOWN {
-            return f64::from_bits(stored - 1);
-        }
-        let bound = self.oracle.lower_bound(low, high);
-        if bound > 0.0 {
-            bound
-        } else {
-            0.0
-        }
+        self.known(from, to).unwrap_or_else(|| {
+            let (_, low, high) = Self::slot(from, to);
+            self.oracle.lower_bound(low, high).max(0.0)
+        })
     }
 
     /// Computes every pair not known yet, rows of the triangle in parallel

@@ -651,31 +651,15 @@ impl WalkBound {
                 slots[other as usize] = 0;
             }
         };
-        let scratch = || (vec![0u64; count.div_ceil(64)], vec![0u32; count]);
-        if self.optional.len() >= self.parallel_from {
-            // The nodes are independent: the same lists as in order. The
-            // host is polled once per node, as in order.
-            let in_level = membership(&self.optional, count);
-            self.links
-                .par_iter_mut()
-                .enumerate()
-                .filter(|(node, _)| in_level[*node])
-                .for_each_init(scratch, |scratch, (node, links)| {
-                    link_node(node, links, scratch)
-                });
-            for _ in &self.optional {
-                if !host.poll() {
-                    return false;
-                }
+        // In order: built in parallel, the lists (117 MB on row-50) spread
+        // over the threads' allocator arenas, 80 MB more at the peak, for
+        // no measurable gain.
+        let mut scratch = (vec![0u64; count.div_ceil(64)], vec![0u32; count]);
+        for &node in &self.optional {
+            if !host.poll() {
+                return false;
             }
-        } else {
-            let mut scratch = scratch();
-            for &node in &self.optional {
-                if !host.poll() {
-                    return false;
-                }
-                link_node(node, &mut self.links[node], &mut scratch);
-            }
+            link_node(node, &mut self.links[node], &mut scratch);
         }
         self.links_stale = false;
         true
@@ -1006,21 +990,47 @@ impl Steps<'_> {
         &self,
         node: usize,
         extra: &mut [f64],
-        mut cutoff: f64,
-        mut visit: impl FnMut(usize, f64) -> f64,
+        cutoff: f64,
+        visit: impl FnMut(usize, f64) -> f64,
     ) {
         for &(other, kappa) in &self.pairs[node] {
             extra[other as usize] = kappa;
         }
-        // The step into `node` from `via`, or `None` for a pair passed over.
-        let step = |via: usize, value: f64, cutoff: f64, extra: &[f64]| {
-            if let Some(distance) = self.instance.known_distance(node, via) {
-                return Some(distance);
+        match self.instance.dense_matrix() {
+            // A plain read of the matrix row, as fast as it gets.
+            Some(matrix) => {
+                let row = &matrix[node * self.instance.node_count()..];
+                self.scan_steps(node, extra, cutoff, visit, |via, _, _, _| Some(row[via]));
             }
-            let lower = self.instance.distance_lower_bound(node, via);
-            (value + self.weight * lower + extra[via] < cutoff)
-                .then(|| self.instance.distance(node, via))
-        };
+            None => {
+                let instance = self.instance;
+                let weight = self.weight;
+                self.scan_steps(node, extra, cutoff, visit, |via, value, cutoff, extra| {
+                    if let Some(distance) = instance.known_distance(node, via) {
+                        return Some(distance);
+                    }
+                    let lower = instance.distance_lower_bound(node, via);
+                    (value + weight * lower + extra[via] < cutoff)
+                        .then(|| instance.distance(node, via))
+                });
+            }
+        }
+        for &(other, _) in &self.pairs[node] {
+            extra[other as usize] = 0.0;
+        }
+    }
+
+    /// The loop of [`Steps::scan`], with `step(via, value, cutoff, extra)`
+    /// the step into `node` from `via` (`None`: a pair passed over).
+    #[inline]
+    fn scan_steps(
+        &self,
+        node: usize,
+        extra: &mut [f64],
+        mut cutoff: f64,
+        mut visit: impl FnMut(usize, f64) -> f64,
+        step: impl Fn(usize, f64, f64, &[f64]) -> Option<f64>,
+    ) {
         if let Some(edges) = self.edges {
             edges.for_each_neighbour(node, |via| {
                 let value = self.previous[via];
@@ -1041,9 +1051,6 @@ impl Steps<'_> {
                     }
                 }
             }
-        }
-        for &(other, _) in &self.pairs[node] {
-            extra[other as usize] = 0.0;
         }
     }
 
