@@ -86,6 +86,8 @@ struct RouteDistances {
     filled: Vec<usize>,
     /// Per route position: the distance to the next entry (cyclically).
     edges: Vec<f64>,
+    /// Scratch of the lazy insertions ([`RouteDistances::list_places`]).
+    places: Vec<(usize, usize, usize)>,
 }
 
 impl RouteDistances {
@@ -94,6 +96,7 @@ impl RouteDistances {
             rows: vec![Vec::new(); instance.node_count()],
             filled: Vec::new(),
             edges: Vec::new(),
+            places: Vec::new(),
         };
         distances.reset(instance, route);
         distances
@@ -173,11 +176,34 @@ impl RouteDistances {
         best
     }
 
+    /// Lists the places of an insertion into `route` with the positions
+    /// `skip` removed in `self.places`: `(from, to, reduced index)` for
+    /// each pair of consecutive kept positions, then a tour's closing pair
+    /// (the order and indices of [`RouteDistances::insertion`]). Returns
+    /// the number of kept positions and the first of them.
+    fn list_places(&mut self, closed: bool, length: usize, skip: &[usize]) -> (usize, usize) {
+        self.places.clear();
+        let (mut first, mut previous, mut kept) = (0, None, 0);
+        for position in (0..length).filter(|position| !skip.contains(position)) {
+            match previous {
+                Some(from) => self.places.push((from, position, kept)),
+                None => first = position,
+            }
+            previous = Some(position);
+            kept += 1;
+        }
+        if let (true, Some(last)) = (closed, previous) {
+            self.places.push((last, first, kept));
+        }
+        (kept, first)
+    }
+
     /// A lower bound on [`RouteDistances::insertion`]'s travel increase
-    /// that computes no distance on a lazy instance (the least over the
-    /// places of the distances' lower bounds); on a full matrix, minus
-    /// infinity (the exact price is as cheap).
+    /// that computes no distance to `node` on a lazy instance (the least
+    /// over the places of the distances' lower bounds); on a full matrix,
+    /// minus infinity (the exact price is as cheap).
     fn insertion_lower_bound(
+        &mut self,
         instance: &Instance,
         route: &[usize],
         skip: &[usize],
@@ -186,27 +212,20 @@ impl RouteDistances {
         if !instance.has_lazy_distances() {
             return f64::NEG_INFINITY;
         }
-        let length = route.len();
-        let kept: Vec<usize> = (0..length)
-            .filter(|position| !skip.contains(position))
-            .collect();
-        let (Some(&first), Some(&last)) = (kept.first(), kept.last()) else {
-            return 0.0;
-        };
+        let closed = is_closed(instance);
+        let (kept, first) = self.list_places(closed, route.len(), skip);
         let lower = |position: usize| instance.distance_lower_bound(route[position], node);
-        let split = |from: usize, to: usize| {
-            lower(from) + lower(to) - instance.distance(route[from], route[to])
-        };
-        let mut least = kept
-            .windows(2)
-            .map(|pair| split(pair[0], pair[1]))
-            .fold(f64::INFINITY, f64::min);
-        if is_closed(instance) {
-            least = least.min(split(last, first));
-        } else if kept.len() == 1 {
-            least = lower(first);
+        match kept {
+            0 => 0.0,
+            1 if !closed => lower(first),
+            _ => self
+                .places
+                .iter()
+                .map(|&(from, to, _)| {
+                    lower(from) + lower(to) - instance.distance(route[from], route[to])
+                })
+                .fold(f64::INFINITY, f64::min),
         }
-        least
     }
 
     /// [`RouteDistances::insertion`] on a lazy instance: no rows (the
@@ -214,30 +233,19 @@ impl RouteDistances {
     /// computed only where their lower bounds leave it a chance
     /// ([`first_least`]), with the same answer.
     fn lazy_insertion(
-        &self,
+        &mut self,
         instance: &Instance,
         route: &[usize],
         skip: &[usize],
         node: usize,
     ) -> (f64, usize) {
         let length = route.len();
-        let kept: Vec<usize> = (0..length)
-            .filter(|position| !skip.contains(position))
-            .collect();
-        let (Some(&first), Some(&last)) = (kept.first(), kept.last()) else {
-            return (0.0, 0);
-        };
-        // Each place: the kept entries it goes between, and the reduced
-        // index it gets; a tour's closing place comes last.
-        let mut places: Vec<(usize, usize, usize)> = kept
-            .windows(2)
-            .enumerate()
-            .map(|(index, pair)| (pair[0], pair[1], index + 1))
-            .collect();
-        if is_closed(instance) {
-            places.push((last, first, kept.len()));
-        } else if kept.len() == 1 {
-            return (instance.distance(route[first], node), 1);
+        let closed = is_closed(instance);
+        let (kept, first) = self.list_places(closed, length, skip);
+        match kept {
+            0 => return (0.0, 0),
+            1 if !closed => return (instance.distance(route[first], node), 1),
+            _ => {}
         }
         let between = |from: usize, to: usize| {
             if to == (from + 1) % length {
@@ -246,6 +254,7 @@ impl RouteDistances {
                 instance.distance(route[from], route[to])
             }
         };
+        let places = &self.places;
         let split = |place: usize, distance: &dyn Fn(usize, usize) -> f64| {
             let (from, to, _) = places[place];
             distance(route[from], node) + distance(route[to], node) - between(from, to)
@@ -355,7 +364,7 @@ impl Search<'_, '_> {
             for &into in &replacements {
                 // A move that cannot pay even at its distances' lower
                 // bounds is passed over before they are computed.
-                let least = RouteDistances::insertion_lower_bound(
+                let least = self.distances.insertion_lower_bound(
                     self.instance,
                     &self.route,
                     &[position - 1],
@@ -483,7 +492,7 @@ impl Search<'_, '_> {
                     + weight * (travel - instance.route_travel(&self.reduced));
                 let mut found = false;
                 for &into in &replacements {
-                    let least = RouteDistances::insertion_lower_bound(
+                    let least = self.distances.insertion_lower_bound(
                         instance,
                         &self.route,
                         &[first, second],
