@@ -599,13 +599,18 @@ impl WalkBound {
         self.links_stale = true;
         let count = self.allowed.len();
         let (allowed, edges, covers) = (&self.allowed, self.edges.as_ref(), &self.covers);
-        let node_terms = &self.node_terms;
-        // `met` (a bit per node) and `slots` (per other node, its number of
-        // terms, then where its next term goes) are zero scratch, left zero.
-        let link_node = |node: usize,
-                         links: &mut Vec<(u32, u32, f64)>,
-                         (met, slots): &mut (Vec<u64>, Vec<u32>)| {
-            let terms = &node_terms[node];
+        // Zero scratch, left zero: a bit per other node met, and per other
+        // node its number of terms, then where its next term goes.
+        let mut met = vec![0u64; count.div_ceil(64)];
+        let mut slots = vec![0u32; count];
+        // In order: built in parallel, the lists (117 MB on row-50) spread
+        // over the threads' allocator arenas, 80 MB more at the peak, for
+        // no measurable gain.
+        for &node in &self.optional {
+            if !host.poll() {
+                return false;
+            }
+            let terms = &self.node_terms[node];
             // The terms in the order of the targets (each target lists
             // `other` once), for the kept pairs.
             let each_term = |visit: &mut dyn FnMut(usize, usize, f64)| {
@@ -640,6 +645,7 @@ impl WalkBound {
                     *word &= *word - 1;
                 }
             }
+            let links = &mut self.links[node];
             links.clear();
             links.resize(total, (0, 0, 0.0));
             links.shrink_to_fit();
@@ -650,16 +656,6 @@ impl WalkBound {
             for &(other, _, _) in links.iter() {
                 slots[other as usize] = 0;
             }
-        };
-        // In order: built in parallel, the lists (117 MB on row-50) spread
-        // over the threads' allocator arenas, 80 MB more at the peak, for
-        // no measurable gain.
-        let mut scratch = (vec![0u64; count.div_ceil(64)], vec![0u32; count]);
-        for &node in &self.optional {
-            if !host.poll() {
-                return false;
-            }
-            link_node(node, &mut self.links[node], &mut scratch);
         }
         self.links_stale = false;
         true
