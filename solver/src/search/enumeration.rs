@@ -144,6 +144,10 @@ impl Search<'_> {
         if let Some((route, _)) = found.improved {
             self.offer(route, "enumeration");
         }
+        // A probe that ended short of a proof while the search's own limits
+        // hold spent its budget or its time: no limit of the search.
+        let probe_spent =
+            probe_deadline.is_some() && !found.proven && self.stop.clone().check().is_none();
         self.log_info(|| {
             format!(
                 "enumeration (budget {budget}): {} subsets, {} routes: {}",
@@ -151,6 +155,9 @@ impl Search<'_> {
                 found.routes,
                 match (found.proven, found.stopped) {
                     (true, _) => "the incumbent is optimal".to_string(),
+                    (false, Some(_)) if probe_spent => {
+                        format!("the probe's time spent, no proof; bound {:.9}", found.bound)
+                    }
                     (false, Some(status)) => format!("stopped by the {status}, no proof"),
                     (false, None) if found.too_deep => format!(
                         "routes longer than {} nodes not excluded, no proof; bound {:.9}",
@@ -164,8 +171,7 @@ impl Search<'_> {
             self.stats.root_bound = self.upper();
             return EnumerationEnd::Proven;
         }
-        if probe_deadline.is_some() && self.stop.clone().check().is_none() {
-            // The probe's own time or budget, not a limit of the search.
+        if probe_spent {
             return EnumerationEnd::BudgetSpent;
         }
         match found.stopped {
