@@ -804,11 +804,11 @@ impl Instance {
                 .map(|other| self.distance(node, other))
                 .fold(f64::INFINITY, f64::min),
             DistanceTable::Lazy(table) => {
-                let Some(closest) = others.clone().min_by(|&a, &b| {
-                    table
-                        .lower_bound(node, a)
-                        .total_cmp(&table.lower_bound(node, b))
-                }) else {
+                let Some((_, closest)) = others
+                    .clone()
+                    .map(|other| (table.lower_bound(node, other), other))
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                else {
                     return 0.0;
                 };
                 let mut least = table.distance(node, closest);
