@@ -109,6 +109,12 @@ const MAX_SKIPPED_IN_BOUND: usize = 64;
 /// Lagrangian bound is computed: most levels finish well within it.
 const FIRST_WALK_WORK: u64 = 200_000;
 
+/// The work a tightened level's walks are first given before the short
+/// ascents on the later levels ([`Walker::walk_tightened`]). On the
+/// 30-weed row the 6-stop level's walks need about 480,000 units (0.1 s),
+/// and the ascents they spare took 2 to 4 s.
+const FIRST_WALKS_WORK: u64 = 1_000_000;
+
 /// Subgradient iterations of the short ascents that bound the levels
 /// after one whose routes are visited ([`WalkBound::bound_only`]); the
 /// sweeps after each pass bound the deeper levels, so 10 are enough (20
@@ -183,6 +189,30 @@ pub struct LevelReport {
     pub best: f64,
     /// Seconds the level took, with the passes on later levels it ran.
     pub seconds: f64,
+    /// Where those seconds went.
+    pub phases: LevelPhases,
+}
+
+/// Where a level's time went ([`LevelReport::phases`]): the parts of
+/// [`LevelReport::seconds`] spent in each phase, and the subgradient
+/// iterations of its ascent.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+pub struct LevelPhases {
+    /// Visiting subsets of nodes with the cover branching (and the travel
+    /// bounds of the level).
+    pub subsets: f64,
+    /// The Lagrangian ascent of the level's walk bound
+    /// ([`WalkBound::level`]), with its node and pair filters.
+    pub ascent: f64,
+    /// Subgradient iterations of that ascent.
+    pub ascent_iterations: usize,
+    /// The short ascents and sweeps that bound the later levels
+    /// ([`WalkBound::bound_only`], [`WalkBound::sweep`]).
+    pub later_levels: f64,
+    /// Visiting the level's routes as Lagrangian walks
+    /// ([`WalkBound::enumerate_walks`]).
+    pub walks: f64,
 }
 
 /// The largest number of optional nodes a route below `threshold` can
@@ -359,6 +389,12 @@ enum LastNodes {
 
 struct Walker<'a> {
     instance: &'a Instance,
+    /// Where the current level's time goes (its subsets' part is the rest,
+    /// filled in when the level ends).
+    phases: LevelPhases,
+    /// The level whose walks are being visited
+    /// ([`WalkHost::exclude_below`] raises its bound).
+    walking: usize,
     /// The optional nodes of the current level (cheapest first): those of
     /// `all_optional` that the level's travel bound keeps.
     optional: Vec<usize>,
@@ -393,6 +429,8 @@ struct Walker<'a> {
     level_lower: Vec<f64>,
     /// The work of a level's first walk ([`FIRST_WALK_WORK`]).
     first_walk_work: u64,
+    /// The work of a tightened level's first walks ([`FIRST_WALKS_WORK`]).
+    first_walks_work: u64,
     /// Walks offered by the ascent that were not routes (for
     /// [`WALK_REPAIR_INTERVAL`]).
     offers: u64,
@@ -451,6 +489,10 @@ impl WalkHost for Walker<'_> {
     fn poll(&mut self) -> bool {
         self.stop.poll();
         !self.out_of_work()
+    }
+
+    fn exclude_below(&mut self, lower: f64) {
+        self.raise_level_lower(self.walking, lower);
     }
 
     fn take(&mut self, walk: &[usize]) -> Option<f64> {
@@ -649,12 +691,22 @@ impl Walker<'_> {
                     .copied()
                     .filter(|&node| through[node] <= allowance)
                     .collect();
+                let started = std::time::Instant::now();
                 let found = relaxed.level(self.instance, size, threshold, &candidates, self);
-                self.walk_bound = Some(relaxed);
+                self.phases.ascent += started.elapsed().as_secs_f64();
+                self.phases.ascent_iterations += found.iterations;
                 self.raise_level_lower(size, found.lower);
                 if found.lower >= self.threshold {
                     possible = false;
+                    // The multipliers that exclude this level often
+                    // exclude the later ones too, at the cost of one run.
+                    let started = std::time::Instant::now();
+                    let deepest = max_size(self.fixed_cost, &self.cheapest_costs, self.threshold)
+                        .unwrap_or(size);
+                    self.sweep_after(&mut relaxed, size, deepest);
+                    self.phases.later_levels += started.elapsed().as_secs_f64();
                 }
+                self.walk_bound = Some(relaxed);
                 route_bounds = found.through;
             }
         }
@@ -703,9 +755,16 @@ impl Walker<'_> {
     /// Visits the routes of level `size`, tightened by
     /// [`Walker::prepare_level`], that may beat the threshold, in the order
     /// of the Lagrangian walks (their bound, exact on the prefix, prunes far
-    /// more than the cover branching), after short ascents on the later
-    /// levels, so that the bound a stopped enumeration reports covers them.
-    /// Called only with walk bounds (both callers check them).
+    /// more than the cover branching). One run of the programme first
+    /// bounds the later levels ([`WalkBound::sweep`]). The walks then get a
+    /// first slice of work, as a level's first walk does; most levels end
+    /// within it. When they do not, short ascents on the later levels
+    /// ([`WalkBound::bound_only`]) come first, so that the bound a stopped
+    /// enumeration reports covers them, and the walks run again with the
+    /// rest of the budget (from the level's bound the first slice raised).
+    /// After a level that ended, its successor's own ascent bounds it
+    /// better than a short one. Called only with walk bounds (both callers
+    /// check them).
     fn walk_tightened(&mut self, size: usize) {
         let Some(mut relaxed) = self.walk_bound.take() else {
             return;
@@ -714,7 +773,39 @@ impl Walker<'_> {
         // later level, and often excludes most of them at once.
         let deepest =
             max_size(self.fixed_cost, &self.cheapest_costs, self.threshold).unwrap_or(size);
+        let started = std::time::Instant::now();
         self.sweep_after(&mut relaxed, size, deepest);
+        self.phases.later_levels += started.elapsed().as_secs_f64();
+        let total = self.work_left;
+        let slice = total.min(self.first_walks_work);
+        self.work_left = slice;
+        let done = self.walk_level_walks(&mut relaxed, size);
+        let slice_spent = !done && self.work_left == 0;
+        self.work_left = total - (slice - self.work_left);
+        if slice_spent && !self.out_of_work() {
+            let started = std::time::Instant::now();
+            self.bound_later_levels(&mut relaxed, size, deepest);
+            self.phases.later_levels += started.elapsed().as_secs_f64();
+            self.walk_level_walks(&mut relaxed, size);
+        }
+        self.walk_bound = Some(relaxed);
+    }
+
+    /// Visits the walks of level `size` from its current bound
+    /// ([`WalkBound::enumerate_walks`]); whether all were visited.
+    fn walk_level_walks(&mut self, relaxed: &mut WalkBound, size: usize) -> bool {
+        let started = std::time::Instant::now();
+        let (threshold, lower) = (self.threshold, self.level_bound(size));
+        self.walking = size;
+        let done = relaxed.enumerate_walks(self.instance, size, threshold, lower, self);
+        self.phases.walks += started.elapsed().as_secs_f64();
+        done
+    }
+
+    /// Short ascents ([`BOUND_PASS_ITERATIONS`]) on the levels after
+    /// `size` whose bound is below the threshold, each followed by a sweep
+    /// of the levels after it.
+    fn bound_later_levels(&mut self, relaxed: &mut WalkBound, size: usize, deepest: usize) {
         let mut later = size + 1;
         while later < self.cheapest_costs.len()
             && self.fixed_cost + self.cheapest_costs[later] < self.threshold
@@ -730,13 +821,10 @@ impl Walker<'_> {
                     BOUND_PASS_ITERATIONS,
                 );
                 self.raise_level_lower(later, lower);
-                self.sweep_after(&mut relaxed, later, deepest);
+                self.sweep_after(relaxed, later, deepest);
             }
             later += 1;
         }
-        let threshold = self.threshold;
-        relaxed.enumerate_walks(self.instance, size, threshold, self);
-        self.walk_bound = Some(relaxed);
     }
 
     /// Raises the bounds of the levels after `size` up to `deepest` by one
@@ -1413,6 +1501,7 @@ pub fn enumerate_routes_reporting(
         budget,
         max_route_nodes,
         first_walk_work: FIRST_WALK_WORK,
+        first_walks_work: FIRST_WALKS_WORK,
     };
     enumerate_with(instance, incumbent, tolerance, work, stop, report)
 }
@@ -1424,6 +1513,9 @@ struct Work {
     /// Work of a level's first walk before its Lagrangian bound (the
     /// tests set it to 0, so that every level is tightened).
     first_walk_work: u64,
+    /// Work of a tightened level's first walks before the short ascents on
+    /// the later levels (the tests vary it, so that both orders happen).
+    first_walks_work: u64,
 }
 
 /// [`enumerate_routes_reporting`] with the work of a level's first walk
@@ -1440,6 +1532,7 @@ fn enumerate_with(
         budget,
         max_route_nodes,
         first_walk_work,
+        first_walks_work,
     } = work;
     let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
@@ -1591,6 +1684,8 @@ fn enumerate_with(
     };
     let mut walker = Walker {
         instance,
+        phases: LevelPhases::default(),
+        walking: 0,
         all_optional: optional.clone(),
         optional,
         terms,
@@ -1604,6 +1699,7 @@ fn enumerate_with(
         level_lower: Vec::new(),
         offers: 0,
         first_walk_work,
+        first_walks_work,
         forbidden: vec![false; count],
         ends,
         coverage: vec![0.0; instance.targets().len()],
@@ -1673,6 +1769,7 @@ fn enumerate_with(
             return Some(walker.result(Some(size)));
         }
         let started = std::time::Instant::now();
+        walker.phases = LevelPhases::default();
         let visited = walker.prepare_level(size, too_long);
         if visited && too_long {
             walker.walk_tightened(size);
@@ -1680,6 +1777,9 @@ fn enumerate_with(
             walker.walk_level(size);
         }
         let stopped = walker.out_of_work();
+        let seconds = started.elapsed().as_secs_f64();
+        let mut phases = walker.phases;
+        phases.subsets = (seconds - phases.ascent - phases.later_levels - phases.walks).max(0.0);
         report(&LevelReport {
             optional_nodes: size,
             outcome: match (stopped, visited) {
@@ -1689,7 +1789,8 @@ fn enumerate_with(
             },
             bound: walker.bound_from(if stopped { size } else { size + 1 }),
             best: walker.threshold,
-            seconds: started.elapsed().as_secs_f64(),
+            seconds,
+            phases,
         });
         if stopped {
             return Some(walker.result(Some(size)));
@@ -1780,9 +1881,14 @@ mod tests {
                 incumbent,
                 1e-9,
                 Work {
-                    budget: 5_000_000,
+                    // Some enumerations stop, and report the bounds of
+                    // their walk windows and short ascents.
+                    budget: if seed % 4 == 3 { 3_000 } else { 5_000_000 },
                     max_route_nodes: limit,
                     first_walk_work: 0,
+                    // Walks before or after the short ascents on the
+                    // later levels.
+                    first_walks_work: if seed % 2 == 0 { 0 } else { FIRST_WALKS_WORK },
                 },
                 StopCheck::never(),
                 &mut |_| {},

@@ -54,6 +54,16 @@ const STALL_ITERATIONS: usize = 12;
 /// the same, 0.01 and 0.02 proved it in 6.2-6.5 s.
 const STEP_TARGET_OVERSHOOT: f64 = 0.02;
 
+/// The walks of a level are visited below a sequence of rising windows:
+/// the first lies this fraction of the way from the level's lower bound to
+/// the threshold, and each next one twice as far from the bound, until the
+/// threshold itself. A window that holds a route completes the level; one
+/// that holds none proves the level's routes cost at least the window.
+/// On the 30-weed row the 6-stop level's bound was 13.18 against a
+/// threshold of 13.79 and its best route 13.27: below the threshold its
+/// walks took 8 million units of work before they met that route.
+const FIRST_WALK_WINDOW: f64 = 1.0 / 8.0;
+
 /// The first iteration at which the nodes and the consecutive pairs whose
 /// bound reaches the threshold leave the level's walks; the filter runs
 /// again every [`FILTER_INTERVAL`] iterations after it.
@@ -96,6 +106,13 @@ pub trait WalkHost {
     /// is feasible and beats the threshold, returning its objective, the
     /// new threshold (no repair).
     fn take(&mut self, walk: &[usize]) -> Option<f64>;
+
+    /// Says that every route of the level costs at least `lower`: the
+    /// walks below it were all visited and none was a route
+    /// ([`WalkBound::enumerate_walks`]). Ignored by default.
+    fn exclude_below(&mut self, lower: f64) {
+        let _ = lower;
+    }
 }
 
 /// A host that never stops and takes nothing (the tests' host).
@@ -131,6 +148,8 @@ pub struct LevelBound {
     /// no route of the level below the threshold through. `None` when the
     /// work ran out first.
     pub through: Option<Vec<f64>>,
+    /// The subgradient iterations the ascent ran.
+    pub iterations: usize,
 }
 
 /// The relaxed problem of a path or depot tour: its ends, the optional
@@ -313,6 +332,9 @@ impl WalkBound {
         candidates: &[usize],
         host: &mut dyn WalkHost,
     ) -> LevelBound {
+        // The level's own multipliers supersede an earlier level's passes
+        // (a sweep after this ascent starts from them).
+        self.last_pass = None;
         self.ascend(
             instance,
             size,
@@ -443,6 +465,7 @@ impl WalkBound {
             return LevelBound {
                 lower: f64::NEG_INFINITY,
                 through: None,
+                iterations: 0,
             };
         }
         let mut margin = Self::margin(threshold);
@@ -458,7 +481,9 @@ impl WalkBound {
         } else {
             FIRST_FILTER
         };
+        let mut ran = 0;
         for iteration in 0..iterations {
+            ran = iteration + 1;
             if iteration >= first_filter && (iteration - first_filter) % FILTER_INTERVAL == 0 {
                 // Nodes and pairs that no better route of the level visits
                 // leave the walks (the bound stays valid, and the programme
@@ -478,6 +503,7 @@ impl WalkBound {
                 return LevelBound {
                     lower: best,
                     through: None,
+                    iterations: ran,
                 };
             };
             let value = value - margin;
@@ -520,6 +546,7 @@ impl WalkBound {
             return LevelBound {
                 lower: best,
                 through: None,
+                iterations: ran,
             };
         }
         let through = self
@@ -533,6 +560,7 @@ impl WalkBound {
         LevelBound {
             lower: best,
             through,
+            iterations: ran,
         }
     }
 
@@ -792,11 +820,19 @@ impl WalkBound {
     /// [`WalkHost::take`], whose objectives lower the threshold. Returns
     /// whether every such route was visited (false when the host said
     /// stop).
+    ///
+    /// `lower` is a known lower bound on the level's routes. Above it the
+    /// search runs below rising windows ([`FIRST_WALK_WINDOW`]), each
+    /// visiting every route below it: a route found below its window is
+    /// the best of the level, and a window without one is reported to
+    /// [`WalkHost::exclude_below`] before the next. A near route thus
+    /// lowers the threshold before the search far above it is paid for.
     pub fn enumerate_walks(
         &mut self,
         instance: &Instance,
         size: usize,
         threshold: f64,
+        lower: f64,
         host: &mut dyn WalkHost,
     ) -> bool {
         if size == 0 {
@@ -830,6 +866,7 @@ impl WalkBound {
             orders: &orders,
             size,
             threshold,
+            found: None,
             prefix: Vec::with_capacity(size),
             in_prefix: vec![false; instance.node_count()],
             coverage: vec![0.0; self.needs.len()],
@@ -837,7 +874,32 @@ impl WalkBound {
         };
         let constant = search.relaxed.constant();
         let first = search.relaxed.first;
-        let done = search.extend(first, constant, host);
+        let mut threshold = threshold;
+        let mut gap = if lower.is_finite() && lower < threshold {
+            FIRST_WALK_WINDOW * (threshold - lower)
+        } else {
+            f64::INFINITY
+        };
+        let done = loop {
+            let window = (lower + gap).min(threshold);
+            search.threshold = window;
+            search.found = None;
+            if !search.extend(first, constant, host) {
+                break false;
+            }
+            let last_window = window >= threshold;
+            match search.found {
+                // Every route below the route found was visited.
+                Some(objective) if objective < window => break true,
+                Some(objective) => threshold = threshold.min(objective),
+                None => {}
+            }
+            if last_window {
+                break true;
+            }
+            host.exclude_below(window);
+            gap *= 2.0;
+        };
         self.rows = completions;
         done
     }
@@ -1157,7 +1219,11 @@ struct WalkSearch<'a> {
     /// completion.
     orders: &'a [Vec<usize>],
     size: usize,
+    /// The walks visited are those below it: the window, lowered by the
+    /// routes found.
     threshold: f64,
+    /// The least objective of the routes the host took in this window.
+    found: Option<f64>,
     prefix: Vec<usize>,
     in_prefix: Vec<bool>,
     /// Per relaxed target: the prefix's coverage.
@@ -1184,7 +1250,10 @@ impl WalkSearch<'_> {
                 return true;
             }
             if let Some(objective) = host.take(&self.prefix) {
-                self.threshold = objective;
+                // A route at or above its window lowers the host's
+                // threshold, not the window.
+                self.threshold = self.threshold.min(objective);
+                self.found = Some(self.found.map_or(objective, |found| found.min(objective)));
             }
             return true;
         }
@@ -1512,6 +1581,105 @@ mod tests {
 
     /// The cheapest feasible route through `size` optional nodes of
     /// `optional` between the ends, by brute force (infinite for none).
+    /// A host that takes every feasible route below its threshold (which
+    /// each lowers) and records the windows the walks exclude.
+    struct TakingHost<'a> {
+        instance: &'a Instance,
+        ends: (usize, usize),
+        threshold: f64,
+        best: f64,
+        excluded: Vec<f64>,
+    }
+
+    impl WalkHost for TakingHost<'_> {
+        fn spend(&mut self) -> bool {
+            true
+        }
+
+        fn poll(&mut self) -> bool {
+            true
+        }
+
+        fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
+            None
+        }
+
+        fn take(&mut self, walk: &[usize]) -> Option<f64> {
+            let (first, last) = self.ends;
+            let mut sequence = vec![first];
+            sequence.extend(walk);
+            if first != last {
+                sequence.push(last);
+            }
+            let objective = self.instance.objective_of(&sequence);
+            if objective >= self.threshold || self.instance.check_route(&sequence).is_err() {
+                return None;
+            }
+            self.threshold = objective;
+            self.best = self.best.min(objective);
+            Some(objective)
+        }
+
+        fn exclude_below(&mut self, lower: f64) {
+            self.excluded.push(lower);
+        }
+    }
+
+    /// The walks below rising windows find the cheapest route of the level
+    /// whatever the threshold above it, and every window they report as
+    /// empty lies at or below that route; with no known lower bound (one
+    /// window, the threshold) they find the same route. Windows happen
+    /// (not vacuous).
+    #[test]
+    fn walk_windows_find_the_level_best() {
+        let (mut compared, mut windows) = (0, 0);
+        for seed in 0..400u64 {
+            let instance = random_instance(4 + (seed % 5) as usize, (seed % 2) as u8, seed);
+            let Some((first, last, optional, fixed, needs)) = relaxation_inputs(&instance) else {
+                continue;
+            };
+            let mut relaxed = WalkBound::new(&instance, first, last, &optional, fixed, &needs);
+            for size in 1..=optional.len().min(4) {
+                let cheapest = cheapest_of_level(&instance, (first, last), &optional, size);
+                if !cheapest.is_finite() {
+                    continue;
+                }
+                for aim in [cheapest + 0.5, cheapest + 7.0, 1e3] {
+                    let found = relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
+                    for lower in [found.lower, f64::NEG_INFINITY] {
+                        let mut host = TakingHost {
+                            instance: &instance,
+                            ends: (first, last),
+                            threshold: aim,
+                            best: f64::INFINITY,
+                            excluded: Vec::new(),
+                        };
+                        assert!(relaxed.enumerate_walks(&instance, size, aim, lower, &mut host));
+                        assert!(
+                            (host.best - cheapest).abs() <= 1e-9,
+                            "seed {seed} level {size} aim {aim}: found {} for {cheapest}",
+                            host.best
+                        );
+                        for &window in &host.excluded {
+                            assert!(
+                                window <= cheapest + 1e-9,
+                                "seed {seed} level {size}: window {window} excluded, \
+                                 the route {cheapest} is below it"
+                            );
+                        }
+                        windows += host.excluded.len();
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 500, "only {compared} comparisons");
+        assert!(
+            windows > compared / 4,
+            "only {windows} windows in {compared} walks"
+        );
+    }
+
     fn cheapest_of_level(
         instance: &Instance,
         (first, last): (usize, usize),

@@ -119,8 +119,11 @@ impl Search<'_> {
                 // where it is and how its bound rises.
                 if level.seconds >= LEVEL_LOG_SECONDS {
                     self.log_info(|| {
+                        let phases = &level.phases;
                         format!(
-                            "enumeration level {}: {} in {:.2} s; bound {:.9}, best {:.9}",
+                            "enumeration level {}: {} in {:.2} s (subsets {:.2} s, ascent {:.2} s \
+                             in {} iterations, later levels {:.2} s, walks {:.2} s); \
+                             bound {:.9}, best {:.9}",
                             level.optional_nodes,
                             match level.outcome {
                                 LevelOutcome::Excluded => "excluded by its bound",
@@ -128,6 +131,11 @@ impl Search<'_> {
                                 LevelOutcome::Stopped => "stopped",
                             },
                             level.seconds,
+                            phases.subsets,
+                            phases.ascent,
+                            phases.ascent_iterations,
+                            phases.later_levels,
+                            phases.walks,
                             level.bound,
                             level.best
                         )
