@@ -537,6 +537,11 @@ struct Kernel {
 /// [`MARKOWITZ_THRESHOLD`] of its column's largest that minimises
 /// `(row count - 1) (column count - 1)`, which keeps the factors sparse
 /// (most basis columns of these LPs have a handful of entries).
+///
+/// The values live in the dense copy, but every column also lists the rows
+/// where it has (or had) a nonzero, so that the column scans of a step (the
+/// pivot search and the pivot column) visit those rows only instead of the
+/// whole height through a row-major matrix.
 struct Elimination {
     height: usize,
     width: usize,
@@ -545,6 +550,10 @@ struct Elimination {
     /// Nonzeros per row and per column of the active part.
     row_count: Vec<usize>,
     column_count: Vec<usize>,
+    /// Per column, the rows where it has a nonzero (a superset: rows
+    /// pivoted since, entries cancelled to zero and repeated rows are
+    /// skipped by the scans and dropped when the column is searched).
+    column_rows: Vec<Vec<usize>>,
     row_active: Vec<bool>,
     column_active: Vec<bool>,
     /// Kernel row or column -> the step that pivoted it.
@@ -571,11 +580,13 @@ impl Elimination {
     fn new(matrix: Vec<f64>, height: usize, width: usize) -> Self {
         let mut row_count = vec![0usize; height];
         let mut column_count = vec![0usize; width];
+        let mut column_rows = vec![Vec::new(); width];
         for row in 0..height {
             for column in 0..width {
                 if matrix[row * width + column] != 0.0 {
                     row_count[row] += 1;
                     column_count[column] += 1;
+                    column_rows[column].push(row);
                 }
             }
         }
@@ -585,6 +596,7 @@ impl Elimination {
             matrix,
             row_count,
             column_count,
+            column_rows,
             row_active: vec![true; height],
             column_active: vec![true; width],
             row_step: vec![usize::MAX; height],
@@ -649,24 +661,37 @@ impl Elimination {
     }
 
     /// The acceptable entry of the candidate columns with the least
-    /// Markowitz cost (the first found on ties), as `(row, column)`.
-    fn choose_pivot(&self) -> Option<(usize, usize)> {
-        let (height, width) = (self.height, self.width);
+    /// Markowitz cost, as `(row, column)`: on ties the earlier candidate
+    /// and, within a column, the lower row (the first found by a scan of
+    /// the candidates in order and each column's rows in ascending order).
+    /// Drops the pivoted rows from the candidates' row lists.
+    fn choose_pivot(&mut self) -> Option<(usize, usize)> {
+        let width = self.width;
         let mut best: Option<(usize, usize, usize)> = None;
         for &column in &self.candidates {
-            let largest = (0..height)
-                .filter(|&row| self.row_active[row])
-                .map(|row| self.matrix[row * width + column].abs())
+            let row_active = &self.row_active;
+            let rows = &mut self.column_rows[column];
+            rows.retain(|&row| row_active[row]);
+            let matrix = &self.matrix;
+            let largest = rows
+                .iter()
+                .map(|&row| matrix[row * width + column].abs())
                 .fold(0.0f64, f64::max);
             if largest < SINGULARITY_TOLERANCE {
                 continue;
             }
-            for row in (0..height).filter(|&row| self.row_active[row]) {
-                let value = self.matrix[row * width + column].abs();
+            let mut in_column: Option<(usize, usize)> = None;
+            for &row in rows.iter() {
+                let value = matrix[row * width + column].abs();
                 if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
                     continue;
                 }
                 let cost = (self.row_count[row] - 1) * (self.column_count[column] - 1);
+                if in_column.is_none_or(|(known_row, known)| (cost, row) < (known, known_row)) {
+                    in_column = Some((row, cost));
+                }
+            }
+            if let Some((row, cost)) = in_column {
                 if best.is_none_or(|(_, _, known)| cost < known) {
                     best = Some((row, column, cost));
                 }
@@ -679,7 +704,7 @@ impl Elimination {
     /// records the row of `U` and the column of `L`, and updates the Schur
     /// complement and the nonzero counts.
     fn pivot_on(&mut self, pivot_at_row: usize, pivot_at_column: usize) {
-        let (height, width) = (self.height, self.width);
+        let width = self.width;
         let step = self.permutation.len();
         self.permutation.push(pivot_at_row);
         self.column_order.push(pivot_at_column);
@@ -705,10 +730,14 @@ impl Elimination {
         let row_active = &self.row_active;
         self.pivot_column.clear();
         self.pivot_column.extend(
-            (0..height)
+            std::mem::take(&mut self.column_rows[pivot_at_column])
+                .into_iter()
                 .filter(|&row| row_active[row])
                 .filter(|&row| matrix[row * width + pivot_at_column] != 0.0),
         );
+        // In ascending row order and once each, as a scan of the column.
+        self.pivot_column.sort_unstable();
+        self.pivot_column.dedup();
         for &row in &self.pivot_column {
             let factor = matrix[row * width + pivot_at_column] / pivot;
             matrix[row * width + pivot_at_column] = 0.0;
@@ -719,6 +748,7 @@ impl Elimination {
                 if *entry == 0.0 {
                     self.row_count[row] += 1;
                     self.column_count[column] += 1;
+                    self.column_rows[column].push(row);
                 }
                 *entry -= factor * above;
             }

@@ -639,3 +639,131 @@ proptest! {
         }
     }
 }
+
+/// The elimination as it was before the column row lists: every column scan
+/// runs over the whole height of the dense copy. The reference of
+/// `elimination_with_row_lists_matches_the_full_scans`.
+fn full_scan_elimination(mut matrix: Vec<f64>, height: usize, width: usize) -> Elimination {
+    let mut reference = Elimination::new(matrix.clone(), height, width);
+    while reference.permutation.len() < height {
+        reference.collect_candidates();
+        if reference.candidates.is_empty() {
+            break;
+        }
+        // The pivot search over every active row, in ascending order.
+        let mut best: Option<(usize, usize, usize)> = None;
+        for &column in &reference.candidates {
+            let largest = (0..height)
+                .filter(|&row| reference.row_active[row])
+                .map(|row| matrix[row * width + column].abs())
+                .fold(0.0f64, f64::max);
+            if largest < SINGULARITY_TOLERANCE {
+                continue;
+            }
+            for row in (0..height).filter(|&row| reference.row_active[row]) {
+                let value = matrix[row * width + column].abs();
+                if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
+                    continue;
+                }
+                let cost = (reference.row_count[row] - 1) * (reference.column_count[column] - 1);
+                if best.is_none_or(|(_, _, known)| cost < known) {
+                    best = Some((row, column, cost));
+                }
+            }
+        }
+        let Some((pivot_row, pivot_column, _)) = best else {
+            for &column in &reference.candidates.clone() {
+                reference.column_active[column] = false;
+                reference.dropped.push(column);
+            }
+            continue;
+        };
+        let step = reference.permutation.len();
+        reference.permutation.push(pivot_row);
+        reference.column_order.push(pivot_column);
+        reference.row_step[pivot_row] = step;
+        reference.column_step[pivot_column] = step;
+        reference.row_active[pivot_row] = false;
+        reference.column_active[pivot_column] = false;
+        let pivot = matrix[pivot_row * width + pivot_column];
+        reference.diagonal.push(pivot);
+        let above: Vec<(usize, f64)> = (0..width)
+            .filter(|&column| reference.column_active[column])
+            .map(|column| (column, matrix[pivot_row * width + column]))
+            .filter(|&(_, value)| value != 0.0)
+            .collect();
+        for &(column, value) in &above {
+            reference.upper_entries.push((step, column, value));
+            reference.column_count[column] -= 1;
+        }
+        for row in 0..height {
+            if !reference.row_active[row] || matrix[row * width + pivot_column] == 0.0 {
+                continue;
+            }
+            let factor = matrix[row * width + pivot_column] / pivot;
+            matrix[row * width + pivot_column] = 0.0;
+            reference.row_count[row] -= 1;
+            reference.lower_entries.push((row, step, factor));
+            for &(column, value) in &above {
+                let entry = &mut matrix[row * width + column];
+                if *entry == 0.0 {
+                    reference.row_count[row] += 1;
+                    reference.column_count[column] += 1;
+                }
+                *entry -= factor * value;
+            }
+        }
+    }
+    for column in 0..width {
+        if reference.column_active[column] {
+            reference.dropped.push(column);
+        }
+    }
+    reference
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+
+    /// The elimination that scans only each column's listed rows makes the
+    /// same pivots, in the same order, with the same bits in `L`, `U` and
+    /// the diagonal, and drops the same columns as full scans of the dense
+    /// copy: on random sparse kernels with fill-in, exact cancellation
+    /// (entries of +-1 and +-2) and dependent columns.
+    #[test]
+    fn elimination_with_row_lists_matches_the_full_scans(
+        height in 1usize..=14,
+        width in 1usize..=14,
+        entries in proptest::collection::vec((0u8..10, -2i32..=2), 196),
+        copies in proptest::collection::vec(0usize..14, 3),
+    ) {
+        let mut matrix: Vec<f64> = (0..height * width)
+            .map(|index| {
+                let (chance, value) = entries[index];
+                if chance < 3 { f64::from(value) } else { 0.0 }
+            })
+            .collect();
+        // A few columns repeated (dependent), as a repaired basis can have.
+        for (target, &source) in copies.iter().enumerate() {
+            if source < width && target < width && source != target {
+                for row in 0..height {
+                    matrix[row * width + target] = matrix[row * width + source];
+                }
+            }
+        }
+        let mut listed = Elimination::new(matrix.clone(), height, width);
+        listed.run();
+        let full = full_scan_elimination(matrix, height, width);
+        prop_assert_eq!(&listed.permutation, &full.permutation);
+        prop_assert_eq!(&listed.column_order, &full.column_order);
+        prop_assert_eq!(&listed.dropped, &full.dropped);
+        let bits = |values: &[f64]| values.iter().map(|value| value.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(&listed.diagonal), bits(&full.diagonal));
+        let entry_bits = |entries: &[(usize, usize, f64)]| {
+            entries.iter().map(|&(a, b, value)| (a, b, value.to_bits())).collect::<Vec<_>>()
+        };
+        prop_assert_eq!(entry_bits(&listed.lower_entries), entry_bits(&full.lower_entries));
+        prop_assert_eq!(entry_bits(&listed.upper_entries), entry_bits(&full.upper_entries));
+        prop_assert_eq!(&listed.row_active, &full.row_active);
+    }
+}
