@@ -1647,37 +1647,71 @@ impl DualSimplex {
 
     /// `B^-1 b` for a row-space `b`, by basis position.
     fn ftran(&self, rhs: &[f64]) -> Vec<f64> {
+        let [result] = self.ftran_many([rhs]);
+        result
+    }
+
+    /// `B^-1 b` for `N` row-space right-hand sides at once, by basis
+    /// position: the same operations in the same order per vector as `N`
+    /// calls of [`DualSimplex::ftran`] (so the same bits), but one pass
+    /// over the entries of the rows whose logical is basic and over the eta
+    /// file for all of them, which is where the time of a solve goes when
+    /// those entries are many (the cut rows of the GTSP root).
+    fn ftran_many<const N: usize>(&self, rhs: [&[f64]; N]) -> [Vec<f64>; N] {
         let factor = self.factor();
-        let mut result = vec![0.0; self.basis.len()];
-        let kernel_rhs: Vec<f64> = factor.kernel_rows.iter().map(|&row| rhs[row]).collect();
-        let kernel = factor.kernel_solve(&kernel_rhs);
-        let mut activity = vec![0.0; self.rows.len()];
+        let kernels: [Vec<f64>; N] = std::array::from_fn(|vector| {
+            let kernel_rhs: Vec<f64> = factor
+                .kernel_rows
+                .iter()
+                .map(|&row| rhs[vector][row])
+                .collect();
+            factor.kernel_solve(&kernel_rhs)
+        });
+        // Interleaved by position (and by row), so that one entry of the
+        // factor updates all vectors in one place; a vector whose
+        // multiplier is zero is skipped, as a single solve skips it.
+        let mut result = vec![[0.0; N]; self.basis.len()];
+        let mut activity = vec![[0.0; N]; self.rows.len()];
         for (index, &position) in factor.kernel_positions.iter().enumerate() {
-            let value = kernel[index];
-            result[position] = value;
-            if value == 0.0 {
+            let values: [f64; N] = std::array::from_fn(|vector| kernels[vector][index]);
+            result[position] = values;
+            if values.iter().all(|&value| value == 0.0) {
                 continue;
             }
             for &(row, coefficient) in &factor.logical_entries[index] {
-                activity[row] += coefficient * value;
+                for vector in 0..N {
+                    if values[vector] != 0.0 {
+                        activity[row][vector] += coefficient * values[vector];
+                    }
+                }
             }
         }
         for (row, position) in factor.logical_position.iter().enumerate() {
             if let Some(position) = *position {
-                result[position] = activity[row] - rhs[row];
+                for vector in 0..N {
+                    result[position][vector] = activity[row][vector] - rhs[vector][row];
+                }
             }
         }
         for eta in &factor.etas {
-            let pivot_value = result[eta.position];
-            if pivot_value == 0.0 {
+            let pivot_values = result[eta.position];
+            if pivot_values.iter().all(|&value| value == 0.0) {
                 continue;
             }
-            result[eta.position] = pivot_value * eta.pivot;
+            for vector in 0..N {
+                if pivot_values[vector] != 0.0 {
+                    result[eta.position][vector] = pivot_values[vector] * eta.pivot;
+                }
+            }
             for &(position, entry) in &eta.entries {
-                result[position] += entry * pivot_value;
+                for vector in 0..N {
+                    if pivot_values[vector] != 0.0 {
+                        result[position][vector] += entry * pivot_values[vector];
+                    }
+                }
             }
         }
-        result
+        std::array::from_fn(|vector| result.iter().map(|values| values[vector]).collect())
     }
 
     /// `c^T B^-1` for a position-space `c`, as a row-space vector.
@@ -2070,7 +2104,9 @@ impl DualSimplex {
                 degenerate_steps = 0;
             }
             let flips: Vec<Var> = breakpoints[..start].iter().map(|point| point.var).collect();
-            let alpha = self.ftran(&self.dense_column(entering));
+            // The entering column and `tau = B^-1 rho` of the weight update
+            // in one pass over the factor.
+            let [alpha, tau] = self.ftran_many([&self.dense_column(entering), &rho]);
             let pivot_from_row = match entering {
                 Var::Column(column) => pivot_row.alpha[column],
                 Var::Logical(row) => -rho[row],
@@ -2088,7 +2124,6 @@ impl DualSimplex {
                 continue;
             }
             retried_consistency = false;
-            let tau = self.ftran(&rho);
             let step = sigma * theta;
             self.update_reduced_costs(step, &pivot_row, &rho);
             // Bound flips, then the primal step.

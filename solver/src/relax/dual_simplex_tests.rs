@@ -767,3 +767,45 @@ proptest! {
         prop_assert_eq!(&listed.row_active, &full.row_active);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// `ftran_many` gives, bit for bit, what one `ftran` per right-hand side
+    /// gives: on the bases (with their eta files) that random LPs reach
+    /// after a few iterations, for right-hand sides with zeros (some
+    /// entirely zero, so that the per-vector skips are exercised).
+    #[test]
+    fn ftran_of_several_vectors_equals_one_ftran_each(
+        model in random_model_of(4..20, 4..16),
+        iterations in 0u64..40,
+        vectors in proptest::collection::vec((0u8..4, -4i32..=4), 48),
+    ) {
+        let mut simplex = DualSimplex::from_model(&model).with_iteration_limit(iterations);
+        simplex.solve();
+        if simplex.factor.is_none() {
+            simplex.refactor();
+        }
+        prop_assume!(simplex.factor.is_some());
+        let rows = simplex.rows.len();
+        let rhs: Vec<Vec<f64>> = (0..3)
+            .map(|vector| {
+                (0..rows)
+                    .map(|row| {
+                        let (chance, value) = vectors[vector * 16 + row];
+                        if chance == 0 || vector == 2 && chance < 3 { 0.0 } else { f64::from(value) }
+                    })
+                    .collect()
+            })
+            .collect();
+        let together = simplex.ftran_many([&rhs[0], &rhs[1], &rhs[2]]);
+        for (vector, result) in together.iter().enumerate() {
+            let alone = simplex.ftran(&rhs[vector]);
+            let bits = |values: &[f64]| values.iter().map(|value| value.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(result), bits(&alone), "vector {}", vector);
+        }
+        let [pair_first, pair_second] = simplex.ftran_many([&rhs[1], &rhs[0]]);
+        prop_assert_eq!(&pair_first, &together[1]);
+        prop_assert_eq!(&pair_second, &together[0]);
+    }
+}
