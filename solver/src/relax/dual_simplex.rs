@@ -537,6 +537,11 @@ struct Kernel {
 /// [`MARKOWITZ_THRESHOLD`] of its column's largest that minimises
 /// `(row count - 1) (column count - 1)`, which keeps the factors sparse
 /// (most basis columns of these LPs have a handful of entries).
+///
+/// The values live in the dense copy, but every column also lists the rows
+/// where it has (or had) a nonzero, so that the column scans of a step (the
+/// pivot search and the pivot column) visit those rows only instead of the
+/// whole height through a row-major matrix.
 struct Elimination {
     height: usize,
     width: usize,
@@ -545,6 +550,10 @@ struct Elimination {
     /// Nonzeros per row and per column of the active part.
     row_count: Vec<usize>,
     column_count: Vec<usize>,
+    /// Per column, the rows where it has a nonzero (a superset: rows
+    /// pivoted since, entries cancelled to zero and repeated rows are
+    /// skipped by the scans and dropped when the column is searched).
+    column_rows: Vec<Vec<usize>>,
     row_active: Vec<bool>,
     column_active: Vec<bool>,
     /// Kernel row or column -> the step that pivoted it.
@@ -571,11 +580,13 @@ impl Elimination {
     fn new(matrix: Vec<f64>, height: usize, width: usize) -> Self {
         let mut row_count = vec![0usize; height];
         let mut column_count = vec![0usize; width];
+        let mut column_rows = vec![Vec::new(); width];
         for row in 0..height {
             for column in 0..width {
                 if matrix[row * width + column] != 0.0 {
                     row_count[row] += 1;
                     column_count[column] += 1;
+                    column_rows[column].push(row);
                 }
             }
         }
@@ -585,6 +596,7 @@ impl Elimination {
             matrix,
             row_count,
             column_count,
+            column_rows,
             row_active: vec![true; height],
             column_active: vec![true; width],
             row_step: vec![usize::MAX; height],
@@ -649,24 +661,37 @@ impl Elimination {
     }
 
     /// The acceptable entry of the candidate columns with the least
-    /// Markowitz cost (the first found on ties), as `(row, column)`.
-    fn choose_pivot(&self) -> Option<(usize, usize)> {
-        let (height, width) = (self.height, self.width);
+    /// Markowitz cost, as `(row, column)`: on ties the earlier candidate
+    /// and, within a column, the lower row (the first found by a scan of
+    /// the candidates in order and each column's rows in ascending order).
+    /// Drops the pivoted rows from the candidates' row lists.
+    fn choose_pivot(&mut self) -> Option<(usize, usize)> {
+        let width = self.width;
         let mut best: Option<(usize, usize, usize)> = None;
         for &column in &self.candidates {
-            let largest = (0..height)
-                .filter(|&row| self.row_active[row])
-                .map(|row| self.matrix[row * width + column].abs())
+            let row_active = &self.row_active;
+            let rows = &mut self.column_rows[column];
+            rows.retain(|&row| row_active[row]);
+            let matrix = &self.matrix;
+            let largest = rows
+                .iter()
+                .map(|&row| matrix[row * width + column].abs())
                 .fold(0.0f64, f64::max);
             if largest < SINGULARITY_TOLERANCE {
                 continue;
             }
-            for row in (0..height).filter(|&row| self.row_active[row]) {
-                let value = self.matrix[row * width + column].abs();
+            let mut in_column: Option<(usize, usize)> = None;
+            for &row in rows.iter() {
+                let value = matrix[row * width + column].abs();
                 if value < SINGULARITY_TOLERANCE || value < MARKOWITZ_THRESHOLD * largest {
                     continue;
                 }
                 let cost = (self.row_count[row] - 1) * (self.column_count[column] - 1);
+                if in_column.is_none_or(|(known_row, known)| (cost, row) < (known, known_row)) {
+                    in_column = Some((row, cost));
+                }
+            }
+            if let Some((row, cost)) = in_column {
                 if best.is_none_or(|(_, _, known)| cost < known) {
                     best = Some((row, column, cost));
                 }
@@ -679,7 +704,7 @@ impl Elimination {
     /// records the row of `U` and the column of `L`, and updates the Schur
     /// complement and the nonzero counts.
     fn pivot_on(&mut self, pivot_at_row: usize, pivot_at_column: usize) {
-        let (height, width) = (self.height, self.width);
+        let width = self.width;
         let step = self.permutation.len();
         self.permutation.push(pivot_at_row);
         self.column_order.push(pivot_at_column);
@@ -705,10 +730,14 @@ impl Elimination {
         let row_active = &self.row_active;
         self.pivot_column.clear();
         self.pivot_column.extend(
-            (0..height)
+            std::mem::take(&mut self.column_rows[pivot_at_column])
+                .into_iter()
                 .filter(|&row| row_active[row])
                 .filter(|&row| matrix[row * width + pivot_at_column] != 0.0),
         );
+        // In ascending row order and once each, as a scan of the column.
+        self.pivot_column.sort_unstable();
+        self.pivot_column.dedup();
         for &row in &self.pivot_column {
             let factor = matrix[row * width + pivot_at_column] / pivot;
             matrix[row * width + pivot_at_column] = 0.0;
@@ -719,6 +748,7 @@ impl Elimination {
                 if *entry == 0.0 {
                     self.row_count[row] += 1;
                     self.column_count[column] += 1;
+                    self.column_rows[column].push(row);
                 }
                 *entry -= factor * above;
             }
@@ -1617,37 +1647,71 @@ impl DualSimplex {
 
     /// `B^-1 b` for a row-space `b`, by basis position.
     fn ftran(&self, rhs: &[f64]) -> Vec<f64> {
+        let [result] = self.ftran_many([rhs]);
+        result
+    }
+
+    /// `B^-1 b` for `N` row-space right-hand sides at once, by basis
+    /// position: the same operations in the same order per vector as `N`
+    /// calls of [`DualSimplex::ftran`] (so the same bits), but one pass
+    /// over the entries of the rows whose logical is basic and over the eta
+    /// file for all of them, which is where the time of a solve goes when
+    /// those entries are many (the cut rows of the GTSP root).
+    fn ftran_many<const N: usize>(&self, rhs: [&[f64]; N]) -> [Vec<f64>; N] {
         let factor = self.factor();
-        let mut result = vec![0.0; self.basis.len()];
-        let kernel_rhs: Vec<f64> = factor.kernel_rows.iter().map(|&row| rhs[row]).collect();
-        let kernel = factor.kernel_solve(&kernel_rhs);
-        let mut activity = vec![0.0; self.rows.len()];
+        let kernels: [Vec<f64>; N] = std::array::from_fn(|vector| {
+            let kernel_rhs: Vec<f64> = factor
+                .kernel_rows
+                .iter()
+                .map(|&row| rhs[vector][row])
+                .collect();
+            factor.kernel_solve(&kernel_rhs)
+        });
+        // Interleaved by position (and by row), so that one entry of the
+        // factor updates all vectors in one place; a vector whose
+        // multiplier is zero is skipped, as a single solve skips it.
+        let mut result = vec![[0.0; N]; self.basis.len()];
+        let mut activity = vec![[0.0; N]; self.rows.len()];
         for (index, &position) in factor.kernel_positions.iter().enumerate() {
-            let value = kernel[index];
-            result[position] = value;
-            if value == 0.0 {
+            let values: [f64; N] = std::array::from_fn(|vector| kernels[vector][index]);
+            result[position] = values;
+            if values.iter().all(|&value| value == 0.0) {
                 continue;
             }
             for &(row, coefficient) in &factor.logical_entries[index] {
-                activity[row] += coefficient * value;
+                for vector in 0..N {
+                    if values[vector] != 0.0 {
+                        activity[row][vector] += coefficient * values[vector];
+                    }
+                }
             }
         }
         for (row, position) in factor.logical_position.iter().enumerate() {
             if let Some(position) = *position {
-                result[position] = activity[row] - rhs[row];
+                for vector in 0..N {
+                    result[position][vector] = activity[row][vector] - rhs[vector][row];
+                }
             }
         }
         for eta in &factor.etas {
-            let pivot_value = result[eta.position];
-            if pivot_value == 0.0 {
+            let pivot_values = result[eta.position];
+            if pivot_values.iter().all(|&value| value == 0.0) {
                 continue;
             }
-            result[eta.position] = pivot_value * eta.pivot;
+            for vector in 0..N {
+                if pivot_values[vector] != 0.0 {
+                    result[eta.position][vector] = pivot_values[vector] * eta.pivot;
+                }
+            }
             for &(position, entry) in &eta.entries {
-                result[position] += entry * pivot_value;
+                for vector in 0..N {
+                    if pivot_values[vector] != 0.0 {
+                        result[position][vector] += entry * pivot_values[vector];
+                    }
+                }
             }
         }
-        result
+        std::array::from_fn(|vector| result.iter().map(|values| values[vector]).collect())
     }
 
     /// `c^T B^-1` for a position-space `c`, as a row-space vector.
@@ -2040,7 +2104,9 @@ impl DualSimplex {
                 degenerate_steps = 0;
             }
             let flips: Vec<Var> = breakpoints[..start].iter().map(|point| point.var).collect();
-            let alpha = self.ftran(&self.dense_column(entering));
+            // The entering column and `tau = B^-1 rho` of the weight update
+            // in one pass over the factor.
+            let [alpha, tau] = self.ftran_many([&self.dense_column(entering), &rho]);
             let pivot_from_row = match entering {
                 Var::Column(column) => pivot_row.alpha[column],
                 Var::Logical(row) => -rho[row],
@@ -2058,7 +2124,6 @@ impl DualSimplex {
                 continue;
             }
             retried_consistency = false;
-            let tau = self.ftran(&rho);
             let step = sigma * theta;
             self.update_reduced_costs(step, &pivot_row, &rho);
             // Bound flips, then the primal step.
