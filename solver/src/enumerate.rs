@@ -40,9 +40,11 @@
 //!   past the threshold is skipped (even one longer than the enumeration
 //!   takes), nodes it shows on no better route leave the level, its walks
 //!   are repaired into incumbents, and the level's routes below the
-//!   threshold are then visited depth first along the walks; the later
-//!   levels get short ascents first, for the bound a stopped enumeration
-//!   reports;
+//!   threshold are then visited depth first along the walks, below rising
+//!   windows (each empty one raises the level's bound, the first route
+//!   below one is the level's best); one run of the programme at the
+//!   level's multipliers bounds the later levels, after a level it visits
+//!   and after one it excludes;
 //! - packing: every feasible completion holds a candidate of each unmet
 //!   target (and end), so unmet targets whose available candidates are
 //!   pairwise disjoint need a node each; more of them than nodes still to
@@ -108,18 +110,6 @@ const MAX_SKIPPED_IN_BOUND: usize = 64;
 /// The work a level with walk bounds is first walked with, before its
 /// Lagrangian bound is computed: most levels finish well within it.
 const FIRST_WALK_WORK: u64 = 200_000;
-
-/// The work a tightened level's walks are first given before the short
-/// ascents on the later levels ([`Walker::walk_tightened`]). On the
-/// 30-weed row the 6-stop level's walks need about 480,000 units (0.1 s),
-/// and the ascents they spare took 2 to 4 s.
-const FIRST_WALKS_WORK: u64 = 1_000_000;
-
-/// Subgradient iterations of the short ascents that bound the levels
-/// after one whose routes are visited ([`WalkBound::bound_only`]); the
-/// sweeps after each pass bound the deeper levels, so 10 are enough (20
-/// were no better on the row exports).
-const BOUND_PASS_ITERATIONS: usize = 10;
 
 /// A walk of the Lagrangian ascent that is not a feasible route is
 /// repaired into one (a greedy completion and a local search) once per this
@@ -207,8 +197,8 @@ pub struct LevelPhases {
     pub ascent: f64,
     /// Subgradient iterations of that ascent.
     pub ascent_iterations: usize,
-    /// The short ascents and sweeps that bound the later levels
-    /// ([`WalkBound::bound_only`], [`WalkBound::sweep`]).
+    /// The runs of the programme that bound the later levels
+    /// ([`WalkBound::sweep`]).
     pub later_levels: f64,
     /// Visiting the level's routes as Lagrangian walks
     /// ([`WalkBound::enumerate_walks`]).
@@ -429,8 +419,6 @@ struct Walker<'a> {
     level_lower: Vec<f64>,
     /// The work of a level's first walk ([`FIRST_WALK_WORK`]).
     first_walk_work: u64,
-    /// The work of a tightened level's first walks ([`FIRST_WALKS_WORK`]).
-    first_walks_work: u64,
     /// Walks offered by the ascent that were not routes (for
     /// [`WALK_REPAIR_INTERVAL`]).
     offers: u64,
@@ -640,7 +628,7 @@ impl Walker<'_> {
     /// route of the level can beat the threshold: an unmet target (or
     /// exactly-one target) none of whose nodes is kept.
     fn prepare_level(&mut self, size: usize, tighten: bool) -> bool {
-        // A bound found earlier (a short ascent while an earlier level was
+        // A bound found earlier (a sweep while an earlier level was
         // visited) may already exclude the level.
         if self
             .level_lower
@@ -755,16 +743,17 @@ impl Walker<'_> {
     /// Visits the routes of level `size`, tightened by
     /// [`Walker::prepare_level`], that may beat the threshold, in the order
     /// of the Lagrangian walks (their bound, exact on the prefix, prunes far
-    /// more than the cover branching). One run of the programme first
-    /// bounds the later levels ([`WalkBound::sweep`]). The walks then get a
-    /// first slice of work, as a level's first walk does; most levels end
-    /// within it. When they do not, short ascents on the later levels
-    /// ([`WalkBound::bound_only`]) come first, so that the bound a stopped
-    /// enumeration reports covers them, and the walks run again with the
-    /// rest of the budget (from the level's bound the first slice raised).
-    /// After a level that ended, its successor's own ascent bounds it
-    /// better than a short one. Called only with walk bounds (both callers
-    /// check them).
+    /// more than the cover branching), below rising windows that raise the
+    /// level's bound while they find nothing
+    /// ([`WalkBound::enumerate_walks`]). One run of the programme first
+    /// bounds the later levels ([`WalkBound::sweep`]). Called only with
+    /// walk bounds (both callers check them).
+    ///
+    /// Short ascents on each later level before the walks, so that a
+    /// stopped enumeration's bound covered them better than the sweep, were
+    /// tried and dropped: each level's own ascent redid them. On the 30-weed
+    /// row they took 2-4 s of 6; on the 50-weed row started from the greedy
+    /// route, 43 of 60 s, and without them it is proven in 54 s.
     fn walk_tightened(&mut self, size: usize) {
         let Some(mut relaxed) = self.walk_bound.take() else {
             return;
@@ -775,56 +764,13 @@ impl Walker<'_> {
             max_size(self.fixed_cost, &self.cheapest_costs, self.threshold).unwrap_or(size);
         let started = std::time::Instant::now();
         self.sweep_after(&mut relaxed, size, deepest);
-        self.phases.later_levels += started.elapsed().as_secs_f64();
-        let total = self.work_left;
-        let slice = total.min(self.first_walks_work);
-        self.work_left = slice;
-        let done = self.walk_level_walks(&mut relaxed, size);
-        let slice_spent = !done && self.work_left == 0;
-        self.work_left = total - (slice - self.work_left);
-        if slice_spent && !self.out_of_work() {
-            let started = std::time::Instant::now();
-            self.bound_later_levels(&mut relaxed, size, deepest);
-            self.phases.later_levels += started.elapsed().as_secs_f64();
-            self.walk_level_walks(&mut relaxed, size);
-        }
-        self.walk_bound = Some(relaxed);
-    }
-
-    /// Visits the walks of level `size` from its current bound
-    /// ([`WalkBound::enumerate_walks`]); whether all were visited.
-    fn walk_level_walks(&mut self, relaxed: &mut WalkBound, size: usize) -> bool {
-        let started = std::time::Instant::now();
+        let walks_started = std::time::Instant::now();
+        self.phases.later_levels += (walks_started - started).as_secs_f64();
         let (threshold, lower) = (self.threshold, self.level_bound(size));
         self.walking = size;
-        let done = relaxed.enumerate_walks(self.instance, size, threshold, lower, self);
-        self.phases.walks += started.elapsed().as_secs_f64();
-        done
-    }
-
-    /// Short ascents ([`BOUND_PASS_ITERATIONS`]) on the levels after
-    /// `size` whose bound is below the threshold, each followed by a sweep
-    /// of the levels after it.
-    fn bound_later_levels(&mut self, relaxed: &mut WalkBound, size: usize, deepest: usize) {
-        let mut later = size + 1;
-        while later < self.cheapest_costs.len()
-            && self.fixed_cost + self.cheapest_costs[later] < self.threshold
-            && !self.out_of_work()
-        {
-            let threshold = self.threshold;
-            if self.level_bound(later) < threshold {
-                let lower = relaxed.bound_only(
-                    self.instance,
-                    later,
-                    threshold,
-                    self,
-                    BOUND_PASS_ITERATIONS,
-                );
-                self.raise_level_lower(later, lower);
-                self.sweep_after(relaxed, later, deepest);
-            }
-            later += 1;
-        }
+        relaxed.enumerate_walks(self.instance, size, threshold, lower, self);
+        self.phases.walks += walks_started.elapsed().as_secs_f64();
+        self.walk_bound = Some(relaxed);
     }
 
     /// Raises the bounds of the levels after `size` up to `deepest` by one
@@ -1501,7 +1447,6 @@ pub fn enumerate_routes_reporting(
         budget,
         max_route_nodes,
         first_walk_work: FIRST_WALK_WORK,
-        first_walks_work: FIRST_WALKS_WORK,
     };
     enumerate_with(instance, incumbent, tolerance, work, stop, report)
 }
@@ -1513,9 +1458,6 @@ struct Work {
     /// Work of a level's first walk before its Lagrangian bound (the
     /// tests set it to 0, so that every level is tightened).
     first_walk_work: u64,
-    /// Work of a tightened level's first walks before the short ascents on
-    /// the later levels (the tests vary it, so that both orders happen).
-    first_walks_work: u64,
 }
 
 /// [`enumerate_routes_reporting`] with the work of a level's first walk
@@ -1532,7 +1474,6 @@ fn enumerate_with(
         budget,
         max_route_nodes,
         first_walk_work,
-        first_walks_work,
     } = work;
     let max_route_nodes = max_route_nodes.min(ROUTE_NODES_CEILING);
     if !incumbent.is_finite() || budget == 0 {
@@ -1699,7 +1640,6 @@ fn enumerate_with(
         level_lower: Vec::new(),
         offers: 0,
         first_walk_work,
-        first_walks_work,
         forbidden: vec![false; count],
         ends,
         coverage: vec![0.0; instance.targets().len()],
@@ -1882,13 +1822,10 @@ mod tests {
                 1e-9,
                 Work {
                     // Some enumerations stop, and report the bounds of
-                    // their walk windows and short ascents.
+                    // their walk windows and sweeps.
                     budget: if seed % 4 == 3 { 3_000 } else { 5_000_000 },
                     max_route_nodes: limit,
                     first_walk_work: 0,
-                    // Walks before or after the short ascents on the
-                    // later levels.
-                    first_walks_work: if seed % 2 == 0 { 0 } else { FIRST_WALKS_WORK },
                 },
                 StopCheck::never(),
                 &mut |_| {},

@@ -176,9 +176,6 @@ pub struct WalkBound {
     node_terms: Vec<Vec<(usize, f64)>>,
     /// The multipliers, kept from level to level (a warm start).
     multipliers: Vec<f64>,
-    /// The level of the last [`WalkBound::bound_only`] and its best
-    /// multipliers: the warm start of a pass on the next level.
-    last_pass: Option<(usize, Vec<f64>)>,
     // Scratch of one evaluation.
     weights: Vec<f64>,
     pairs: Vec<Vec<(u32, f64)>>,
@@ -186,8 +183,8 @@ pub struct WalkBound {
     /// Per node: the terms of `kappa` with the other nodes of the level
     /// ([`WalkBound::link`]).
     links: Vec<Vec<(u32, u32, f64)>>,
-    /// Whether `links` were listed for another level's nodes (by a
-    /// [`WalkBound::bound_only`] pass).
+    /// Whether `links` were listed for other nodes than the level's (by a
+    /// [`WalkBound::sweep`]).
     links_stale: bool,
     /// Rows over at least this many nodes run in parallel
     /// ([`PARALLEL_ROW_NODES`]; the tests also force either way).
@@ -301,7 +298,6 @@ impl WalkBound {
             covers,
             node_terms,
             multipliers: vec![0.0; needs.len()],
-            last_pass: None,
             weights: vec![0.0; count],
             pairs: vec![Vec::new(); count],
             extra: vec![0.0; count],
@@ -332,9 +328,6 @@ impl WalkBound {
         candidates: &[usize],
         host: &mut dyn WalkHost,
     ) -> LevelBound {
-        // The level's own multipliers supersede an earlier level's passes
-        // (a sweep after this ascent starts from them).
-        self.last_pass = None;
         self.ascend(
             instance,
             size,
@@ -345,53 +338,15 @@ impl WalkBound {
         )
     }
 
-    /// A bound on the routes of level `size` from a short ascent of at
-    /// most `iterations` (margin taken off), leaving the multipliers and
-    /// nodes of the last [`WalkBound::level`] as they were, so that
-    /// [`WalkBound::enumerate_walks`] still uses them.
-    pub fn bound_only(
-        &mut self,
-        instance: &Instance,
-        size: usize,
-        threshold: f64,
-        host: &mut dyn WalkHost,
-        iterations: usize,
-    ) -> f64 {
-        let saved = (
-            self.multipliers.clone(),
-            self.optional.clone(),
-            self.allowed.clone(),
-            self.edges.take(),
-        );
-        let candidates: Vec<usize> = (0..self.known.len())
-            .filter(|&node| self.known[node])
-            .collect();
-        // Neighbouring levels have similar multipliers: a pass on the
-        // level after the last pass's starts from where that one ended.
-        if let Some((level, multipliers)) = self.last_pass.take() {
-            if level + 1 == size {
-                self.multipliers = multipliers;
-            }
-        }
-        let found = self.ascend(instance, size, threshold, &candidates, host, iterations);
-        self.last_pass = Some((size, std::mem::take(&mut self.multipliers)));
-        (self.multipliers, self.optional, self.allowed, self.edges) = saved;
-        // The links are the pass's now: the level's are listed again when
-        // its walks need them.
-        self.links_stale = true;
-        found.lower
-    }
-
     /// Lower bounds on the levels `sizes` (each of at least one optional
     /// node) from one run of the programme at the multipliers of the last
-    /// [`WalkBound::bound_only`] pass (or the level's, before any)
-    /// over every node of the relaxation, without pair filter: its rows
+    /// [`WalkBound::level`] over every node of the relaxation, without
+    /// pair filter: its rows
     /// from the first node hold the least walks of every length at once,
     /// and `L` at any multipliers bounds its level, so the run of the
     /// deepest level bounds them all. Margins of `threshold` taken off;
-    /// `None` when the host said stop. The level's nodes, pairs and
-    /// multipliers stay as they were (its links are listed again when its
-    /// walks need them).
+    /// `None` when the host said stop. The level's nodes and pairs stay as
+    /// they were (its links are listed again when its walks need them).
     pub fn sweep(
         &mut self,
         instance: &Instance,
@@ -407,11 +362,7 @@ impl WalkBound {
             self.optional.clone(),
             self.allowed.clone(),
             self.edges.take(),
-            self.multipliers.clone(),
         );
-        if let Some((_, multipliers)) = &self.last_pass {
-            self.multipliers.clone_from(multipliers);
-        }
         self.optional.clear();
         for node in 0..self.known.len() {
             self.allowed[node] = self.known[node];
@@ -438,7 +389,7 @@ impl WalkBound {
                 })
                 .collect()
         });
-        (self.optional, self.allowed, self.edges, self.multipliers) = saved;
+        (self.optional, self.allowed, self.edges) = saved;
         self.links_stale = true;
         bounds
     }
@@ -1716,18 +1667,16 @@ mod tests {
                 .map(|size| cheapest_of_level(&instance, (first, last), &optional, size))
                 .collect();
             let mut relaxed = WalkBound::new(&instance, first, last, &optional, fixed, &needs);
-            // Multipliers of a level's ascent, then of a pass on the next.
             let aim = cheapest
                 .iter()
                 .copied()
                 .fold(f64::INFINITY, f64::min)
                 .min(1e3)
                 + 1.0;
-            relaxed.level(&instance, 1, aim, &optional, &mut NeverStop);
-            for pass in [None, Some(2)] {
-                if let Some(size) = pass.filter(|&size| size <= deepest) {
-                    relaxed.bound_only(&instance, size, aim, &mut NeverStop, 5);
-                }
+            // At the multipliers of the first and of the second level's
+            // ascent.
+            for size in [1, 2].into_iter().filter(|&size| size <= deepest) {
+                relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
                 let bounds = relaxed
                     .sweep(&instance, 1..=deepest, aim, &mut NeverStop)
                     .expect("never stopped");
