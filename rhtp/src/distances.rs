@@ -14,11 +14,18 @@
 //! The lower bound ([`RegionOracle`]'s [`DistanceOracle::lower_bound`]) of
 //! two regions is O(1): the gap between their bounding boxes of cell
 //! indices, along rows and along columns, in whole cells times the
-//! resolution, at least one resolution (two regions share no cell), less a
-//! relative margin for rounding ([`RegionOracle::bound_margin`]). Every cell
-//! centre pair of the two regions is at least that far apart, and with
-//! obstacles a geodesic is never shorter than the straight segment, so the
-//! bound holds with and without obstacles. The start's and the goal's
+//! resolution, at least one resolution (two regions share no cell) and at
+//! least `sqrt 2` resolutions when no cell of one shares an edge with a
+//! cell of the other ([`RegionShapes::touching`], a short sorted list per
+//! region), less a relative margin for rounding
+//! ([`RegionOracle::bound_margin`]). Every cell centre pair of the two
+//! regions is at least that far apart, and with obstacles a geodesic is
+//! never shorter than the straight segment, so the bound holds with and
+//! without obstacles. Two adjacent regions (cells sharing an edge, with
+//! obstacles through a free segment) are at exactly one resolution, and
+//! that is their bound: so the least edge at a region (the enumeration's
+//! [`covertour::Instance::least_distance_from`]) measures one pair, not
+//! every region whose box meets its own. The start's and the goal's
 //! distances are computed with the oracle, so their bound is the value.
 //!
 //! The largest distance ([`DistanceOracle::largest_distance`]) is exact:
@@ -264,6 +271,22 @@ impl RegionOracle {
         Ok(matrix)
     }
 
+    /// The lower bound of two regions `low < high` (see the module
+    /// documentation).
+    fn region_pair_bound(&self, low: usize, high: usize) -> f64 {
+        // Cells of two regions are distinct, so at least one cell apart,
+        // and at least two (squared) unless two of them share an edge.
+        let least_squared: u64 = match self.shapes.touching(low, high) {
+            Some(true) => return self.partition.raster.resolution,
+            Some(false) => 1,
+            None => 2,
+        };
+        let (rows, columns) = self.cell_boxes[low].gap(&self.cell_boxes[high]);
+        let boxes = u64::from(rows).pow(2) + u64::from(columns).pow(2);
+        let squared = least_squared.max(boxes) as f64;
+        self.partition.raster.resolution * squared.sqrt() * self.bound_factor
+    }
+
     /// A region pair's distance, counted.
     fn region_pair(&self, first: usize, second: usize) -> f64 {
         self.measured.fetch_add(1, Ordering::Relaxed);
@@ -385,9 +408,7 @@ impl DistanceOracle for RegionOracle {
         if high >= regions {
             return self.distance(low, high);
         }
-        let (rows, columns) = self.cell_boxes[low].gap(&self.cell_boxes[high]);
-        let squared = (rows as f64).powi(2) + (columns as f64).powi(2);
-        self.partition.raster.resolution * squared.max(1.0).sqrt() * self.bound_factor
+        self.region_pair_bound(low, high)
     }
 }
 

@@ -110,6 +110,15 @@ fn box_distance(first: &Tile, second: &Tile) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
+/// The distance from a point to a tile's box (0 inside): never more than
+/// the point's floating-point distance to a point of the tile (each step,
+/// a difference, a square, a sum and the root, is monotone under rounding).
+fn point_box_distance(point: Point, tile: &Tile) -> f64 {
+    let dx = (tile.low.x - point.x).max(point.x - tile.high.x).max(0.0);
+    let dy = (tile.low.y - point.y).max(point.y - tile.high.y).max(0.0);
+    (dx * dx + dy * dy).sqrt()
+}
+
 /// For every query point (in the order they were given), the least
 /// `weight(s) + |query - s|` over the sources `s`, and the index of that
 /// source as given. Ties go to the lowest source index.
@@ -158,6 +167,11 @@ pub fn weighted_nearest_where(
                     break;
                 }
                 let tile = &sources.tiles[tile_index];
+                // The same bound from the query point itself, not its tile:
+                // no source of the tile can improve the answer past it.
+                if tile.min_weight + point_box_distance(query, tile) > best.0 {
+                    continue;
+                }
                 for source in tile.start..tile.end {
                     let value = sources.weights[source] + sources.points[source].distance(query);
                     let index = sources.original[source];
@@ -403,16 +417,33 @@ impl CellLines {
     /// raster with `columns` columns.
     pub fn new(cells: impl Iterator<Item = usize> + Clone, columns: usize) -> CellLines {
         let grid = |cell: usize| ((cell / columns) as u32, (cell % columns) as u32);
+        let by_row: Vec<(u32, u32)> = cells.map(grid).collect();
+        // The same cells column by column, by a counting sort on the
+        // column: stable, so row-major cells (a region's) come out sorted
+        // and `Lines::new`'s sort only checks them.
+        let (low, high) = by_row
+            .iter()
+            .fold((u32::MAX, 0), |(low, high), &(_, column)| {
+                (low.min(column), high.max(column))
+            });
+        let mut by_column = vec![(0, 0); by_row.len()];
+        if !by_row.is_empty() {
+            let mut starts = vec![0usize; (high - low) as usize + 2];
+            for &(_, column) in &by_row {
+                starts[(column - low) as usize + 1] += 1;
+            }
+            for index in 1..starts.len() {
+                starts[index] += starts[index - 1];
+            }
+            for &(row, column) in &by_row {
+                let next = &mut starts[(column - low) as usize];
+                by_column[*next] = (column, row);
+                *next += 1;
+            }
+        }
         CellLines {
-            by_row: Lines::new(cells.clone().map(grid).collect()),
-            by_column: Lines::new(
-                cells
-                    .map(|cell| {
-                        let (row, column) = grid(cell);
-                        (column, row)
-                    })
-                    .collect(),
-            ),
+            by_row: Lines::new(by_row),
+            by_column: Lines::new(by_column),
         }
     }
 

@@ -45,6 +45,7 @@
 //! a row that its support can reach.
 
 use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
@@ -151,6 +152,52 @@ pub struct Partition {
 /// increasing. A cell covered by `k` targets has at most `k (1 + levels)`
 /// of them, whatever the number of targets of the scene.
 type SparseSignature = Box<[u32]>;
+
+/// Candidate regions by their signature. The maps are only looked up and
+/// filled, never iterated, so their hasher changes no result; SipHash, the
+/// standard one, is built to resist chosen keys, which signatures are not,
+/// and cost several per cent of a 1 m x 1 m plan.
+type SignatureMap = HashMap<SparseSignature, u32, BuildHasherDefault<SignatureHasher>>;
+
+/// A multiply-and-rotate hasher over 64-bit words (signatures are slices
+/// of `u32` bit indices, hashed as their bytes and their length).
+#[derive(Default)]
+struct SignatureHasher(u64);
+
+/// An odd constant of mixed bits (the golden ratio's fraction).
+const SIGNATURE_HASH_FACTOR: u64 = 0x9e37_79b9_7f4a_7c15;
+
+impl SignatureHasher {
+    fn mix(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(23) ^ word).wrapping_mul(SIGNATURE_HASH_FACTOR);
+    }
+}
+
+impl Hasher for SignatureHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for chunk in &mut chunks {
+            let mut word = [0; 8];
+            word.copy_from_slice(chunk);
+            self.mix(u64::from_le_bytes(word));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut word = [0; 8];
+            word[..rest.len()].copy_from_slice(rest);
+            self.mix(u64::from_le_bytes(word) ^ ((rest.len() as u64) << 59));
+        }
+    }
+
+    fn write_usize(&mut self, value: usize) {
+        self.mix(value as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        // The high bits select a bucket group: fold them into the low ones.
+        self.0 ^ (self.0 >> 29)
+    }
+}
 
 /// The candidate regions of one raster row (or of the whole raster, once
 /// merged): each with its sparse signature, and the sum and the least of
@@ -267,7 +314,7 @@ impl Partition {
 
         // Merge the rows' signatures into global regions, in row-major order
         // of first appearance (deterministic for any thread count).
-        let mut index_of: HashMap<SparseSignature, u32> = HashMap::new();
+        let mut index_of: SignatureMap = SignatureMap::default();
         let mut merged = Candidates::default();
         let mut cells: Vec<Vec<u32>> = Vec::new();
         let mut labels = vec![NO_REGION; raster.rows * raster.columns];
@@ -540,10 +587,10 @@ impl Partition {
         // With obstacles a thin wall may stand between two neighbours: a
         // pair of regions counts as adjacent only through two cells whose
         // segment is free.
-        let adjacent = if reach.is_none() {
-            self.adjacent_pairs()
+        let neighbours = if reach.is_none() {
+            self.region_neighbours(|_, _| true)
         } else {
-            self.adjacent_pairs_where(|from, to| {
+            self.region_neighbours(|from, to| {
                 self.obstacles
                     .segment_free(self.raster.center_of(from), self.raster.center_of(to))
             })
@@ -552,7 +599,7 @@ impl Partition {
         Ok(RegionShapes {
             outlines,
             reach,
-            adjacent,
+            neighbours,
         })
     }
 
@@ -570,8 +617,7 @@ impl Partition {
     /// pair of regions whose bounding box meets no obstacle's has every
     /// segment free and is measured as without obstacles.
     pub fn region_pair_distance(&self, shapes: &RegionShapes, first: usize, second: usize) -> f64 {
-        let key = (first.min(second) as u32, first.max(second) as u32);
-        if shapes.adjacent.contains(&key) {
+        if shapes.touching(first, second) == Some(true) {
             return self.raster.resolution;
         }
         let outlines = &shapes.outlines;
@@ -675,8 +721,20 @@ impl Partition {
     /// [`Partition::adjacent_pairs`] through the pairs of cells (linear
     /// indices) that `admit` admits.
     fn adjacent_pairs_where(&self, admit: impl Fn(usize, usize) -> bool) -> HashSet<(u32, u32)> {
-        let columns = self.raster.columns;
         let mut pairs = HashSet::new();
+        self.touching_cells(|cell, neighbour, low, high| {
+            if admit(cell, neighbour) {
+                pairs.insert((low, high));
+            }
+        });
+        pairs
+    }
+
+    /// Calls `visit(cell, neighbour, low, high)` for every two cells sharing
+    /// an edge (a cell and the one to its right or above it) in regions
+    /// `low < high`.
+    fn touching_cells(&self, mut visit: impl FnMut(usize, usize, u32, u32)) {
+        let columns = self.raster.columns;
         for (cell, &label) in self.labels.iter().enumerate() {
             if label == NO_REGION {
                 continue;
@@ -687,12 +745,48 @@ impl Partition {
                 .get(cell + columns)
                 .map(|&other| (cell + columns, other));
             for (neighbour, other) in [right, up].into_iter().flatten() {
-                if other != NO_REGION && other != label && admit(cell, neighbour) {
-                    pairs.insert((label.min(other), label.max(other)));
+                if other != NO_REGION && other != label {
+                    visit(cell, neighbour, label.min(other), label.max(other));
                 }
             }
         }
-        pairs
+    }
+
+    /// Each region's neighbours (the regions with a cell sharing an edge
+    /// with one of its cells), increasing, each with whether `admit`
+    /// admits one of those pairs of cells (linear indices).
+    fn region_neighbours(&self, admit: impl Fn(usize, usize) -> bool) -> Vec<Vec<(u32, bool)>> {
+        let mut pairs: Vec<(u32, u32, bool)> = Vec::new();
+        self.touching_cells(|cell, neighbour, low, high| {
+            // Cells along a shared edge repeat the pair of the cell before.
+            if let Some(last) = pairs.last_mut() {
+                if (last.0, last.1) == (low, high) && last.2 {
+                    return;
+                }
+                if (last.0, last.1) == (low, high) {
+                    last.2 = admit(cell, neighbour);
+                    return;
+                }
+            }
+            pairs.push((low, high, admit(cell, neighbour)));
+        });
+        pairs.sort_unstable();
+        let mut neighbours = vec![Vec::new(); self.regions.len()];
+        // Sorted, a pair's admitted entry (`true`) comes last.
+        for (index, &(low, high, admitted)) in pairs.iter().enumerate() {
+            if pairs
+                .get(index + 1)
+                .is_some_and(|next| (next.0, next.1) == (low, high))
+            {
+                continue;
+            }
+            neighbours[low as usize].push((high, admitted));
+            neighbours[high as usize].push((low, admitted));
+        }
+        for list in &mut neighbours {
+            list.sort_unstable();
+        }
+        neighbours
     }
 
     /// The least travel distance from a point to each region's cell
@@ -763,12 +857,25 @@ pub struct RegionShapes {
     /// How the regions reach the obstacles' corners (`None` without
     /// obstacles).
     reach: Option<CornerReach>,
-    /// Pairs `(j, k)`, `j < k`, of regions with two cells sharing an edge
-    /// (with obstacles: whose segment is free).
-    adjacent: HashSet<(u32, u32)>,
+    /// Each region's neighbours, increasing: the regions with a cell
+    /// sharing an edge with one of its cells, each with whether the pair
+    /// is adjacent (without obstacles always; with obstacles when the
+    /// segment between two such cells is free).
+    neighbours: Vec<Vec<(u32, bool)>>,
 }
 
 impl RegionShapes {
+    /// Whether two distinct regions have cells sharing an edge: `None`
+    /// when they have not, else whether they are adjacent (with obstacles
+    /// only through a free segment between two such cells), at distance
+    /// `raster.resolution`.
+    pub fn touching(&self, first: usize, second: usize) -> Option<bool> {
+        let list = &self.neighbours[first];
+        list.binary_search_by_key(&(second as u32), |&(other, _)| other)
+            .ok()
+            .map(|position| list[position].1)
+    }
+
     /// How the regions reach the obstacles' corners (`None` without
     /// obstacles).
     pub fn corner_reach(&self) -> Option<&CornerReach> {
@@ -936,7 +1043,7 @@ fn scan_row(
             (first < end).then_some((target, first, end))
         })
         .collect();
-    let mut local: HashMap<SparseSignature, u32> = HashMap::new();
+    let mut local: SignatureMap = SignatureMap::default();
     let mut signature: Vec<u32> = Vec::new();
     let mut values: Vec<(u32, f64)> = Vec::new();
     let mut parent_values: Vec<f64> = Vec::new();
@@ -1098,6 +1205,60 @@ mod tests {
     const TWO_WEEDS: &str = "name = \"two\"\n[field]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n\
         [planning]\nresolution = 0.02\n[[targets]]\ncenter = [0.4, 0.5]\nradius = 0.2\n\
         [[targets]]\ncenter = [0.6, 0.5]\nradius = 0.2\n";
+
+    /// The neighbour lists of [`RegionShapes`] are the pairs of regions
+    /// with two cells sharing an edge, found cell by cell, each admitted
+    /// when one such pair of cells is (here: those of an even lower region,
+    /// and a few others).
+    #[test]
+    fn region_neighbours_are_the_regions_sharing_an_edge() {
+        let scene = scene(TWO_WEEDS);
+        let map = ReachabilityMap::initial(&scene, &Deadline::none()).unwrap();
+        let partition = Partition::build(&scene, &map, &Deadline::none()).unwrap();
+        let labels = &partition.labels;
+        let admit = |from: usize, to: usize| {
+            labels[from].min(labels[to]).is_multiple_of(2) || from.is_multiple_of(7)
+        };
+        let neighbours = partition.region_neighbours(admit);
+        let columns = partition.raster.columns;
+        let mut expected: HashMap<(u32, u32), bool> = HashMap::new();
+        for (cell, &label) in partition.labels.iter().enumerate() {
+            for other in [cell + 1, cell + columns] {
+                if (other == cell + 1 && other % columns == 0) || other >= partition.labels.len() {
+                    continue;
+                }
+                let other_label = partition.labels[other];
+                if label == NO_REGION || other_label == NO_REGION || other_label == label {
+                    continue;
+                }
+                let admitted = expected
+                    .entry((label.min(other_label), label.max(other_label)))
+                    .or_insert(false);
+                *admitted |= admit(cell, other);
+            }
+        }
+        assert!(expected.len() > 3 && expected.values().any(|&admitted| !admitted));
+        let shapes = RegionShapes {
+            outlines: Vec::new(),
+            reach: None,
+            neighbours,
+        };
+        for first in 0..partition.region_count() {
+            for second in 0..partition.region_count() {
+                let key = (first.min(second) as u32, first.max(second) as u32);
+                let want = if first == second {
+                    None
+                } else {
+                    expected.get(&key).copied()
+                };
+                assert_eq!(shapes.touching(first, second), want, "{first} {second}");
+            }
+        }
+        assert_eq!(
+            partition.adjacent_pairs(),
+            expected.keys().copied().collect::<HashSet<_>>()
+        );
+    }
 
     #[test]
     fn candidate_regions_beyond_their_memory_budget_are_refused() {

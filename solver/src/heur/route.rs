@@ -68,9 +68,11 @@ pub(crate) fn cheapest_insertion(
 /// keeps `(value, index)` whenever a value is below the best so far would
 /// find it, but computing `exact(index)` only where `lower(index)` (a lower
 /// bound on it, cheap) does not already exceed a value found: first at the
-/// index of the least bound, then wherever the bound is at most that value.
-/// Every index whose value could be the least is computed, so the answer is
-/// the scan's, ties included.
+/// index of the least bound, then wherever the bound is at most the least
+/// of that value and the values found before the index. Every index whose
+/// value could be the least is computed, so the answer is the scan's, ties
+/// included (an index whose bound passes a value found before it cannot
+/// replace that value, nor, past the reference, be the least).
 pub(crate) fn first_least(
     count: usize,
     lower: impl Fn(usize) -> f64,
@@ -80,9 +82,10 @@ pub(crate) fn first_least(
     let reference = exact(closest);
     let mut best: Option<(f64, usize)> = None;
     for index in 0..count {
+        let threshold = best.map_or(reference, |entry| entry.0.min(reference));
         let value = if index == closest {
             reference
-        } else if lower(index) > reference {
+        } else if lower(index) > threshold {
             continue;
         } else {
             exact(index)
