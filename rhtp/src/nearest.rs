@@ -173,7 +173,22 @@ pub fn weighted_nearest_where(
                     continue;
                 }
                 for source in tile.start..tile.end {
-                    let value = sources.weights[source] + sources.points[source].distance(query);
+                    // A source that cannot come down to `best` costs no
+                    // square root: its weight passes it, or its squared
+                    // distance passes the room left, raised by
+                    // [`VALUE_MARGIN`] and [`SQUARED_MARGIN`] against
+                    // rounding (the value is then above `best`, no tie).
+                    let weight = sources.weights[source];
+                    if weight > best.0 {
+                        continue;
+                    }
+                    let point = sources.points[source];
+                    let room = best.0 - weight + best.0 * VALUE_MARGIN;
+                    let (dx, dy) = (point.x - query.x, point.y - query.y);
+                    if dx * dx + dy * dy > room * room * (1.0 + SQUARED_MARGIN) {
+                        continue;
+                    }
+                    let value = weight + point.distance(query);
                     let index = sources.original[source];
                     if (value < best.0 || (value == best.0 && index < best.1))
                         && allowed(sources.points[source], query)
@@ -302,9 +317,16 @@ fn free_pairs_of_tiles(
 }
 
 /// Relative margin of a squared-distance comparison in
-/// [`free_pairs_of_tiles`]: far above the rounding of a squared distance
-/// (a few units of 1e-16), far below any difference of cell distances.
+/// [`free_pairs_of_tiles`] and [`weighted_nearest_where`]: far above the
+/// rounding of a squared distance (a few units of 1e-16), far below any
+/// difference of cell distances.
 const SQUARED_MARGIN: f64 = 1e-9;
+
+/// The room a source of [`weighted_nearest_where`] may have to the best
+/// value is raised by this share of that value before the source is
+/// skipped, so that the rounding of `best - weight` (a unit of `best`'s
+/// last place) cannot skip a source at the best value.
+const VALUE_MARGIN: f64 = 1e-12;
 
 /// One orientation of a [`CellLines`]: the cells grouped by line (row or
 /// column), each line's cells as runs of consecutive positions along it

@@ -156,7 +156,7 @@ type SparseSignature = Box<[u32]>;
 /// Candidate regions by their signature. The maps are only looked up and
 /// filled, never iterated, so their hasher changes no result; SipHash, the
 /// standard one, is built to resist chosen keys, which signatures are not,
-/// and cost several per cent of a 1 m x 1 m plan.
+/// and took about 3 % of a profile of 1 m x 1 m plans at 1 cm.
 type SignatureMap = HashMap<SparseSignature, u32, BuildHasherDefault<SignatureHasher>>;
 
 /// A multiply-and-rotate hasher over 64-bit words (signatures are slices
