@@ -189,6 +189,19 @@ pub struct Settings {
     /// [`crate::enumerate::MAX_ENUMERATED_ROUTE_NODES`] (10).
     #[serde(default = "default_enumeration_route_nodes")]
     pub enumeration_route_nodes: usize,
+    /// Whether the search's path depends on the clock only through the
+    /// time limit, so that two runs without one take the same path (the
+    /// same nodes, LP solves and answer). The one other use of the clock is
+    /// the enumeration's probe before the improvement heuristics, which
+    /// stops at its work budget or after
+    /// [`crate::search::PROBE_ENUMERATION_TIME`], whichever comes first; a
+    /// deterministic search gives it only the budget
+    /// ([`crate::search::PROBE_ENUMERATION_BUDGET`]), which on large
+    /// instances can take longer (a unit of the walk bounds is a row of
+    /// their programme). For benchmarks and tests that compare paths.
+    /// Default: false.
+    #[serde(default)]
+    pub deterministic: bool,
     /// A flag that stops the search when raised. Default: none.
     #[serde(skip)]
     pub interrupt: Option<Interrupt>,
@@ -272,6 +285,7 @@ impl Default for Settings {
             verbosity: Verbosity::Quiet,
             enumeration_budget: default_enumeration_budget(),
             enumeration_route_nodes: default_enumeration_route_nodes(),
+            deterministic: false,
             interrupt: None,
             memory_limit: None,
             unreliable_fallback: default_unreliable_fallback(),
@@ -391,6 +405,12 @@ impl Settings {
     /// Sets [`Settings::interrupt`].
     pub fn with_interrupt(mut self, interrupt: Interrupt) -> Self {
         self.interrupt = Some(interrupt);
+        self
+    }
+
+    /// Sets [`Settings::deterministic`].
+    pub fn with_deterministic(mut self, deterministic: bool) -> Self {
+        self.deterministic = deterministic;
         self
     }
 

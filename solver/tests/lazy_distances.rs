@@ -105,11 +105,12 @@ fn same_answers(
     Ok(())
 }
 
+/// Deterministic settings: the enumeration's probe ends by its work budget
+/// alone, so that a loaded machine cannot give the two runs different paths
+/// (with its 20 ms limit one run's probe may prove and the other's not).
 fn settings_under_test() -> Vec<Settings> {
-    vec![
-        Settings::default(),
-        Settings::default().with_enumeration_budget(0),
-    ]
+    let settings = Settings::default().with_deterministic(true);
+    vec![settings.clone(), settings.with_enumeration_budget(0)]
 }
 
 proptest! {
@@ -145,7 +146,8 @@ fn rhtp_reference_instances_give_the_same_answers_lazily() {
         }
         let dense = read_instance_file(&path).expect("a valid instance");
         let lazy = lazy_copy(&dense, 7, true, 0.0);
-        same_answers(&dense, &lazy, &Settings::default()).expect("the same answers");
+        let settings = Settings::default().with_deterministic(true);
+        same_answers(&dense, &lazy, &settings).expect("the same answers");
         let (computed, pairs) = lazy.computed_distances().expect("lazy");
         assert!(
             computed < pairs || pairs < 400,

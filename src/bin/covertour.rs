@@ -216,6 +216,11 @@ struct SolveOptions {
     /// answers in a row (0: never switch).
     #[arg(long, value_name = "ANSWERS", default_value_t = 3)]
     unreliable_fallback: u32,
+    /// Let the search's path depend on the clock only through the time
+    /// limit, so that runs repeat exactly (the enumeration's probe before
+    /// the heuristics then has only its work budget, not also 20 ms).
+    #[arg(long)]
+    deterministic: bool,
 }
 
 impl SolveOptions {
@@ -231,7 +236,8 @@ impl SolveOptions {
         };
         let mut settings = strategy
             .settings()
-            .with_unreliable_fallback(self.unreliable_fallback);
+            .with_unreliable_fallback(self.unreliable_fallback)
+            .with_deterministic(self.deterministic);
         if let Some(budget) = self.enumeration_budget {
             settings = settings.with_enumeration_budget(budget);
         }

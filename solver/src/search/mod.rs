@@ -348,8 +348,9 @@ impl<'a> Search<'a> {
         }
         let probe = PROBE_ENUMERATION_BUDGET.min(self.settings.enumeration_budget);
         if next < heuristics && self.settings.heuristics && probe > 0 && !small_tour {
-            let deadline = Instant::now() + PROBE_ENUMERATION_TIME;
-            match self.enumerate_until(probe, Some(deadline)) {
+            let deadline =
+                (!self.settings.deterministic).then(|| Instant::now() + PROBE_ENUMERATION_TIME);
+            match self.enumerate_until(probe, deadline) {
                 EnumerationEnd::Proven => {
                     let bound = self.upper();
                     return self.finish(Status::Optimal, bound);
