@@ -115,12 +115,21 @@ pub trait WalkHost {
     }
 }
 
-/// A host that never stops and takes nothing (the tests' host).
+/// The tests' host: it never stops, and with an instance and the route's
+/// ends it takes every feasible route below its threshold (which each
+/// lowers) and records the windows the walks exclude; without, it takes
+/// nothing.
 #[cfg(test)]
-struct NeverStop;
+#[derive(Default)]
+struct TestHost<'a> {
+    taking: Option<(&'a Instance, (usize, usize))>,
+    threshold: f64,
+    best: f64,
+    excluded: Vec<f64>,
+}
 
 #[cfg(test)]
-impl WalkHost for NeverStop {
+impl WalkHost for TestHost<'_> {
     fn spend(&mut self) -> bool {
         true
     }
@@ -133,8 +142,24 @@ impl WalkHost for NeverStop {
         None
     }
 
-    fn take(&mut self, _walk: &[usize]) -> Option<f64> {
-        None
+    fn take(&mut self, walk: &[usize]) -> Option<f64> {
+        let (instance, (first, last)) = self.taking?;
+        let mut sequence = vec![first];
+        sequence.extend(walk);
+        if first != last {
+            sequence.push(last);
+        }
+        let objective = instance.objective_of(&sequence);
+        if objective >= self.threshold || instance.check_route(&sequence).is_err() {
+            return None;
+        }
+        self.threshold = objective;
+        self.best = self.best.min(objective);
+        Some(objective)
+    }
+
+    fn exclude_below(&mut self, lower: f64) {
+        self.excluded.push(lower);
     }
 }
 
@@ -1297,7 +1322,13 @@ mod tests {
                 relaxed.parallel_from = parallel_from;
                 (1..=4)
                     .map(|size| {
-                        let found = relaxed.level(&instance, size, 60.0, &optional, &mut NeverStop);
+                        let found = relaxed.level(
+                            &instance,
+                            size,
+                            60.0,
+                            &optional,
+                            &mut TestHost::default(),
+                        );
                         let pairs = relaxed.edges.as_ref().map(|edges| edges.bits.clone());
                         (
                             pairs,
@@ -1339,7 +1370,13 @@ mod tests {
                 let mut relaxed = WalkBound::new(instance, 0, 1, &optional, 0.0, &needs);
                 (1..=4)
                     .map(|size| {
-                        let found = relaxed.level(instance, size, 60.0, &optional, &mut NeverStop);
+                        let found = relaxed.level(
+                            instance,
+                            size,
+                            60.0,
+                            &optional,
+                            &mut TestHost::default(),
+                        );
                         let pairs = relaxed.edges.as_ref().map(|edges| edges.bits.clone());
                         let through = found.through.map(|through| {
                             through
@@ -1466,7 +1503,8 @@ mod tests {
                     if !aim.is_finite() {
                         continue;
                     }
-                    let found = relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
+                    let found =
+                        relaxed.level(&instance, size, aim, &optional, &mut TestHost::default());
                     // The pair filter keeps every step of every route up
                     // to the aim.
                     if let Some(edges) = &relaxed.edges {
@@ -1532,50 +1570,6 @@ mod tests {
 
     /// The cheapest feasible route through `size` optional nodes of
     /// `optional` between the ends, by brute force (infinite for none).
-    /// A host that takes every feasible route below its threshold (which
-    /// each lowers) and records the windows the walks exclude.
-    struct TakingHost<'a> {
-        instance: &'a Instance,
-        ends: (usize, usize),
-        threshold: f64,
-        best: f64,
-        excluded: Vec<f64>,
-    }
-
-    impl WalkHost for TakingHost<'_> {
-        fn spend(&mut self) -> bool {
-            true
-        }
-
-        fn poll(&mut self) -> bool {
-            true
-        }
-
-        fn offer(&mut self, _walk: &[usize], _weights: &[f64]) -> Option<f64> {
-            None
-        }
-
-        fn take(&mut self, walk: &[usize]) -> Option<f64> {
-            let (first, last) = self.ends;
-            let mut sequence = vec![first];
-            sequence.extend(walk);
-            if first != last {
-                sequence.push(last);
-            }
-            let objective = self.instance.objective_of(&sequence);
-            if objective >= self.threshold || self.instance.check_route(&sequence).is_err() {
-                return None;
-            }
-            self.threshold = objective;
-            self.best = self.best.min(objective);
-            Some(objective)
-        }
-
-        fn exclude_below(&mut self, lower: f64) {
-            self.excluded.push(lower);
-        }
-    }
-
     /// The walks below rising windows find the cheapest route of the level
     /// whatever the threshold above it, and every window they report as
     /// empty lies at or below that route; with no known lower bound (one
@@ -1596,11 +1590,11 @@ mod tests {
                     continue;
                 }
                 for aim in [cheapest + 0.5, cheapest + 7.0, 1e3] {
-                    let found = relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
+                    let found =
+                        relaxed.level(&instance, size, aim, &optional, &mut TestHost::default());
                     for lower in [found.lower, f64::NEG_INFINITY] {
-                        let mut host = TakingHost {
-                            instance: &instance,
-                            ends: (first, last),
+                        let mut host = TestHost {
+                            taking: Some((&instance, (first, last))),
                             threshold: aim,
                             best: f64::INFINITY,
                             excluded: Vec::new(),
@@ -1676,9 +1670,9 @@ mod tests {
             // At the multipliers of the first and of the second level's
             // ascent.
             for size in [1, 2].into_iter().filter(|&size| size <= deepest) {
-                relaxed.level(&instance, size, aim, &optional, &mut NeverStop);
+                relaxed.level(&instance, size, aim, &optional, &mut TestHost::default());
                 let bounds = relaxed
-                    .sweep(&instance, 1..=deepest, aim, &mut NeverStop)
+                    .sweep(&instance, 1..=deepest, aim, &mut TestHost::default())
                     .expect("never stopped");
                 assert_eq!(bounds.len(), deepest, "seed {seed}");
                 for (size, lower) in bounds {
