@@ -177,7 +177,7 @@ pub struct LevelReport {
     /// The best objective known then (the incumbent or a better route the
     /// enumeration found).
     pub best: f64,
-    /// Seconds the level took, with the passes on later levels it ran.
+    /// Seconds the level took, with the sweeps of later levels it ran.
     pub seconds: f64,
     /// Where those seconds went.
     pub phases: LevelPhases,
