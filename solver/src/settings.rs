@@ -144,7 +144,8 @@ pub struct Settings {
     /// A cut row slack in this many consecutive relaxation solves leaves the
     /// LP for the cut pool (with a backend that removes rows in place:
     /// [`Backend::DualSimplex`]); pool rows are re-checked for violation
-    /// before new cuts are separated. 0 keeps every row. Default: 5.
+    /// before new cuts are separated. 0 keeps every row. Default: 3
+    /// (measured against 5 on the GTSP roots, docs/tsp-scale.md).
     pub pool_age: u32,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
@@ -259,7 +260,7 @@ impl Default for Settings {
             branching: Branching::Reliability,
             backend: Backend::DualSimplex,
             candidate_neighbours: 10,
-            pool_age: 5,
+            pool_age: 3,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,

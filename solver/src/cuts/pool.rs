@@ -117,3 +117,70 @@ fn row_slack(row: &LpRow, values: &[f64]) -> f64 {
         RowSense::Equal => 0.0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::relax::RelaxationOutcome;
+
+    /// A backend that follows every removal and records it.
+    #[derive(Default)]
+    struct Follower {
+        removed: Vec<Vec<usize>>,
+    }
+
+    impl Relaxation for Follower {
+        fn solve(&mut self, _model: &LpModel) -> RelaxationOutcome {
+            RelaxationOutcome::Unreliable("not used".into())
+        }
+
+        fn remove_rows(&mut self, rows: &[usize]) -> bool {
+            self.removed.push(rows.to_vec());
+            true
+        }
+    }
+
+    fn row(terms: Vec<(usize, f64)>, rhs: f64) -> LpRow {
+        LpRow {
+            terms,
+            sense: RowSense::GreaterEqual,
+            rhs,
+        }
+    }
+
+    #[test]
+    fn slack_rows_age_out_and_come_back_when_violated() {
+        // Base row x0 + x1 >= 1; cuts x0 >= 0.5 (tight at the point),
+        // x0 + x1 >= 0.5 (slack) and x1 >= 0.25 (slack).
+        let base = row(vec![(0, 1.0), (1, 1.0)], 1.0);
+        let tight = row(vec![(0, 1.0)], 0.5);
+        let slack = row(vec![(0, 1.0), (1, 1.0)], 0.5);
+        let slack_single = row(vec![(1, 1.0)], 0.25);
+        let mut model = LpModel {
+            costs: vec![1.0, 1.0],
+            lower: vec![0.0, 0.0],
+            upper: vec![1.0, 1.0],
+            rows: vec![base.clone(), tight.clone(), slack, slack_single.clone()],
+        };
+        let values = [0.5, 0.5];
+        let mut pool = CutPool::new(1);
+        let mut backend = Follower::default();
+        for _ in 1..3 {
+            pool.age_and_purge(&mut model, &mut backend, &values, 3);
+            assert_eq!(model.rows.len(), 4, "below the age limit every row stays");
+        }
+        pool.age_and_purge(&mut model, &mut backend, &values, 3);
+        assert_eq!(backend.removed, vec![vec![2, 3]]);
+        assert_eq!(model.rows, vec![base, tight]);
+        assert_eq!(pool.len(), 2);
+        // A point violating x1 >= 0.25 takes exactly that row back.
+        let back = pool.take_violated(&[0.9, 0.1], 10);
+        assert_eq!(back, vec![slack_single]);
+        assert_eq!(pool.len(), 1);
+        assert!(pool.take_violated(&[0.9, 0.1], 10).is_empty());
+        // Age 0 keeps every row.
+        let mut kept = model.clone();
+        CutPool::new(0).age_and_purge(&mut kept, &mut backend, &[1.0, 1.0], 0);
+        assert_eq!(kept, model);
+    }
+}
