@@ -141,12 +141,18 @@ pub struct Settings {
     /// node's this many cheapest neighbours and prices in the others; 0
     /// loads every edge. Default: 10.
     pub candidate_neighbours: usize,
-    /// A cut row slack in this many consecutive relaxation solves leaves the
-    /// LP for the cut pool (with a backend that removes rows in place:
-    /// [`Backend::DualSimplex`]); pool rows are re-checked for violation
-    /// before new cuts are separated. 0 keeps every row. Default: 3
-    /// (measured against 5 on the GTSP roots, docs/tsp-scale.md).
+    /// Below the root, a cut row slack in this many consecutive relaxation
+    /// solves leaves the LP for the cut pool (with a backend that removes
+    /// rows in place: [`Backend::DualSimplex`]); pool rows are re-checked
+    /// for violation before new cuts are separated. 0 keeps every row.
+    /// Default: 5.
     pub pool_age: u32,
+    /// The same as [`Settings::pool_age`] in the root's cut loop, where
+    /// cut rows pile up fastest. Default: 5. On the GTSP roots of 200-300
+    /// nodes 3 keeps 0.5-0.8x the rows and reaches higher bounds in the
+    /// same time, but it made `rat195`'s tree 5x larger
+    /// (docs/tsp-scale.md, section tsp5).
+    pub root_pool_age: u32,
     /// Fractional cut separation. Default: [`CutPolicy::EveryNode`].
     pub cut_policy: CutPolicy,
     /// Whether fractional points are separated by minimum cuts at all
@@ -260,7 +266,8 @@ impl Default for Settings {
             branching: Branching::Reliability,
             backend: Backend::DualSimplex,
             candidate_neighbours: 10,
-            pool_age: 3,
+            pool_age: 5,
+            root_pool_age: 5,
             cut_policy: CutPolicy::EveryNode,
             fractional_separation: true,
             heuristics: true,
@@ -317,9 +324,16 @@ impl Settings {
         self.candidate_neighbours = neighbours;
         self
     }
-    /// Sets the cut pool age (0: never remove rows).
+    /// Sets the cut pool age, at the root and below (0: never remove rows).
     pub fn with_pool_age(mut self, age: u32) -> Self {
         self.pool_age = age;
+        self.root_pool_age = age;
+        self
+    }
+    /// Sets the cut pool age of the root's cut loop alone (0: never remove
+    /// rows there).
+    pub fn with_root_pool_age(mut self, age: u32) -> Self {
+        self.root_pool_age = age;
         self
     }
     /// Sets the cut policy.

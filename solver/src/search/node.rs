@@ -149,8 +149,13 @@ impl Search<'_> {
                 return Err(NodeOutcome::Done);
             }
             let values = &point.values;
+            let age_limit = if is_root {
+                self.settings.root_pool_age
+            } else {
+                self.settings.pool_age
+            };
             self.cut_pool
-                .age_and_purge(tools.model, tools.backend, values, self.settings.pool_age);
+                .age_and_purge(tools.model, tools.backend, values, age_limit);
             let integral = values
                 .iter()
                 .all(|value| value.min(1.0 - value).abs() <= INTEGRALITY_TOLERANCE);
