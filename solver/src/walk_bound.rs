@@ -798,7 +798,8 @@ impl WalkBound {
     /// stop).
     ///
     /// `lower` is a known lower bound on the level's routes. Above it the
-    /// search runs below rising windows ([`FIRST_WALK_WINDOW`]), each
+    /// search runs below rising windows (the first an eighth of the way to
+    /// the threshold, each next twice as far from the bound), each
     /// visiting every route below it: a route found below its window is
     /// the best of the level, and a window without one is reported to
     /// [`WalkHost::exclude_below`] before the next. A near route thus

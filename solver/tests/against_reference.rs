@@ -177,6 +177,8 @@ proptest! {
         all.push(Settings::default().with_enumeration_budget(0).with_pool_age(1).with_candidate_neighbours(2));
         all.push(Settings::default().with_enumeration_budget(0).with_pool_age(1).with_branching(Branching::MostFractional));
         all.push(Settings::default().with_enumeration_budget(0).with_pool_age(0));
+        // Rows leave the root's LP after one slack solve, the tree's after five.
+        all.push(Settings::default().with_enumeration_budget(0).with_pool_age(5).with_root_pool_age(1));
         all.push(Settings::default().with_enumeration_budget(0).with_backend(Backend::DualSimplex).with_candidate_neighbours(1));
         all.extend([
             Settings::default().with_enumeration_budget(0).with_cut_policy(CutPolicy::RootOnly),
@@ -263,4 +265,29 @@ proptest! {
             check(&instance, &settings)?;
         }
     }
+}
+
+/// The root's pool age is the one its cut loop uses: on a shipped
+/// generalized TSP whose root runs many cut rounds, rows that leave the
+/// root's LP after one slack solve instead of five change the LP path (a
+/// different number of LP solves), and the optimum stays the same.
+#[test]
+fn the_root_pool_age_is_the_root_cut_loop_age() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../instances/reference/gtsplib/21lin105.gtsp");
+    let instance = covertour::io::read_instance_file(&path).expect("a shipped instance");
+    let settings = Settings::default()
+        .with_enumeration_budget(0)
+        .with_heuristics(false)
+        .with_deterministic(true);
+    let five = solve(&instance, &settings).expect("solves");
+    let one = solve(&instance, &settings.clone().with_root_pool_age(1)).expect("solves");
+    assert_eq!(five.status, Status::Optimal);
+    assert_eq!(one.status, Status::Optimal);
+    let (five_objective, one_objective) = (five.objective.unwrap(), one.objective.unwrap());
+    assert!((five_objective - one_objective).abs() <= 1e-9 * five_objective.abs());
+    assert_ne!(
+        five.stats.lp_solves, one.stats.lp_solves,
+        "the root pool age changed nothing"
+    );
 }
