@@ -858,7 +858,13 @@ impl WalkBound {
             f64::INFINITY
         };
         let done = loop {
-            let window = (lower + gap).min(threshold);
+            // Without a finite bound there is one window, the threshold
+            // (not `-inf + inf`, which only `min` turned into it).
+            let window = if gap.is_finite() {
+                (lower + gap).min(threshold)
+            } else {
+                threshold
+            };
             search.threshold = window;
             search.found = None;
             if !search.extend(first, constant, host) {

@@ -51,6 +51,29 @@ fn row(terms: &[(usize, f64)], sense: RowSense, rhs: f64) -> LpRow {
     }
 }
 
+/// Adds the row with the non-zero `coefficients` (of the model's columns),
+/// the sense picked by `sense` (0 to 2) and right-hand side `rhs` to the
+/// simplex, and returns the model with that row.
+fn with_added_row(
+    model: &LpModel,
+    simplex: &mut DualSimplex,
+    coefficients: &[i32],
+    sense: u8,
+    rhs: i32,
+) -> LpModel {
+    let terms: Vec<(usize, f64)> = coefficients[..model.column_count()]
+        .iter()
+        .enumerate()
+        .filter(|&(_, &value)| value != 0)
+        .map(|(column, &value)| (column, value as f64))
+        .collect();
+    let sense = [RowSense::GreaterEqual, RowSense::LessEqual, RowSense::Equal][sense as usize];
+    let mut changed = model.clone();
+    changed.rows.push(row(&terms, sense, rhs as f64));
+    simplex.add_row(&terms, sense, rhs as f64);
+    changed
+}
+
 /// Checks primal feasibility, dual feasibility, complementary slackness and
 /// the safe bound of an optimal solve.
 fn check_optimality(model: &LpModel, simplex: &DualSimplex) -> Result<(), TestCaseError> {
@@ -220,16 +243,7 @@ proptest! {
     ) {
         let mut simplex = DualSimplex::from_model(&model);
         simplex.solve();
-        let terms: Vec<(usize, f64)> = coefficients[..model.column_count()]
-            .iter()
-            .enumerate()
-            .filter(|&(_, &value)| value != 0)
-            .map(|(column, &value)| (column, value as f64))
-            .collect();
-        let sense = [RowSense::GreaterEqual, RowSense::LessEqual, RowSense::Equal][sense as usize];
-        let mut changed = model.clone();
-        changed.rows.push(row(&terms, sense, rhs as f64));
-        simplex.add_row(&terms, sense, rhs as f64);
+        let changed = with_added_row(&model, &mut simplex, &coefficients, sense, rhs);
         compare(&changed, &mut simplex)?;
     }
 
@@ -319,16 +333,7 @@ proptest! {
     ) {
         let mut simplex = DualSimplex::from_model(&model).with_stall_iterations(0);
         compare(&model, &mut simplex)?;
-        let terms: Vec<(usize, f64)> = coefficients[..model.column_count()]
-            .iter()
-            .enumerate()
-            .filter(|&(_, &value)| value != 0)
-            .map(|(column, &value)| (column, value as f64))
-            .collect();
-        let sense = [RowSense::GreaterEqual, RowSense::LessEqual, RowSense::Equal][sense as usize];
-        let mut changed = model.clone();
-        changed.rows.push(row(&terms, sense, rhs as f64));
-        simplex.add_row(&terms, sense, rhs as f64);
+        let changed = with_added_row(&model, &mut simplex, &coefficients, sense, rhs);
         compare(&changed, &mut simplex)?;
         // The costs are the true ones again after each solve.
         let objective: f64 = (0..changed.column_count())
